@@ -50,7 +50,8 @@ How things are measured
   and libraries and, being a high-water mark, would read 0 for every run after the largest one.
   It does not count memory that LAPACK or scipy's C code allocate internally. For ``boundary`` it
   is the peak of the bisection's most expensive run (the runs are sequential and independent,
-  without cache), for ``continuation`` that of the whole call.
+  without cache), for ``continuation`` that of the whole call. It is skipped (and says so) when
+  one run took over a quarter of the setting's time limit.
 * Right-hand-side evaluations: ``run.stats.nfev`` (residual evaluations for BDF-DAE), summed over
   all runs of a bisection or continuation (counted by wrapping ``simulate`` during the
   measurement); the continuation's Newton iterations are given apart.
@@ -77,9 +78,9 @@ reference is flagged untrustworthy); the continuation on ``N`` in {12, 25, 50}.
 ``full`` (the command line's default): ``N`` in {12, 25, 50, 100, 200, 400}, ``rtol`` in {1e-3,
 1e-4, 1e-6, 1e-8, 1e-10}, all seven integrators on both Fig. 6 workloads (ladders {100, 200,
 400}); the bisections (bracket 2e-4) with ``BDF-DAE`` at ``rtol = 1e-6`` on ``N`` in {12, 25, 50,
-100, 200} and with every integrator at ``rtol`` in {1e-3, 1e-4, 1e-6, 1e-8} on ``N = 25``; the
-continuation on the same ``N`` and tolerances as Fig. 6; time limits of 300 s per setting (2400 s
-per bisection). Several hours on two cores, dominated by the scipy integrators on the nested
+100, 200} and with every integrator at ``rtol`` in {1e-3, 1e-4, 1e-6} (``BDF-DAE`` also 1e-8) on
+``N = 25``; the continuation on the same ``N`` and tolerances as Fig. 6; time limits of 300 s per
+setting (per bisection 2400 s with ``BDF-DAE``, 600 s with the others). Several hours on two cores, dominated by the scipy integrators on the nested
 formulation at ``N >= 200`` and by the bisections at ``N >= 100``; run it with ``--checkpoint``
 so that an interruption loses nothing, and render a partial checkpoint with ``--from-json``.
 The settings of the default integrator run first, so a partial run already has every reference.
@@ -91,6 +92,7 @@ it; :func:`from_rows` rebuilds the payload from saved rows.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import math
 import os
@@ -103,7 +105,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from spheroid.errors import ParameterError, check_int, check_real
+from spheroid.errors import ParameterError, SolverError, check_int, check_real
 
 __all__ = ["GRIDS", "REFERENCE_METHOD", "WORKLOADS", "Setting", "analyse", "from_rows",
            "measure", "pareto_front", "plot", "presets", "richardson", "run_settings",
@@ -161,10 +163,12 @@ GRIDS = {
                           "ref_rtol": 1e-10, "ref_n": (100, 200, 400), "timeout": 300},
             "boundary": {"blocks": [{"n": (12, 25, 50, 100, 200), "rtol": (1e-6,),
                                      "methods": ("BDF-DAE",)},
-                                    {"n": (25,), "rtol": (1e-3, 1e-4, 1e-6, 1e-8),
-                                     "methods": _ALL_METHODS}],
-                         "ref_rtol": 1e-6, "ref_n": (50, 100, 200), "tol": 2e-4,
-                         "sides": ("survival", "collapse"), "timeout": 2400},
+                                    {"n": (25,), "rtol": (1e-3, 1e-4, 1e-6),
+                                     "methods": _ALL_METHODS},
+                                    {"n": (25,), "rtol": (1e-8,), "methods": ("BDF-DAE",)}],
+                         "ref_rtol": 1e-6, "ref_n": (25, 50, 100, 200), "tol": 2e-4,
+                         "sides": ("survival", "collapse"),
+                         "timeout": {"BDF-DAE": 2400, "*": 600}},
             "continuation": {"blocks": [{"n": (12, 25, 50, 100, 200, 400),
                                          "rtol": (1e-3, 1e-4, 1e-6, 1e-8, 1e-10),
                                          "methods": ("continuation",)}],
@@ -389,7 +393,7 @@ def _peak_bytes(setting: Setting, memo) -> int:
 
 
 def measure(setting: Setting, *, repeat: int = 3, memory: bool | None = None,
-            send=None) -> dict:
+            memory_budget: float | None = None, send=None) -> dict:
     """Measure one setting in this process; returns its row (plain data).
 
     Parameters
@@ -397,6 +401,8 @@ def measure(setting: Setting, *, repeat: int = 3, memory: bool | None = None,
     setting : the setting.
     repeat : timed runs for a cheap setting (see the module docstring for the rule).
     memory : make the tracemalloc run (default: for ``role == "grid"`` only).
+    memory_budget : skip the tracemalloc run (which costs about 3 runs) when the first timed run
+        took longer than this many seconds (None: never skip).
     send : optional callable ``send(kind, data)``; the row is sent as ``("timing", row)`` before
         the memory run, so that a caller that stops a slow memory run keeps the timing.
     """
@@ -421,6 +427,10 @@ def measure(setting: Setting, *, repeat: int = 3, memory: bool | None = None,
            "values": {k: (None if v is None or not math.isfinite(v) else float(v))
                       for k, v in result["values"].items()},
            "extra": result["extra"]}
+    if memory and memory_budget is not None and seconds[0] > memory_budget:
+        memory = False
+        row["memory"] = (f"not measured: one run took {seconds[0]:.3g} s, over the budget "
+                         f"{memory_budget:g} s of a tracemalloc run")
     if memory:
         if send is not None:
             send("timing", row)
@@ -439,15 +449,18 @@ def _worker_main(conn, repeat: int) -> None:
     from spheroid.solver import simulate
 
     simulate(n=8, t_end=1.0, max_records=2)
+    conn.send(("ready", None))
     while True:
         try:
-            setting = conn.recv()
+            task = conn.recv()
         except EOFError:
             return
-        if setting is None:
+        if task is None:
             return
+        setting, budget = task
         try:
-            row = measure(setting, repeat=repeat, send=lambda kind, data: conn.send((kind, data)))
+            row = measure(setting, repeat=repeat, memory_budget=budget,
+                          send=lambda kind, data: conn.send((kind, data)))
             conn.send(("row", row))
         except Exception as exc:  # noqa: BLE001 - reported as the setting's status, never lost
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
@@ -473,12 +486,17 @@ class _Worker:
                 else:
                     os.environ[k] = v
         self.setting: Setting | None = None
+        self.ready = False  # warmed up (the time limit does not count the start-up)
+        self.limit: float | None = None
         self.started = 0.0
         self.partial: dict | None = None
 
-    def submit(self, setting: Setting) -> None:
+    def submit(self, setting: Setting, limit: float | None) -> None:
         self.setting, self.started, self.partial = setting, time.perf_counter(), None
-        self.conn.send(setting)
+        self.limit = limit
+        # a tracemalloc run costs about three runs: none if one run took over a quarter of
+        # the time limit (it would be stopped, and the time spent lost)
+        self.conn.send((setting, None if limit is None else limit / 4))
 
     def stop(self) -> None:
         with contextlib.suppress(Exception):
@@ -515,6 +533,13 @@ def _covered_by(setting: Setting, stopped: list[Setting]) -> Setting | None:
     return None
 
 
+def _limit(timeouts: dict, setting: Setting) -> float | None:
+    limit = timeouts.get(setting.workload)
+    if isinstance(limit, dict):
+        return limit.get(setting.method, limit.get("*"))
+    return limit
+
+
 _PRIORITY = {"boundary": 0, "fig6": 1, "continuation": 2, "continuation-sigma": 3, "fig6-core": 4}
 
 
@@ -527,7 +552,8 @@ def run_settings(settings, *, repeat: int = 3, jobs: int = 1, timeouts=None,
     settings : list of :class:`Setting`.
     repeat : see :func:`measure`.
     jobs : worker processes (each single-threaded BLAS).
-    timeouts : ``{workload: seconds}`` time limit per setting (missing: none). A setting over it
+    timeouts : ``{workload: seconds}`` time limit per setting (missing or None: none; a dict
+        ``{method: seconds, "*": seconds}`` gives one per integrator). A setting over it
         is stopped (row status ``"timeout"``, its timing kept if the timing runs had finished)
         and the settings it covers (same integrator, ``N`` no smaller, ``rtol`` no larger) are
         skipped (status ``"skipped"``).
@@ -581,23 +607,26 @@ def run_settings(settings, *, repeat: int = 3, jobs: int = 1, timeouts=None,
     try:
         while queue or any(w.setting is not None for w in workers):
             for w in workers:
-                while w.setting is None and queue:
+                while w.ready and w.setting is None and queue:
                     setting = queue.popleft()
                     cover = _covered_by(setting, stopped)
                     if cover is not None:
                         finish(setting, _empty_row(setting, "skipped",
                                                    f"skipped: {cover.label()} timed out"))
                         continue
-                    w.submit(setting)
-            busy = [w for w in workers if w.setting is not None]
-            if not busy:
-                continue
+                    w.submit(setting, _limit(timeouts, setting))
+            busy = [w for w in workers if w.setting is not None or not w.ready]
             for conn in wait([w.conn for w in busy], timeout=0.25):
                 w = next(w for w in busy if w.conn is conn)
                 try:
                     kind, data = conn.recv()
                 except (EOFError, OSError):
                     kind, data = "error", "the worker process died"
+                if kind == "ready":
+                    w.ready = True
+                    continue
+                if w.setting is None:  # a worker died while starting
+                    raise SolverError(f"a tradeoff worker process failed to start: {data}")
                 if kind == "timing":
                     w.partial = data
                     continue
@@ -611,7 +640,7 @@ def run_settings(settings, *, repeat: int = 3, jobs: int = 1, timeouts=None,
                 w.setting = None
             now = time.perf_counter()
             for i, w in enumerate(workers):
-                limit = timeouts.get(w.setting.workload) if w.setting is not None else None
+                limit = w.limit if w.setting is not None else None
                 if limit is not None and now - w.started > limit:
                     w.kill()
                     setting = w.setting
@@ -676,11 +705,20 @@ def richardson(n, values, order: float | None = None) -> dict:
 
     Returns
     -------
-    dict with ``value`` (the extrapolate), ``finest``, ``order_assumed``, ``order_observed``
-    (None without three grids or a monotone, shrinking sequence), ``order_used``, ``monotone``,
-    ``difference_of_extrapolations`` (``|R(N_1, N_2) - R(N_0, N_1)|``, None with two grids),
-    ``finest_minus_extrapolate``, ``error_estimate`` (the larger of the two) and ``trusted``
-    (three grids, monotone, and an observed order within 50 % of the order used).
+    dict with
+
+    * ``value`` (the extrapolate ``R``), ``finest``, ``differences`` (between successive grids);
+    * ``order_assumed``, ``order_observed`` (on the last three grids; None without three grids or
+      without a monotone, shrinking sequence there), ``order_observed_before`` (on the three
+      grids before, if there are four), ``order_used``;
+    * ``monotone`` (every difference of the same sign; None with two grids);
+    * ``difference_of_extrapolations``: ``|R - R_before|``, ``R_before`` the extrapolation one
+      grid coarser (with the order used, or with ``order_observed_before`` when the order is
+      observed: the extrapolation through the three grids the order came from is exact there,
+      so that difference would be 0 by construction); None where it cannot be formed;
+    * ``finest_minus_extrapolate`` ``|v_finest - R|``; ``error_estimate`` the larger of the two;
+    * ``trusted``: three grids or more, monotone, an observed order within 50 % of the order
+      used, and, for an observed order, confirmed by the grids before (four grids).
     """
     pairs = sorted(zip((int(k) for k in n), (float(v) for v in values)))
     if len(pairs) < 2 or len({k for k, _ in pairs}) != len(pairs):
@@ -688,22 +726,31 @@ def richardson(n, values, order: float | None = None) -> dict:
     if not all(math.isfinite(v) for _, v in pairs):
         raise ParameterError("`values` must be finite")
     ns, vs = [k for k, _ in pairs], [v for _, v in pairs]
+    diffs = [b - a for a, b in itertools.pairwise(vs)]
     observed = _observed_order(ns[-3:], vs[-3:]) if len(ns) >= 3 else None
+    before = _observed_order(ns[-4:-1], vs[-4:-1]) if len(ns) >= 4 else None
     monotone = None
     if len(ns) >= 3:
-        d1, d2 = vs[-2] - vs[-3], vs[-1] - vs[-2]
-        monotone = bool(d1 * d2 > 0.0 or (d1 == 0.0 and d2 == 0.0))
+        monotone = bool(all(d > 0.0 for d in diffs) or all(d < 0.0 for d in diffs)
+                        or all(d == 0.0 for d in diffs))
     used = order if order is not None else (observed if observed is not None else 1.0)
     value = _extrapolate(ns[-2], vs[-2], ns[-1], vs[-1], used)
-    previous = _extrapolate(ns[-3], vs[-3], ns[-2], vs[-2], used) if len(ns) >= 3 else None
+    previous = None
+    if order is not None and len(ns) >= 3:
+        previous = _extrapolate(ns[-3], vs[-3], ns[-2], vs[-2], used)
+    elif order is None and before is not None:
+        previous = _extrapolate(ns[-3], vs[-3], ns[-2], vs[-2], before)
     two = None if previous is None else abs(value - previous)
     fine = abs(vs[-1] - value)
     trusted = bool(len(ns) >= 3 and monotone and observed is not None
-                   and abs(observed - used) <= 0.5 * used)
-    return {"n": ns, "values": vs, "value": value, "finest": vs[-1], "order_assumed": order,
-            "order_observed": observed, "order_used": used, "monotone": monotone,
-            "difference_of_extrapolations": two, "finest_minus_extrapolate": fine,
-            "error_estimate": max(fine, two or 0.0), "trusted": trusted}
+                   and abs(observed - used) <= 0.5 * used
+                   and (order is not None or (before is not None
+                                              and abs(before - observed) <= 0.5 * observed)))
+    return {"n": ns, "values": vs, "differences": diffs, "value": value, "finest": vs[-1],
+            "order_assumed": order, "order_observed": observed, "order_observed_before": before,
+            "order_used": used, "monotone": monotone, "difference_of_extrapolations": two,
+            "finest_minus_extrapolate": fine, "error_estimate": max(fine, two or 0.0),
+            "trusted": trusted}
 
 
 # ----------------------------------------------------------------------------- Pareto front
@@ -854,9 +901,13 @@ def _notes(payload: dict) -> list[str]:
                 text += (f" (including the bisection's half bracket "
                          f"{ref['bisection_resolution']:.1e})")
             if not ref["trusted"]:
-                why = ("the differences change sign (non-monotone)" if ref["monotone"] is False
+                diffs = ", ".join(format(d, ".2e") for d in ref["differences"])
+                why = (f"the differences change sign (non-monotone: {diffs})"
+                       if ref["monotone"] is False
                        else "fewer than three grids" if ref["monotone"] is None
-                       else "the differences do not shrink" if order is None
+                       else f"the differences do not shrink ({diffs})" if order is None
+                       else "the observed order is not confirmed by the grids before"
+                       if ref["order_assumed"] is None
                        else "the observed order differs from the one used")
                 text += f"; NOT TRUSTWORTHY: {why}"
             notes.append(text)

@@ -9,8 +9,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from analysis.cli import main
-from analysis.tradeoff import (Setting, analyse, from_rows, measure, pareto_front, plot,
-                               richardson, settings_of, to_markdown)
+from analysis.tradeoff import (
+    Setting,
+    analyse,
+    from_rows,
+    measure,
+    pareto_front,
+    plot,
+    richardson,
+    settings_of,
+    to_markdown,
+)
 
 
 def dominates(q, p):
@@ -59,6 +68,19 @@ def test_richardson_with_a_higher_order_term_estimates_its_own_error():
     assert true_error <= result["difference_of_extrapolations"]
     assert true_error < abs(values[-1] - 2.0)
     assert 2.0 < result["order_observed"] < 3.0
+
+
+def test_richardson_with_an_observed_order_needs_a_fourth_grid_to_trust_it():
+    n = [25, 50, 100, 200]
+    values = [0.2 - 0.3 * k ** -1.3 for k in n]
+    three = richardson(n[1:], values[1:])
+    # the order comes from the same three grids: their two extrapolations agree by construction
+    assert three["difference_of_extrapolations"] is None and not three["trusted"]
+    four = richardson(n, values)
+    assert four["order_observed_before"] == pytest.approx(1.3, rel=1e-6)
+    assert four["trusted"] and four["difference_of_extrapolations"] < 1e-12
+    growing = richardson(n, [0.44, 0.57, 0.68, 0.79])  # steps that do not shrink
+    assert growing["order_observed"] is None and not growing["trusted"]
 
 
 def test_richardson_flags_a_non_monotone_sequence():
@@ -146,3 +168,21 @@ def test_bad_input_is_one_line(capsys):
     with pytest.raises(ValueError, match="`grid`"):
         settings_of("enormous")
     assert Setting("fig6", 12, "BDF-DAE", 1e-6).atol == pytest.approx(1e-9)
+
+
+def test_workers_time_limit_stops_a_slow_setting_and_skips_the_costlier_ones(tmp_path):
+    from analysis.tradeoff import run_settings
+
+    fast = Setting("continuation", 12, "continuation", 1e-3)
+    slow = Setting("fig6", 50, "RK23", 1e-8)
+    costlier = Setting("fig6", 100, "RK23", 1e-10)
+    checkpoint = tmp_path / "rows.jsonl"
+    lines = []
+    rows = run_settings([fast, slow, costlier], repeat=1, jobs=1, checkpoint=checkpoint,
+                        timeouts={"continuation": 60, "fig6": {"RK23": 1.0}},
+                        progress=lines.append)
+    assert [r["status"] for r in rows] == ["ok", "timeout", "skipped"]
+    assert rows[0]["peak_bytes"] > 0 and len(lines) == 3
+    # the checkpoint resumes: nothing is run again
+    again = run_settings([fast, slow, costlier], checkpoint=checkpoint, timeouts={})
+    assert [r["status"] for r in again] == ["ok", "timeout", "skipped"]
