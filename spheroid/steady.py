@@ -616,7 +616,11 @@ class Branch:
     fold_index : index of the fold in ``points``.
     fold_mode_radius : initial radius ``sum_k w_k R_k`` weighted by the fold's null vector in
         the growth variables (``w`` normalised to 1): about 1/2 for the uniform mode, small for a
-        fold localised at the centre.
+        fold localised at the centre. The null vector is taken as the secant ``x_b - x_a`` of the
+        two branch points that bracket the fold (``x(s) = x_fold + phi (s - s_fold) + O(ds^2)``),
+        not as the tangent at the located fold: there ``J`` is singular to round-off, and at
+        ``sigma* = 0`` several other modes are within 1e-10 of singular too (measured, N = 50,
+        chi = 9), so the tangent's direction is round-off (participation 0.04 instead of 1).
     fold_participation : ``1 / (N sum w_k^2)`` (1 for a uniform mode, ``1/N`` for one cell).
     status : ``"fold"``, ``"mu_stop"``, ``"max_points"``, ``"step_too_small"``,
         ``"singular"`` or ``"start_failed"``; ``message`` says more.
@@ -919,7 +923,7 @@ def continue_branch(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds:
             fold = cont.locate_fold((ev, t, s), (new, t_new, ds), tol_mu)
             ev_f, t_f, sigma_f, mu_fold, located = fold
             points.append(cont.point(ev_f, s + sigma_f, t_f[1], 0))
-            radius, participation = _fold_mode(disc, t_f[0])
+            radius, participation = _fold_mode(disc, new.x - ev.x)  # the bracket's secant
             record.update(fold_found=located, mu_fold=mu_fold, fold_index=len(points) - 1,
                           fold_mode_radius=radius, fold_participation=participation)
             if not located:

@@ -21,6 +21,18 @@ def test_sigma_zero_fold_is_the_analytic_collapse_line(chi):
     assert point.bracket[0] <= row["mu_collapse"] <= point.bracket[1]
 
 
+def test_sigma_zero_fold_is_global_over_the_fig7_chi_range():
+    """Regression: at N = 50, chi = 9 the tangent at the located fold pointed in a round-off
+    direction (several modes are singular to 1e-10 there) and the fold was called local
+    (participation 0.04). The mode now comes from the secant across the fold."""
+    chis = [0.5 * k for k in range(1, 21)]
+    rows = continuation_rows(BoundaryProblem(chi=0.0, sigma=0.0, n=50), chis)
+    for chi, row in zip(chis, rows):
+        analytic = BoundaryProblem(chi=chi, sigma=0.0, n=50).analytic()[0]
+        assert row["status"] == "fold" and row["kind"] == "global", (chi, row["message"])
+        assert row["mu_collapse"] == pytest.approx(analytic, abs=1e-8)
+
+
 def test_sigma_nonzero_reports_the_singular_centre_instead_of_forcing(capsys):
     status = main(["boundary", "--sigma", "0.15", "--chi", "6.5", "--n", "16", "--method",
                    "continuation", "--no-cache", "--json"])
