@@ -337,6 +337,10 @@ def reduced_jacobian(disc: Discretization, lin: Linearization,
     return full[np.ix_(order, order)]
 
 
+#: relative size of a real part treated as 0 in the stability verdict (round-off)
+NEUTRAL_TOLERANCE = 1e-12
+
+
 def _stability(disc: Discretization, lin: Linearization, living: np.ndarray):
     """Eigenvalues of (S2) (sorted by decreasing real part), largest real part, verdict."""
     jac = reduced_jacobian(disc, lin, living)
@@ -345,6 +349,10 @@ def _stability(disc: Discretization, lin: Linearization, living: np.ndarray):
     eig = np.linalg.eigvals(jac)
     eig = eig[np.argsort(-eig.real)]
     max_real = float(eig[0].real) if eig.size else -math.inf
+    # a largest real part within round-off of 0 is a neutral direction (a resorbed cell at the
+    # singular centre: measured 1e-18 to 1e-15), neither stable nor unstable
+    if eig.size and abs(max_real) <= NEUTRAL_TOLERANCE * max(1.0, float(np.max(np.abs(eig)))):
+        return eig, max_real, None
     return eig, max_real, bool(max_real < 0)
 
 
@@ -366,7 +374,8 @@ class SteadyState:
     message : what happened, and what to try.
     eigenvalues : of (S2) restricted to the living cells, by decreasing real part (None if not
         computed).
-    max_real : largest real part of them; ``stable`` iff it is ``< 0`` (None if not computed).
+    max_real : largest real part of them; ``stable`` iff it is ``< 0`` (None if not computed,
+        or if it is within round-off of 0, :data:`NEUTRAL_TOLERANCE`: a neutral direction).
     frozen : mask of cells whose growth was frozen at the resorption floor.
     resorbed : mask of cells with ``|G| < resorbed_size`` that shrink.
     smallest_pivot : ``min |U_ii| / max |U_ii|`` of the last banded LU.
@@ -1154,6 +1163,11 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
     if not start.converged:
         status = "singular" if start.status == "singular" else "start_failed"
         return finish(status, f"steady state at mu = {mu_start:g}: {start.message}")
+    if start.stable is None:
+        return finish("singular", f"the steady state at mu = {mu_start:g} has a neutral "
+                      f"direction (max Re lambda = {start.max_real:.3g}, round-off of 0): "
+                      f"{int(np.sum(start.resorbed))} resorbed cells at the singular centre "
+                      "(DESIGN.md 5); freeze_resorbed=True or follow_front=True treats them")
     if not start.stable:
         return finish("start_unstable", f"the steady state at mu = {mu_start:g} is unstable "
                       f"(max Re lambda = {start.max_real:.3g})")

@@ -40,3 +40,11 @@ def test_sigma_nonzero_reports_the_singular_centre_instead_of_forcing(capsys):
     (row,) = payload["rows"]
     assert status == 0 and row["mu_collapse"] is None
     assert row["status"] in {"singular", "local_fold"} and row["message"]
+
+
+def test_a_neutral_start_is_reported_singular_not_unstable():
+    """Regression: a converged start whose largest real part is round-off (7e-16 here, from the
+    resorbed central cells) was reported ``start_unstable``."""
+    (row,) = continuation_rows(BoundaryProblem(chi=4.0, sigma=0.15, n=50), [4.0])
+    assert row["status"] == "singular" and row["mu_collapse"] is None
+    assert "neutral direction" in row["message"] and "resorbed" in row["message"]
