@@ -92,6 +92,6 @@ def classify_state(volume_ratio: float, rates: np.ndarray, log_g: np.ndarray,
                        "penalty", resorbed)
     fastest = float(np.max(np.abs(rates[:, living])))
     if fastest < options.steady_rate:
-        return Verdict("size_control", f"max |d log gamma/dt| = {fastest:.2g} < "
+        return Verdict("size_control", f"max |d log gamma/dt| = {fastest:.3g} < "
                        f"{options.steady_rate:g} in every living cell", resorbed)
     return Verdict(None, "", resorbed)
