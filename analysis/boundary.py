@@ -32,6 +32,17 @@ fold near ``mu_collapse``, the huge final size ``~ sqrt(8 chi / (mu_unbounded - 
 ``mu_unbounded``); see the measurements in the closing notes of issue 4 and
 ``sizecontrol bench boundary``.
 
+Resolution
+----------
+A run a distance ``delta`` below a fold passes the fold's ghost with rates of about ``delta``
+per growth component; where that is below the steady-state threshold ``steady_rate`` of
+:class:`spheroid.outcome.OutcomeOptions` (1e-6 by default) it is taken for a steady state. So
+a collapse boundary is resolved to about ``steady_rate`` in ``mu*``, whatever ``tol`` (measured:
+``chi = 2, sigma* = 0, N = 50``: ``mu_collapse - 5e-7`` ends ``size_control`` at V/V0 = 0.50,
+``mu_collapse - 2e-6`` collapses; the bisections with ``tol = 1e-6`` end 0.8e-6 to 1.4e-6
+below the exact fold). :func:`find_boundary` warns when ``tol`` asks for more; lower
+``steady_rate`` (``--accuracy accurate`` uses 1e-8) to go further.
+
 Cache
 -----
 Every classified run and every boundary point is stored in a :class:`analysis.cache.ResultCache`
@@ -44,6 +55,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+import warnings
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -258,6 +270,12 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     if side not in ALL_SIDES:
         raise ParameterError(f"`side` must be one of {', '.join(ALL_SIDES)}, got {side!r}")
     tol = check_real("tol", tol, lower=0.0, lower_open=True)
+    if side != "unbounded" and tol < 2.0 * problem.outcome.steady_rate:
+        warnings.warn(f"`tol` = {tol:g} is finer than the resolution of a collapse boundary, "
+                      f"about the steady-state threshold steady_rate = "
+                      f"{problem.outcome.steady_rate:g} (module docstring, Resolution); lower "
+                      "steady_rate in the problem's outcome options", RuntimeWarning,
+                      stacklevel=2)
     cache = ResultCache(enabled=False) if cache is None else cache
     start = time.perf_counter()
     analytic = problem.analytic()

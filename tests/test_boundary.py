@@ -123,3 +123,26 @@ def test_anisotropy_narrows_the_interval_fine_grids(sigma, n):
     analytic = problem.analytic()
     lower, upper = _interval(problem, 1e-2, "survival")
     assert upper - lower < analytic[1] - analytic[0] - 2e-2
+
+
+def test_a_collapse_tolerance_finer_than_the_steady_threshold_warns():
+    """Within ``steady_rate`` below a fold a run passing its ghost looks steady (measured at
+    chi = 2, N = 50: mu_collapse - 5e-7 ends size_control), so asking for a finer ``tol`` draws a warning."""
+
+    class Stop(Exception):
+        pass
+
+    def stop(lo, hi):
+        raise Stop
+
+    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    with pytest.warns(RuntimeWarning, match="steady_rate"), pytest.raises(Stop):
+        find_boundary(problem, "collapse", tol=1e-7, check=stop)
+
+
+def test_a_run_just_below_the_fold_is_taken_for_a_steady_state():
+    """The resolution limit itself (module docstring, Resolution): the ghost of the fold."""
+    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    exact = problem.analytic()[0]
+    assert classify(problem, exact - 5e-7).outcome == "size_control"
+    assert classify(problem, exact - 2e-6).outcome == "collapse"
