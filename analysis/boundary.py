@@ -72,7 +72,8 @@ from .reduced import ReducedModel
 from .regions import REGIME_COLORS, regions
 from .sweep import parallel_map
 
-__all__ = ["SIDES", "ALL_SIDES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem", "RunRecord", "BoundaryPoint", "BoundarySweep",
+__all__ = ["SIDES", "ALL_SIDES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem", "RunRecord",
+           "BoundaryPoint", "BoundarySweep",
            "classify", "find_boundary", "boundary_sweep", "interval_width", "solver_fingerprint"]
 
 #: the boundaries: complete collapse, survival of at least half the body, unbounded growth
