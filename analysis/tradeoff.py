@@ -81,8 +81,9 @@ reference is flagged untrustworthy); the continuation on ``N`` in {12, 25, 50}.
 100, 200} and with every integrator at ``rtol`` in {1e-3, 1e-4, 1e-6} (``BDF-DAE`` also 1e-8) on
 ``N = 25``; the continuation on the same ``N`` and tolerances as Fig. 6; time limits of 300 s per
 setting (per bisection 2400 s with ``BDF-DAE``, 600 s with the others). Several hours on two
-cores, dominated by the scipy integrators on the nested formulation at ``N >= 200`` and by the bisections at ``N >= 100``; run it with ``--checkpoint``
-so that an interruption loses nothing, and render a partial checkpoint with ``--from-json``.
+cores, dominated by the scipy integrators on the nested formulation at ``N >= 200`` and by the
+bisections at ``N >= 100``; run it with ``--checkpoint`` so that an interruption loses nothing,
+and render a partial checkpoint with ``--from-json``.
 The settings of the default integrator run first, so a partial run already has every reference.
 
 :func:`tradeoff` runs a grid and returns plain data; :func:`to_markdown` and :func:`plot` render
