@@ -247,11 +247,15 @@ def _stability_map(args) -> None:
     from spheroid.errors import ParameterError, SolverError
 
     from .cache import ResultCache
+    from dataclasses import replace
+
     from .stability_map import full_map, quick_map, stability_map
 
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
-    result = stability_map(full_map() if args.full else quick_map(), jobs=args.jobs, cache=cache,
-                           progress=not args.json)
+    cells = full_map() if args.full else quick_map()
+    if args.accuracy is not None:
+        cells = [replace(cell, accuracy=args.accuracy) for cell in cells]
+    result = stability_map(cells, jobs=args.jobs, cache=cache, progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
     if args.out:
         try:
@@ -426,6 +430,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--full", action="store_true", help="the full map (N up to 400, more cells; "
                    "long) instead of the quick one")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--accuracy", choices=("fast", "default", "accurate"), default=None,
+                   help="tolerance preset of every cell (rtol, atol, steady-state threshold; "
+                   "each cell keeps its own N)")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
     p.add_argument("--cache-dir", default=None, help="cache location (default $SIZECONTROL_CACHE "
                    "or ~/.cache/sizecontrol)")

@@ -62,6 +62,7 @@ import numpy as np
 from spheroid.discretization import Grid, SpheroidParameters
 from spheroid.errors import ParameterError, SizeControlError, check_int, check_real
 from spheroid.outcome import OUTCOMES
+from spheroid.presets import preset
 from spheroid.solver import simulate
 
 from .boundary import solver_fingerprint
@@ -134,6 +135,8 @@ class MapCell:
     t_end : end time of the run (it stops earlier at a decided outcome).
     max_steps : step limit, the wall-clock guard (default, or None: :func:`step_budget`).
     group, label : where the cell belongs in the map and what it varies (descriptive only).
+    accuracy : the tolerance preset of the run (:mod:`spheroid.presets`: ``rtol``, ``atol`` and
+        the steady-state threshold; the cell's ``n`` overrides the preset's grid).
     expect : the statuses (:data:`STATUSES`) the cell is expected to end with; empty: no
         expectation.
     """
@@ -149,6 +152,7 @@ class MapCell:
     group: str = ""
     label: str = ""
     expect: tuple[str, ...] = field(default=())
+    accuracy: str = "default"
 
     def __post_init__(self):
         params = SpheroidParameters(mu=self.mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
@@ -168,6 +172,7 @@ class MapCell:
             raise ParameterError(f"`expect` must hold statuses among {', '.join(STATUSES)}, "
                                  f"got {unknown[0]!r}")
         object.__setattr__(self, "expect", expect)
+        preset(self.accuracy)  # validates the name
 
     def params(self) -> SpheroidParameters:
         return SpheroidParameters(mu=self.mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
@@ -177,13 +182,15 @@ class MapCell:
         """The cache key: everything that determines the run, and the solver's fingerprint."""
         return {"mu": self.mu, "chi": self.chi, "sigma": self.sigma, "kappa": self.kappa,
                 "load": self.load, "n": self.n, "t_end": self.t_end,
-                "max_steps": self.max_steps, "method": "BDF-DAE", "format": _FORMAT,
+                "max_steps": self.max_steps, "method": "BDF-DAE", "accuracy": self.accuracy,
+                "format": _FORMAT,
                 "fingerprint": solver_fingerprint()}
 
     def as_dict(self) -> dict:
         return {"group": self.group, "label": self.label, "mu": self.mu, "chi": self.chi,
                 "sigma": self.sigma, "kappa": self.kappa, "load": self.load, "n": self.n,
-                "t_end": self.t_end, "max_steps": self.max_steps, "expect": list(self.expect)}
+                "t_end": self.t_end, "max_steps": self.max_steps, "expect": list(self.expect),
+                "accuracy": self.accuracy}
 
 
 def step_budget(n: int) -> int:
@@ -334,7 +341,8 @@ def _compute(cell: MapCell) -> dict:
     out = {"status": None, "reason": "", "error": None, "error_type": None, "steps": None,
            "fallback_at": None, "resorbed_region": None}
     try:
-        run = simulate(cell.params(), n=cell.n, t_end=cell.t_end, max_steps=cell.max_steps)
+        run = simulate(cell.params(), n=cell.n, t_end=cell.t_end, max_steps=cell.max_steps,
+                       accuracy=cell.accuracy)
         final = run.profiles()
     except SizeControlError as exc:  # only the project's own errors; anything else is a bug
         out.update(status="error", reason=str(exc), error=str(exc),

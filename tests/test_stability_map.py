@@ -217,6 +217,7 @@ def test_quick_map_covers_the_edges():
     ({"t_end": float("nan")}, "`t_end`"),
     ({"max_steps": 0}, "`max_steps`"),
     ({"expect": ("maybe",)}, "`expect`"),
+    ({"accuracy": "sloppy"}, "`accuracy`"),
 ])
 def test_bad_cell_names_the_argument(kwargs, name):
     values = {**BASE, **kwargs}
@@ -282,3 +283,13 @@ def test_far_corners_on_fine_grids(n):
         result = run_cell(cell)
         _assert_clean(result)
         assert result["expected"], (cell, result["reason"])
+
+
+def test_a_cell_runs_with_the_accuracy_preset_it_names():
+    """``accuracy`` sets the tolerances and the steady-state threshold; the cell keeps its N."""
+    fast = run_cell(make_cell("base", "fast", accuracy="fast"))
+    default = run_cell(make_cell("base", "default"))
+    assert fast["cell"]["accuracy"] == "fast" and fast["cell"]["n"] == default["cell"]["n"]
+    assert fast["outcome"] == default["outcome"] == "size_control"
+    assert "< 1e-05" in fast["reason"] and "< 1e-06" in default["reason"]
+    assert fast["volume_ratio"] == pytest.approx(default["volume_ratio"], rel=1e-4)
