@@ -244,11 +244,11 @@ def _bench(args) -> None:
 
 # ----------------------------------------------------------------------------- stability map
 def _stability_map(args) -> None:
+    from dataclasses import replace
+
     from spheroid.errors import ParameterError, SolverError
 
     from .cache import ResultCache
-    from dataclasses import replace
-
     from .stability_map import full_map, quick_map, stability_map
 
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
