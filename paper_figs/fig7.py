@@ -39,6 +39,7 @@ Choices, where the caption is silent or where the paper's model forces one:
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,7 +97,8 @@ def _panel(sigma: float, settings: dict, cache: ResultCache) -> SigmaPanel:
     problem = BoundaryProblem(chi=settings["chi"][0], sigma=sigma, kappa=KAPPA, load=LOAD,
                               n=settings["n"])
     sweep = boundary_sweep(problem, settings["chi"], tol=settings["tol"], cache=cache,
-                           jobs=settings["jobs"], survival=True)
+                           jobs=settings["jobs"], survival=True,
+                           progress=sys.stderr.isatty())  # a bar for a person, none in logs
     rows = sweep.rows()
     ok = np.array([all(s == "converged" for s in r["status"]) for r in rows])
     values = lambda key: np.array([r[key] if r[key] is not None else 0.0  # noqa: E731

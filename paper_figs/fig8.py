@@ -81,6 +81,7 @@ What differs, and why:
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -225,7 +226,8 @@ def _first(t: np.ndarray, mask: np.ndarray) -> float:
 
 def _case(panel: str, n: int, window: float, t_end: float, snapshots) -> Fig8Case:
     params = parameters(panel)
-    run = simulate(params, n=n, t_end=t_end, g0=G0, max_records=20000)
+    run = simulate(params, n=n, t_end=t_end, g0=G0, max_records=20000,
+                   progress=sys.stderr.isatty())
     full_t = run.t
     full_nec = run.necrotic_radius(NECROTIC_TOL)
     full_radius = np.exp(run.z[:, -1])  # outer node radius r_N
@@ -260,7 +262,8 @@ def _front_study(grids, samples: int) -> FrontStudy:
     t_common = np.linspace(0.0, T_LONG, samples)
     rows = []
     for n, t_end in grids:
-        run = simulate(parameters("A"), n=n, t_end=t_end, g0=G0, max_records=20000)
+        run = simulate(parameters("A"), n=n, t_end=t_end, g0=G0, max_records=20000,
+                       progress=sys.stderr.isatty())
         front = np.array([run.profiles(i).resorbed_core_radius for i in range(len(run.t))])
         k = np.clip(np.searchsorted(run.t, t_common, side="right") - 1, 0, len(run.t) - 1)
         front_c, volume_c = front[k], run.volume_ratio[k]
