@@ -34,7 +34,19 @@ Choices, where the caption is silent or where the paper's model forces one:
   bound while more than half of it is already resorbed), there is no surviving size control and
   the blue band is empty there.
 * The insets use ``N = 25`` (draft) / ``N = 100`` (paper) runs from a uniform start and show the
-  living cells only (resorbed cells are crushed remnants).
+  living cells only (resorbed cells are crushed remnants). They sit in the empty top of the
+  size-control region, clear of the boundaries.
+* Undecided boundary points are drawn as their bracket so far (open circles joined by a bar), and
+  regions are filled only between rows whose three lines all converged. Measured in the paper
+  build (``N = 50``): for ``sigma* = -0.4`` the runs just above the unbounded line
+  (``chi = 0, 0.5``) and the survival line (``chi = 0.5, 1``) end ``undecided`` with a solver
+  failure between ``t = 180`` and ``5800`` (at ``chi = 0.5, mu* = 1.0807``: ``t = 553``) (``Required step size is less than spacing between numbers``). The failure is
+  the same at ``N = 25, 50, 100``. The whole shell is resorbed (``|G|`` at the resorption floor,
+  resorbed fraction 0.99999) and one central cell grows. The resorbed cells keep shearing at the
+  floor (``log gamma_R`` near -23, ``log gamma_theta`` near +1.4, ``|G|`` fixed) until the integrator
+  loses them. The boundary is reported undecided there, not guessed. Freezing the whole growth
+  tensor of resorbed cells would remove the drift; it is not done (it would change every run
+  with a resorbed cell).
 """
 
 from __future__ import annotations
@@ -76,6 +88,7 @@ class SigmaPanel:
     mu_survival: np.ndarray
     mu_unbounded: np.ndarray
     converged: np.ndarray  # all three boundaries converged at this chi
+    undecided: tuple  # (chi, side, lo, hi, reason) of every boundary point left undecided
     inset_r: np.ndarray
     inset_t_r: np.ndarray
     inset_t_theta: np.ndarray
@@ -103,12 +116,16 @@ def _panel(sigma: float, settings: dict, cache: ResultCache) -> SigmaPanel:
     ok = np.array([all(s == "converged" for s in r["status"]) for r in rows])
     values = lambda key: np.array([r[key] if r[key] is not None else 0.0  # noqa: E731
                                    for r in rows], float)
+    undecided = tuple((float(c), side, p.bracket[0], p.bracket[1], p.reason)
+                      for (c, side), p in sorted(sweep.points.items())
+                      if p.status != "converged")
     run = simulate(SpheroidParameters(mu=MARK[0], chi=MARK[1], sigma=sigma, kappa=KAPPA,
                                       load=LOAD), n=settings["inset_n"], t_end=5000)
     unloaded = run.unloaded()
     keep = unloaded.living
     return SigmaPanel(sigma, settings["n"], np.array(sweep.chi), values("mu_collapse"),
-                      values("mu_survival"), values("mu_unbounded"), ok, unloaded.r[keep],
+                      values("mu_survival"), values("mu_unbounded"), ok, undecided,
+                      unloaded.r[keep],
                       unloaded.t_r[keep], unloaded.t_theta[keep], unloaded.hoop_stress_edge,
                       unloaded.hoop_stress_centre, run.outcome)
 
@@ -138,6 +155,30 @@ def _draw_regions(ax, chi, lower, middle, upper, mu_range):
                      label="unbounded growth")
 
 
+def _draw_undecided(ax, panel: SigmaPanel) -> None:
+    """The points of a row that is not complete: converged ones as dots, undecided ones as their
+    bracket so far (open circles joined by a bar), so that a gap in the regions is explained."""
+    if not panel.undecided:
+        return
+    sides = {"collapse": panel.mu_collapse, "survival": panel.mu_survival,
+             "unbounded": panel.mu_unbounded}
+    open_rows = {c for c, *_ in panel.undecided}
+    for k, c in enumerate(panel.chi):
+        if c not in open_rows:
+            continue
+        missing = {side for cc, side, *_ in panel.undecided if cc == c}
+        for side, values in sides.items():
+            if side not in missing:
+                ax.plot([values[k]], [c], "k.", ms=4)
+    label = "undecided (bracket so far)"
+    for c, side, lo, hi, _ in panel.undecided:
+        if lo is None or hi is None:
+            continue
+        ax.plot([lo, hi], [c, c], "-", color="0.15", lw=1.6, marker="o", mfc="white", ms=4,
+                label=label)
+        label = None
+
+
 def plot(data: Fig7Data, path):
     """Three region diagrams with residual-stress insets; writes PNG and PDF."""
     fig = new_figure((13.5, 4.6))
@@ -163,14 +204,15 @@ def plot(data: Fig7Data, path):
         ax.plot(unbounded, chi, "--", color="0.3", lw=0.9)
         ax.set_title(rf"{letter}   $\hat\sigma^*={panel.sigma:g}$ (numeric, N = {panel.n})",
                      fontsize=10, loc="left")
-        inset = ax.inset_axes([0.52, 0.07, 0.45, 0.36])
+        _draw_undecided(ax, panel)
+        inset = ax.inset_axes([0.36, 0.76, 0.36, 0.2])  # in the empty top of size control
         inset.plot(panel.inset_r, panel.inset_t_theta, "k--", lw=1, label=r"$\hat T_\theta$")
         inset.plot(panel.inset_r, panel.inset_t_r, "k-", lw=1, label=r"$\hat T_R$")
         inset.axhline(0.0, color="0.6", lw=0.6)
-        inset.set_title("residual stress at the dot", fontsize=7)
+        inset.set_title("residual stress at the dot", fontsize=6.5, pad=2)
         inset.tick_params(labelsize=6)
         inset.set_xlabel(r"$\hat r$", fontsize=7, labelpad=1)
-        inset.legend(fontsize=6, loc="lower right", frameon=False)
+        inset.legend(fontsize=6, loc="best", frameon=False)
         inset.set_facecolor("white")
     for ax in axes:
         ax.plot([MARK[0]], [MARK[1]], "ko", ms=5)
@@ -178,7 +220,12 @@ def plot(data: Fig7Data, path):
         ax.set_ylim(0.0, 10.0)
         ax.set_xlabel(r"$\hat\mu^*$")
     axes[0].set_ylabel(r"$\hat\chi$")
-    handles, labels = axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    handles, labels = [], []
+    for ax in axes[1:]:  # panel C may have the undecided marker that B lacks
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8, frameon=False)
     fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.2, wspace=0.18)
     return save(fig, path)

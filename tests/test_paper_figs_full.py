@@ -244,3 +244,31 @@ def test_fig7_residual_hoop_stress_insets(data7):
     assert by_sigma[0.15].inset_outcome == by_sigma[-0.4].inset_outcome == "size_control"
     assert by_sigma[0.15].hoop_edge > 0 > by_sigma[0.15].hoop_centre
     assert by_sigma[-0.4].hoop_edge < 0
+
+
+def test_fig7_draws_undecided_points_as_their_bracket(data7, tmp_path, monkeypatch):
+    """A row with an undecided point is not filled; the point is drawn as its bracket so far,
+    with a legend entry (as in the paper build for sigma* = -0.4 at chi <= 1)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from paper_figs import fig7
+
+    panel = data7.panels[1]
+    converged = panel.converged.copy()
+    converged[0] = False
+    chi0 = float(panel.chi[0])
+    undecided = ((chi0, "unbounded", 0.80, 0.83, "mu = 0.83: solver failure"),)
+    changed = dataclasses.replace(panel, converged=converged, undecided=undecided)
+    seen = {}
+    original = fig7._draw_undecided
+
+    def spy(ax, p):
+        original(ax, p)
+        seen["labels"] = ax.get_legend_handles_labels()[1]
+
+    monkeypatch.setattr(fig7, "_draw_undecided", spy)
+    files = fig7.plot(dataclasses.replace(data7, panels=(data7.panels[0], changed)),
+                      tmp_path / "fig7")
+    assert "undecided (bracket so far)" in seen["labels"]
+    assert all(p.exists() and p.stat().st_size > 0 for p in files)
