@@ -407,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("figures", help="reproduce the paper's figures (PNG and PDF) and Table 1")
     p.add_argument("--out", default="figures", help="output folder (default: figures)")
     p.add_argument("--quality", choices=("draft", "paper"), default="draft",
-                   help="draft (default; about 2 min from an empty cache) or paper (finer grids and "
+                   help="draft (default; about 70 s from an empty cache) or paper (finer grids and "
                    "tolerances; about 15 min); a repeated build reads the cache")
     p.add_argument("--only", nargs="+", default=None, metavar="NAME",
                    help="build only these figures (fig1 ... fig9, table1)")

@@ -24,11 +24,9 @@ Panels:
   ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) with the necrotic radius
   that appears after the window.
 
-Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A (about 20 s in
-all); paper ``n = 200`` for A and B and ``n = 25, 50, 100, 200`` for the long runs (about 8
-minutes, nearly all of it the long runs at ``n = 100`` (2 min) and ``n = 200`` (6 min) to
-``t = 1000``). Timings measured on this machine, one core, while other jobs ran; the solver's
-internals were being changed at the same time, so they are indications.
+Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A (12.7 s in all);
+paper ``n = 200`` for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000``
+(82.8 s). Both measured in ``sizecontrol figures`` builds from an empty cache on this machine.
 
 What matches the caption (A measured at n = 25, 50, 100, 200; the numbers converge):
 
