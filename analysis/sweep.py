@@ -14,9 +14,10 @@ import sys
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import TypeVar
 
-from spheroid.errors import ParameterError, check_int
+from spheroid.errors import ParameterError, SolverError, check_int
 
 __all__ = ["parallel_map"]
 
@@ -58,6 +59,9 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
     ------
     ParameterError
         if ``jobs`` is not an integer >= 1, or is not 1 while an ``executor`` is given.
+    SolverError
+        if a worker of the pool made here dies (most often: a script that starts a sweep
+        without an ``if __name__ == "__main__":`` guard); the message says what to do.
     Exception
         the first exception raised by ``fn`` (the first to arrive, in parallel), after the items
         not yet started have been cancelled.
@@ -88,8 +92,15 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
         if executor is not None:
             return _submit_all(fn, items, executor, bar)
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            return _submit_all(fn, items, pool, bar)
+        try:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+                return _submit_all(fn, items, pool, bar)
+        except BrokenProcessPool as exc:
+            raise SolverError(
+                f"a worker process of the pool of {jobs} died ({exc}). Worker processes start "
+                "by importing the main module: in a script, put the call under "
+                "`if __name__ == \"__main__\":`; a worker killed for memory also ends here; "
+                "or run with jobs=1") from exc
     finally:
         if bar is not None:
             bar.close()

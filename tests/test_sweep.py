@@ -139,3 +139,19 @@ def test_dask_executor():
         assert parallel_map(scrambled_square, ITEMS, executor=executor) == EXPECTED
         with pytest.raises(ValueError, match="bad item 3"):
             parallel_map(fail_on_three, ITEMS, executor=executor)
+
+
+def test_an_unguarded_script_gets_one_clear_error(tmp_path):
+    """Spawned workers import the main module: a script without the ``__main__`` guard kills
+    them, and the pool's death is reported with what to do."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "unguarded.py"
+    script.write_text("from analysis.sweep import parallel_map\n"
+                      "parallel_map(abs, [-1, -2, 3], jobs=2)\n")
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode != 0
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("spheroid.errors.SolverError") and "__main__" in last
