@@ -144,3 +144,16 @@ def test_bad_input_names_the_argument(kwargs, name):
 def test_bad_parameters_name_the_field(field, value):
     with pytest.raises(ParameterError, match=f"`{field}`"):
         SpheroidParameters(**{**FIG6.__dict__, field: value})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [200, 400])
+@pytest.mark.parametrize("mu", [2.0, 0.5], ids=["fig6", "collapse front mu = 0.5"])
+def test_fine_grids_end_classified(n, mu):
+    """Issue 3's acceptance: the Fig. 6 scenario and a low-mu* case with a collapse front finish
+    classified at N = 200 and 400 (measured in the full stability map: 8-39 s each)."""
+    run = simulate(SpheroidParameters(**{**FIG6.__dict__, "mu": mu}), n=n, t_end=1e4)
+    _assert_no_nan(run)
+    assert run.outcome == "size_control", run.reason
+    if mu == 0.5:  # the front from the centre resorbs most of the body and stops
+        assert run.profiles().resorbed_fraction > 0.5
