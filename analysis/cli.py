@@ -17,6 +17,8 @@ import json
 import os
 import sys
 
+from spheroid.presets import PRESETS
+
 __all__ = ["main", "build_parser"]
 
 
@@ -336,6 +338,18 @@ def _add_reduced_flags(p, *, many_chi: bool) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _add_accuracy(p: argparse.ArgumentParser, help_text: str) -> None:
+    """``--accuracy``, its choices the presets of :mod:`spheroid.presets`."""
+    p.add_argument("--accuracy", choices=tuple(PRESETS), default=None, help=help_text)
+
+
+def _add_cache(p: argparse.ArgumentParser) -> None:
+    """``--no-cache`` and ``--cache-dir`` of the commands that use the result cache."""
+    p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
+    p.add_argument("--cache-dir", default=None, help="cache location (default $SIZECONTROL_CACHE "
+                   "or ~/.cache/sizecontrol)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="sizecontrol", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -359,8 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "compresses (default -1)")
     p.add_argument("--n", type=int, default=None, help="grid cells (>= 8; default from "
                    "--accuracy: 25 / 50 / 200)")
-    p.add_argument("--accuracy", choices=("fast", "default", "accurate"), default=None,
-                   help="preset of grid and tolerances (default: default)")
+    _add_accuracy(p, "preset of grid and tolerances (default: default)")
     p.add_argument("--t-end", type=float, default=500.0, help="end time (default 500; the run "
                    "stops earlier at a decided outcome)")
     p.add_argument("--g0", type=float, default=1.0, help="initial |G| (default 1)")
@@ -389,17 +402,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, default=None, help="grid cells (default from --accuracy)")
     p.add_argument("--tol", type=float, default=None, help="bracket width in mu* (default from "
                    "--accuracy: 1e-2 / 1e-3 / 1e-4)")
-    p.add_argument("--accuracy", choices=("fast", "default", "accurate"), default=None,
-                   help="preset of grid, tolerances and bracket width (default: default)")
+    _add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--method", choices=("bisection", "continuation"), default="bisection",
                    help="bisection on long-time outcomes (default), or steady-state continuation")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
-    p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
-    p.add_argument("--cache-dir", default=None, help="cache location (default $SIZECONTROL_CACHE "
-                   "or ~/.cache/sizecontrol)")
+    _add_cache(p)
     p.add_argument("--plot", default=None, help="also draw the region diagram into this PNG")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_boundary)
@@ -431,12 +441,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--full", action="store_true", help="the full map (N up to 400, more cells; "
                    "long) instead of the quick one")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    p.add_argument("--accuracy", choices=("fast", "default", "accurate"), default=None,
-                   help="tolerance preset of every cell (rtol, atol, steady-state threshold; "
-                   "each cell keeps its own N)")
-    p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
-    p.add_argument("--cache-dir", default=None, help="cache location (default $SIZECONTROL_CACHE "
-                   "or ~/.cache/sizecontrol)")
+    _add_accuracy(p, "tolerance preset of every cell (rtol, atol, steady-state threshold; "
+                  "each cell keeps its own N)")
+    _add_cache(p)
     p.add_argument("--out", default=None, help="also write the Markdown report to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_stability_map)
