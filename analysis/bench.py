@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "console_command"]
+__all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
+           "bench_continuation", "console_command"]
 
 
 def console_command() -> list[str]:
@@ -148,3 +149,92 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
                                           / max(out["continuation_sigma0"]["seconds"], 1e-9))
     out["goals"] = {"two_worker_seconds": 180.0, "continuation_speedup": 20.0}
     return out
+
+
+def bench_presets(repeat: int = 3) -> dict:
+    """Each accuracy preset (:mod:`spheroid.presets`) on the Fig. 6 scenario (uniform start) and
+    on its regularised variant (``core_radius = 0.1``): median in-Python time, the whole
+    ``sizecontrol simulate --accuracy ...`` process, and the error against references computed
+    here by Richardson extrapolation (order 2) of BDF-DAE runs at ``rtol = 1e-10`` on
+    ``N = 100, 200, 400``: the edge hoop stress of the paper model (its volume has no clean limit,
+    the resorbed core changes with N) and the volume ratio of the regularised model."""
+    from spheroid.discretization import SpheroidParameters
+    from spheroid.presets import PRESETS
+    from spheroid.solver import simulate
+
+    from .tradeoff import richardson
+
+    workloads = {"fig6": (SpheroidParameters(), "hoop_stress_edge"),
+                 "fig6-core": (SpheroidParameters(core_radius=0.1), "volume_ratio")}
+
+    def value(run, quantity):
+        if quantity == "hoop_stress_edge":
+            return float(run.profiles().hoop_stress_edge)
+        return float(run.volume_ratio[-1])
+
+    references = {}
+    for label, (params, quantity) in workloads.items():
+        ladder = (100, 200, 400)
+        values = [value(simulate(params, n=n, rtol=1e-10, atol=1e-13, t_end=2000), quantity)
+                  for n in ladder]
+        ref = richardson(ladder, values, order=2.0)
+        references[label] = {"quantity": quantity, "n": list(ladder), "values": values,
+                             "value": ref["value"], "error_estimate": ref["error_estimate"]}
+    rows = []
+    for name, preset in PRESETS.items():
+        row = {"preset": name, "n": preset.n, "rtol": preset.rtol, "atol": preset.atol,
+               "steady_rate": preset.steady_rate, "boundary_tol": preset.boundary_tol}
+        for label, (params, quantity) in workloads.items():
+            runs = []
+            seconds = _median_seconds(lambda: runs.append(simulate(params, accuracy=name,
+                                                                   t_end=2000)), repeat)
+            run = runs[-1]
+            got = value(run, quantity)
+            row[label] = {"seconds": seconds, "outcome": run.outcome, quantity: got,
+                          "volume_ratio": float(run.volume_ratio[-1]), "nfev": run.stats.nfev,
+                          "error": abs(got - references[label]["value"])}
+        argv = console_command() + ["simulate", "--accuracy", name, "--json"]
+        row["process_seconds"] = _median_seconds(
+            lambda: subprocess.run(argv, check=True, capture_output=True), repeat)
+        rows.append(row)
+    return {"benchmark": "presets", "repeat": repeat, "references": references, "rows": rows}
+
+
+def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: int = 50,
+                       tols=(1e-3, 1e-6)) -> dict:
+    """The collapse boundary at ``sigma* = 0`` by continuation against bisection at equal
+    tolerance, with both errors against the analytic line (issue 4's goal: continuation at
+    least 20 times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
+    resolution-limited (:mod:`analysis.boundary`, Resolution): its warning is recorded, not
+    shown."""
+    import warnings
+
+    from spheroid.steady import collapse_fold
+
+    from .boundary import BoundaryProblem, find_boundary
+
+    rows = []
+    for c in chi:
+        problem = BoundaryProblem(chi=float(c), sigma=0.0, n=n)
+        exact, upper = problem.analytic()
+        start = exact + 0.5 * (upper - exact)
+        for tol in tols:
+            folds = []
+            t_cont = _median_seconds(lambda: folds.append(collapse_fold(
+                problem.params(start), n, mu_start=start, tol_mu=tol)), repeat)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                points = []
+                t_bis = _median_seconds(lambda: points.append(
+                    find_boundary(problem, "collapse", tol=tol)), repeat)
+            fold, point = folds[-1], points[-1]
+            rows.append({"chi": float(c), "tol": tol, "analytic": exact,
+                         "continuation_seconds": t_cont, "continuation_status": fold.status,
+                         "continuation_error": (None if fold.mu_collapse is None
+                                                else abs(fold.mu_collapse - exact)),
+                         "bisection_seconds": t_bis, "bisection_runs": point.runs,
+                         "bisection_error": None if point.mu is None else abs(point.mu - exact),
+                         "bisection_resolution_warning": bool(caught),
+                         "speedup": t_bis / max(t_cont, 1e-9)})
+    return {"benchmark": "continuation", "repeat": repeat, "sigma": 0.0, "n": n, "rows": rows,
+            "goals": {"speedup": 20.0}}

@@ -227,8 +227,10 @@ def _bench(args) -> None:
     from . import bench
 
     runners = {"reduced": bench.bench_reduced, "simulate": bench.bench_simulate,
-               "boundary": bench.bench_boundary}
-    result = runners[args.which](repeat=args.repeat)
+               "boundary": bench.bench_boundary, "presets": bench.bench_presets,
+               "continuation": bench.bench_continuation}
+    result = runners[args.which]() if args.repeat is None else runners[args.which](
+        repeat=args.repeat)
 
     def table(p):
         lines = []
@@ -430,9 +432,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler=_diagrams)
 
     p = sub.add_parser("bench", help="benchmarks (medians of repeated runs)")
-    p.add_argument("which", choices=("reduced", "simulate", "boundary"),
-                   help="what to benchmark (boundary: the full Fig. 7B sweep, tens of minutes)")
-    p.add_argument("--repeat", type=int, default=3, help="repetitions (default 3)")
+    p.add_argument("which", choices=("reduced", "simulate", "boundary", "presets",
+                                     "continuation"),
+                   help="what to benchmark (boundary: the full Fig. 7B sweep, about 15 min; "
+                   "presets: about 2 min; continuation: about 1 min)")
+    p.add_argument("--repeat", type=int, default=None, help="repetitions (default: 7 reduced, 3 simulate "
+                   "and presets, 1 boundary and continuation)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=_bench)
 

@@ -11,7 +11,8 @@ What it gives, measured (``kappa = 1``, ``p_ext = -1``, ``N = 50``):
   equal accuracy (chi = 2, 4, 6.5, 8, 10): with ``tol = 1e-3`` 0.09-0.11 s against 1.2-1.5 s
   for a bisection (9-11 runs), 13-14 times faster; with ``tol = 1e-6`` 0.10-0.12 s (error below
   6e-9) against 3.4-3.8 s (19-21 runs, error 1.4e-6: the bisection's resolution is limited by the
-  steady-state threshold of its runs near the fold), 32-38 times faster.
+  steady-state threshold of its runs near the fold), 32-38 times faster
+  (``sizecontrol bench continuation``).
 * ``sigma* != 0``: the centre is singular (resorbed cells) and the first fold is *local* (one
   central cell collapses, the body goes on); the row reports ``status = "local_fold"`` and no
   ``mu_collapse``. With ``follow_front`` the front is followed fold by fold to the *quasi-static*

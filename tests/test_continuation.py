@@ -48,3 +48,17 @@ def test_a_neutral_start_is_reported_singular_not_unstable():
     (row,) = continuation_rows(BoundaryProblem(chi=4.0, sigma=0.15, n=50), [4.0])
     assert row["status"] == "singular" and row["mu_collapse"] is None
     assert "neutral direction" in row["message"] and "resorbed" in row["message"]
+
+
+def test_bench_continuation_compares_at_equal_tolerance():
+    """The benchmark's rows (a tiny instance): both methods within tol of the analytic fold, and
+    the bisection's resolution warning recorded when tol < 2 steady_rate."""
+    from analysis.bench import bench_continuation
+
+    payload = bench_continuation(chi=(2.0,), n=8, tols=(1e-2, 1e-6))
+    coarse, fine = payload["rows"]
+    assert coarse["continuation_status"] == fine["continuation_status"] == "fold"
+    assert coarse["continuation_error"] < 1e-2 and coarse["bisection_error"] < 1e-2
+    assert fine["continuation_error"] < 1e-8
+    assert not coarse["bisection_resolution_warning"] and fine["bisection_resolution_warning"]
+    assert fine["bisection_runs"] > coarse["bisection_runs"]
