@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spheroid.errors import ParameterError
+
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
            "bench_continuation", "console_command"]
 
@@ -106,8 +108,14 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
     2 workers; continuation at least 20 times faster than bisection at equal accuracy).
 
     Continuation is also timed at ``sigma* = 0``, where its fold is exact, against bisection at
-    the same points: there the ratio compares a 1e-11-accurate fold with a ``tol`` bracket.
+    the same points: there the ratio compares a 1e-11-accurate fold with a ``tol`` bracket
+    (:func:`bench_continuation` compares them at equal tolerance).
+
+    ``repeat`` must be 1: each sweep takes minutes and runs once.
     """
+    if repeat != 1:
+        raise ParameterError(f"`repeat` must be 1 for the boundary benchmark (each sweep takes "
+                             f"minutes), got {repeat}")
     import tempfile
 
     from .boundary import BoundaryProblem, boundary_sweep
