@@ -435,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("which", choices=("reduced", "simulate", "boundary", "presets",
                                      "continuation"),
                    help="what to benchmark (boundary: the full Fig. 7B sweep, about 15 min; "
-                   "presets: about 2 min; continuation: about 1 min)")
+                   "presets: about 2 min; continuation: about 30 s)")
     p.add_argument("--repeat", type=int, default=None, help="repetitions (default: 7 reduced, 3 simulate "
                    "and presets, 1 boundary and continuation)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
