@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.fixed_points import size_curve
-from analysis.reduced import ReducedModel, h
+from analysis.reduced.fixed_points import size_curve
+from analysis.reduced.model import ReducedModel, h
+from analysis.reduced.regions import REGIME_COLORS, REGIMES
+from symbolic.errors import ParameterError
 
-# ParameterError, the project's error type, lives in spheroid.errors; paper_figs reaches it
-# through analysis (which raises it) because paper_figs must not import spheroid directly.
-from analysis.regions import REGIME_COLORS, REGIMES, ParameterError
+from . import QUALITIES
 
 __all__ = [
     "DPI",
@@ -38,7 +38,6 @@ __all__ = [
 ]
 
 #: accepted values of every ``compute(quality=...)``
-QUALITIES = ("draft", "paper")
 #: resolution of the PNG files
 DPI = 150
 #: legend / band labels of the regimes
@@ -174,7 +173,7 @@ class FinalSizeSlice:
     Attributes
     ----------
     chi, c_hat : the growth penalty and the mechanical constant of the model.
-    mu_collapse, mu_unbounded : the analytic boundaries (``analysis.regions.regions``).
+    mu_collapse, mu_unbounded : the analytic boundaries (``analysis.reduced.regions.regions``).
     mu : (n,) sorted samples of ``mu*`` (refined next to the boundaries).
     regime : (n,) 0 collapse, 1 size control, 2 unbounded.
     final_size : (n,) 0, ``g_plus`` or ``inf``; the limit from any start above ``g_minus``.
@@ -200,7 +199,7 @@ class FinalSizeSlice:
 def final_size_slice(model: ReducedModel, chi: float, mu_range, representative, *, n: int,
                      g_max_inset: float, n_inset: int) -> FinalSizeSlice:
     """Sample the final size of ``model`` at ``chi`` for ``mu*`` in ``mu_range``."""
-    from analysis.regions import regions
+    from analysis.reduced.regions import regions
 
     diagram = regions(model, [chi])
     mu_c, mu_u = float(diagram.mu_collapse[0]), float(diagram.mu_unbounded[0])

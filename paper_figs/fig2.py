@@ -5,7 +5,7 @@ Caption parameters: ``chi = 1``, no mechanics (``c_hat = 0``, ``eq:growth-dynami
 What is drawn: the final size ``|G|(t -> inf)`` against ``mu*`` with the three regions as
 vertical bands (red collapse, blue size control, yellow unbounded growth) whose edges are the
 analytic values ``mu*_collapse = -5/54`` and ``mu*_unbounded = 1/2`` (from
-:func:`analysis.regions.regions`); in the size-control band the stable root ``g_plus`` (solid)
+:func:`analysis.reduced.regions.regions`); in the size-control band the stable root ``g_plus`` (solid)
 and the unstable root ``g_minus`` (dashed); three insets of the right-hand side
 ``f(|G|) = mu* + chi h(|G|)`` at one representative point per region, marked by black circles.
 
@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from analysis.reduced import ReducedModel
+from analysis.reduced.model import ReducedModel
 
 from ._common import (
     FinalSizeSlice,

@@ -3,14 +3,14 @@
 Caption parameters: ``kappa = 1``, ``F_ext = -1`` (compression), "``mu* = 1``". The reduced law is
 ``eq:homogeneous-bar-short``, ``d log gamma_z/dt = mu* + chi h(gamma_z) + c_hat`` with
 ``c_hat = -0.8306`` from the force balance ``eq:implicit-alpha-alphaZ`` (physical branch,
-:class:`analysis.reduced.ReducedModel`). The bar has one growing direction, so the package's time
+:class:`analysis.reduced.model.ReducedModel`). The bar has one growing direction, so the package's time
 (that of the tensor law) equals the paper's here.
 
 Panels:
 
-* **A** the region diagram in ``(mu*, chi)`` (:meth:`analysis.regions.RegionDiagram.plot`),
+* **A** the region diagram in ``(mu*, chi)`` (:meth:`analysis.reduced.regions.RegionDiagram.plot`),
   ``chi`` in ``[0, 10]``, the marked point ``(mu*, chi) = (1, 2)`` and an inset of trajectories
-  ``|G|(t)`` there (:func:`analysis.trajectories.trajectories`).
+  ``|G|(t)`` there (:func:`analysis.reduced.trajectories.trajectories`).
 * **B** final size against ``mu*`` at ``chi = 2`` with the right-hand side ``f(|G|)`` as insets at
   ``mu* = 0.3`` (collapse), ``1`` (size control, the marked point), ``2.3`` (unbounded).
 * **C** the same at ``chi = 0`` (classical theory): collapse for ``mu* < -c_hat = 0.8306`` and
@@ -36,10 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.fixed_points import fixed_points
-from analysis.reduced import ReducedModel
-from analysis.regions import regions
-from analysis.trajectories import trajectories
+from analysis.reduced.fixed_points import fixed_points
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import regions
+from analysis.reduced.trajectories import trajectories
 
 from ._common import (
     REGIME_LABELS,

@@ -1,7 +1,7 @@
 """Fig. 6: the qualitatively realistic scenario of spheroid growth (``fig:realistic-scenario``).
 
 Caption parameters: ``kappa = 1``, ``chi = 6.5``, ``mu* = 2``, ``sigma* = 0.15``, ``p_ext = -1``
-(compression); the full radial spheroid (:func:`analysis.full_model.simulate`, BDF, time of the
+(compression); the full radial spheroid (:func:`spheroid.solver.simulate`, BDF, time of the
 tensor growth law) from a noisy initial growth field: ``|G| = 1`` plus smooth seeded noise of
 amplitude ``NOISE = 0.05`` in ``log gamma_R`` and ``log gamma_theta`` (``SEED = 1``;
 :func:`spheroid.initial.initial_growth`, the same continuous field on every grid). The run goes on
@@ -49,18 +49,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.full_model import SpheroidParameters, simulate
+from spheroid.discretization import SpheroidParameters
+from spheroid.scenarios import FIG6
+from spheroid.solver import simulate
 
 from ._common import check_quality, new_figure, save
 
 __all__ = ["CHI", "KAPPA", "LOAD", "MU", "NOISE", "SEED", "SIGMA", "Fig6Data", "compute",
            "parameters", "plot"]
 
-MU = 2.0
-CHI = 6.5
-SIGMA = 0.15
-KAPPA = 1.0
-LOAD = -1.0
+#: the caption's parameters (:data:`spheroid.scenarios.FIG6`)
+MU, CHI, SIGMA, KAPPA, LOAD = (FIG6.params.mu, FIG6.params.chi, FIG6.params.sigma,
+                               FIG6.params.kappa, FIG6.params.load)
 NOISE = 0.05
 SEED = 1
 T_END = 1000.0  # an upper bound: the run stops when the steady test decides size control
@@ -74,7 +74,7 @@ _N = {"draft": 50, "paper": 200}
 
 def parameters() -> SpheroidParameters:
     """The caption's parameters."""
-    return SpheroidParameters(mu=MU, chi=CHI, sigma=SIGMA, kappa=KAPPA, load=LOAD)
+    return FIG6.params
 
 
 @dataclass(frozen=True, eq=False)

@@ -2,12 +2,12 @@
 (``fig:effect-of-sigma``).
 
 Caption parameters: ``kappa = 1``, ``p_ext = -1``; (A) ``sigma* = 0``, the analytic "V" of the
-homogeneous sphere (:mod:`analysis.regions`); (B) ``sigma* = 0.15``; (C) ``sigma* = -0.4``, with
+homogeneous sphere (:mod:`analysis.reduced.regions`); (B) ``sigma* = 0.15``; (C) ``sigma* = -0.4``, with
 the ``sigma* = 0`` lines dashed; black dots at ``mu* = 2, chi = 6.5``; insets: the residual stress
 (the growth fields at the dot re-equilibrated with ``p_ext = 0``).
 
 What is drawn in (B) and (C): the boundaries found by bisection on the long-time outcome of the
-full spheroid (:mod:`analysis.boundary`):
+full spheroid (:mod:`analysis.phase.boundary`):
 
 * red, left of the solid line: complete collapse (every cell resorbed);
 * hatched, between the solid line and the dotted line: partial collapse, a body of which more
@@ -56,20 +56,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.boundary import BoundaryProblem, boundary_sweep
-from analysis.cache import ResultCache
-from analysis.full_model import SpheroidParameters, simulate
-from analysis.reduced import ReducedModel
-from analysis.regions import REGIME_COLORS, regions
+from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+from analysis.runtime.cache import ResultCache
+from spheroid.discretization import SpheroidParameters
+from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
+from spheroid.solver import simulate
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import REGIME_COLORS, regions
 
 from ._common import check_quality, new_figure, save
 
 __all__ = ["SIGMAS", "MARK", "SETTINGS", "SigmaPanel", "Fig7Data", "compute", "plot"]
 
-SIGMAS = (0.15, -0.4)
+SIGMAS = FIG7_SIGMAS
 #: the black dot of the caption: (mu*, chi)
-MARK = (2.0, 6.5)
-KAPPA, LOAD = 1.0, -1.0
+MARK = FIG7_MARK
+KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
 SETTINGS = {
     "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25},
     "paper": {"n": 50, "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)), "tol": 1e-3,

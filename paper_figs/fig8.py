@@ -2,7 +2,7 @@
 
 Caption parameters, both panels: ``p_ext = 0``, ``kappa = 1``, ``chi = 10``; **A**
 ``mu* = 4.5``, ``sigma* = 0.49`` (size-control side), **B** ``mu* = 6.5``, ``sigma* = 0.52``
-(unbounded growth). The full radial spheroid (:func:`analysis.full_model.simulate`, BDF, time
+(unbounded growth). The full radial spheroid (:func:`spheroid.solver.simulate`, BDF, time
 of the tensor growth law) from the uniform start ``|G| = 1`` (the caption mentions no noise; the
 paper's appendix starts from a uniform isotropic field). The *necrotic core* is
 ``SpheroidRun.necrotic_radius``: the resorbed core with the connected region around it where
@@ -84,28 +84,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.full_model import SpheroidParameters, simulate
+from spheroid.discretization import SpheroidParameters
+from spheroid.scenarios import FIG8A, FIG8B
+from spheroid.solver import simulate
 
 from ._common import check_quality, new_figure, save
 
 __all__ = ["CHI", "KAPPA", "LOAD", "MU_A", "MU_B", "SIGMA_A", "SIGMA_B", "WINDOW_A", "WINDOW_B",
            "Fig8Case", "Fig8Data", "FrontStudy", "compute", "parameters", "plot"]
 
-CHI = 10.0
-KAPPA = 1.0
-LOAD = 0.0
-MU_A, SIGMA_A = 4.5, 0.49
-MU_B, SIGMA_B = 6.5, 0.52
+#: the caption's parameters (:data:`spheroid.scenarios.FIG8A`, :data:`spheroid.scenarios.FIG8B`)
+CHI, KAPPA, LOAD = FIG8A.params.chi, FIG8A.params.kappa, FIG8A.params.load
+MU_A, SIGMA_A = FIG8A.params.mu, FIG8A.params.sigma
+MU_B, SIGMA_B = FIG8B.params.mu, FIG8B.params.sigma
 G0 = 1.0
 #: time windows drawn (A: the caption's transient to t ~ 8.5; B: before the necrotic core)
-WINDOW_A = 10.0
+WINDOW_A = FIG8A.t_end
 WINDOW_B = 0.35
 SNAPSHOTS_A = (0.0, 0.3, 1.4, 4.0, 8.5)
 SNAPSHOTS_B = (0.0, 0.12, 0.24, 0.35)
 MARKED = 100
 MARK_SEED = 0
 PATH_EVERY = 8  # grey paths: every 8th marked point (sorted by initial radius)
-T_END_B = 50.0  # B runs on after the window until its outcome is decided (unbounded)
+T_END_B = FIG8B.t_end  # B runs on after the window until its outcome is decided (unbounded)
 T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
 #: grid of the A and B runs; grids of the long A runs
@@ -120,8 +121,7 @@ PROLIFERATING_COLOR = "#f4c2c2"
 
 def parameters(panel: str) -> SpheroidParameters:
     """The caption's parameters of panel ``"A"`` or ``"B"``."""
-    mu, sigma = {"A": (MU_A, SIGMA_A), "B": (MU_B, SIGMA_B)}[panel]
-    return SpheroidParameters(mu=mu, chi=CHI, sigma=sigma, kappa=KAPPA, load=LOAD)
+    return {"A": FIG8A, "B": FIG8B}[panel].params
 
 
 @dataclass(frozen=True, eq=False)

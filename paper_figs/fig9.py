@@ -3,7 +3,7 @@
 
 Caption parameters (panel B): ``mu* = 0.7``, ``chi = 1``, ``kappa = 1``; the homogeneous sphere
 (``eq:homogeneous-dynamics-short``) under the pressure ``p_ext`` (negative compresses), ``c_hat``
-from ``eq:detA-positive-root`` and ``eq:c-definition`` (:class:`analysis.reduced.ReducedModel`).
+from ``eq:detA-positive-root`` and ``eq:c-definition`` (:class:`analysis.reduced.model.ReducedModel`).
 
 * **A** a *qualitative* sketch of Shraiman's non-monotonic feedback, adapted from Hufnagel et al.
   (2007), Fig. 3: growth rate against stress, negative under compression, maximal at a moderate
@@ -14,7 +14,7 @@ from ``eq:detA-positive-root`` and ``eq:c-definition`` (:class:`analysis.reduced
   tensor law; the paper's printed law drops the 3, which moves no zero) as a colour map over
   ``(p_ext, |G|)``, ``p_ext`` from 0 down to ``-1.5``, with the equilibria ``rate = 0`` in black:
   the stable branch ``g_plus(p_ext)`` solid, the unstable ``g_minus(p_ext)`` dashed (the
-  equilibria are the analytic roots, :func:`analysis.fixed_points.size_curve`, not a contour of
+  equilibria are the analytic roots, :func:`analysis.reduced.fixed_points.size_curve`, not a contour of
   the sampled map).
 
 **Discrepancy with the caption.** The caption says that "even in the absence of mechanical
@@ -42,9 +42,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.fixed_points import size_curve
-from analysis.reduced import ReducedModel, h
-from analysis.regions import REGIME_COLORS, REGIMES, classify
+from analysis.reduced.fixed_points import size_curve
+from analysis.reduced.model import ReducedModel, h
+from analysis.reduced.regions import REGIME_COLORS, REGIMES, classify
 
 from ._common import REGIME_LABELS, check_quality, new_figure, save
 
@@ -139,7 +139,7 @@ def compute(quality: str = "draft") -> Fig9Data:
     regime = np.array([int(classify(_sphere(q), CHI, MU)) for q in p])
     g = np.geomspace(*G_RANGE, n_g)
     rate = directions * (MU + CHI * h(g)[:, None] + c_hat[None, :])
-    # size control <=> -mu - 5 chi/54 <= c_hat < chi/2 - mu  (analysis.regions)
+    # size control <=> -mu - 5 chi/54 <= c_hat < chi/2 - mu  (analysis.reduced.regions)
     p_collapse = load_boundary(-MU - CHI * float(h(0.5)))
     p_unbounded = load_boundary(CHI / 2 - MU)
     refine = np.geomspace(1e-9, 1e-1, max(n_branch // 8, 8)) * (p_unbounded - p_collapse)

@@ -28,7 +28,7 @@ the run falls back to the slower nested formulation).
 
 A fold of the elastic equilibrium (the crushed central cell of a spheroid with ``sigma* != 0``
 snapping to a stretched state, DESIGN.md point 5) is a discontinuity of ``z(y)`` that no DAE
-integrator can step over: the step size collapses and :class:`~spheroid.errors.SolverError` is
+integrator can step over: the step size collapses and :class:`~symbolic.errors.SolverError` is
 raised; :func:`spheroid.solver.simulate` then continues with the nested formulation, which
 re-solves the equilibrium from its previous branch.
 """
@@ -41,7 +41,7 @@ import numpy as np
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from .discretization import Discretization, Linearization
-from .errors import SolverError
+from symbolic.errors import SolverError
 
 __all__ = ["BDFDAE"]
 

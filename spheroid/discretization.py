@@ -75,7 +75,7 @@ import numpy as np
 
 from symbolic import _generated as gen
 
-from .errors import check_int, check_real
+from symbolic.errors import check_int, check_real
 
 __all__ = ["SpheroidParameters", "Grid", "Discretization", "Linearization", "LOG3"]
 

@@ -12,7 +12,7 @@ Newton's method on the banded system of :mod:`spheroid.discretization` with
 * a warm start from the previous solution; from a cold start that fails, continuation in the load
   from ``p_ext = 0``.
 
-Failure is never silent: :class:`~spheroid.errors.SolverError` says what happened and what to try.
+Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from scipy.linalg import solve_banded
 
 from .discretization import Discretization, Linearization
-from .errors import SolverError
+from symbolic.errors import SolverError
 
 __all__ = ["Equilibrium", "EquilibriumSolver"]
 

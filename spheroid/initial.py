@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .discretization import Grid
-from .errors import ParameterError, check_real
+from symbolic.errors import ParameterError, check_real
 
 __all__ = ["NOISE_MODES", "smooth_noise", "initial_growth"]
 

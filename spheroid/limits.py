@@ -3,7 +3,7 @@
 A homogeneous sphere in tension has a physical equilibrium only up to the tension at which its
 load curve ``p(a) = (a^2 - 1)/a^3 + kappa (a^3 - 1)`` (``eq:detA-positive-root``) folds, which
 happens when ``kappa < 4/729``. The fold is a root of the generated fold polynomial; see
-:mod:`analysis.equilibria` for the reduced models, which report the same limit. The spheroid
+:mod:`analysis.reduced.equilibria` for the reduced models, which report the same limit. The spheroid
 starts from a homogeneous state, so a larger tension has no initial equilibrium.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from symbolic import _generated as gen
 
-from .errors import NoEquilibriumError
+from symbolic.errors import NoEquilibriumError
 
 __all__ = ["sphere_tension_limit", "check_homogeneous_load"]
 

@@ -13,7 +13,7 @@
   ``min_i (d log gamma_i/dt - chi (h(|G|) - h(inf))) > 0`` in every living cell. For
   ``sigma* = 0`` the mechanical part of the rate is constant and this test is exact; otherwise it
   is a sufficient condition as long as the stress state keeps its sign (see the measurements in
-  the documentation of :mod:`analysis.boundary`).
+  the documentation of :mod:`analysis.phase.boundary`).
 * ``size_control``: every living cell grows or shrinks slower than ``steady_rate``
   (``max |d log gamma_i/dt|``). Cells whose ``|G|`` fell below ``resorbed_size`` while still
   shrinking are *resorbed*: they no longer carry volume and are excluded from the steady test.
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import check_real
+from symbolic.errors import check_real
 
 __all__ = ["OUTCOMES", "OutcomeOptions", "Verdict", "classify_state"]
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import ParameterError
+from symbolic.errors import ParameterError
 
 __all__ = ["Accuracy", "PRESETS", "preset"]
 

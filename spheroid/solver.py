@@ -29,18 +29,17 @@ from scipy.linalg import solve_banded
 from .dae import BDFDAE
 from .discretization import Discretization, Grid, SpheroidParameters
 from .elastic import Equilibrium, EquilibriumSolver
-from .errors import ParameterError, SolverError, check_int, check_real
+from symbolic.errors import ParameterError, SolverError, check_int, check_real
 from .initial import initial_growth
 from .outcome import OutcomeOptions, classify_state
 from .limits import check_homogeneous_load
+from .methods import IMPLICIT_METHODS, METHODS
+from .observers import notify_run
 from .presets import preset
 
 __all__ = ["METHODS", "GrowthSystem", "SolverStats", "simulate"]
 
-#: integrators on offer: the combined DAE integrator (default), and scipy's explicit Runge-Kutta
-#: and implicit integrators on the nested formulation (implicit ones with the analytic Jacobian)
-METHODS = ("BDF-DAE", "BDF", "Radau", "LSODA", "RK45", "DOP853", "RK23")
-_IMPLICIT = {"BDF", "Radau", "LSODA"}
+_IMPLICIT = set(IMPLICIT_METHODS)
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
 _DETOUR_STEPS = 20
 #: first step of that detour (scipy's own choice probes a far state whose equilibrium may fail)
@@ -186,6 +185,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     -------
     spheroid.result.SpheroidRun
     """
+    call = dict(locals())  # the arguments, for the observers of spheroid.observers
     from .result import SpheroidRun
 
     params = SpheroidParameters() if params is None else params
@@ -302,7 +302,9 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     nfev, njev, nlu = nfev + dae_counts[0], njev + dae_counts[1], dae_counts[2]
     newton += dae_counts[3]
     stats = SolverStats(steps, nfev, njev, newton, solves, seconds, nlu, fallback_at)
-    return SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
-                       outcome_options=outcome, t=np.array(times), y=np.array(states),
-                       z=np.array(elastic), volume0=volume0, outcome=verdict_outcome,
-                       reason=reason, stats=stats)
+    run = SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
+                      outcome_options=outcome, t=np.array(times), y=np.array(states),
+                      z=np.array(elastic), volume0=volume0, outcome=verdict_outcome,
+                      reason=reason, stats=stats)
+    notify_run(run, call)
+    return run

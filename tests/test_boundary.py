@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import analysis.boundary as boundary
-from analysis.boundary import SIDES, BoundaryProblem, boundary_sweep, classify, find_boundary
-from analysis.cache import ResultCache
+import analysis.phase.boundary as boundary
+from analysis.phase.boundary import SIDES, BoundaryProblem, boundary_sweep, classify, find_boundary
+from analysis.runtime.cache import ResultCache
 
 
 @pytest.mark.parametrize("load", [-1.0, 0.0])
@@ -106,7 +106,7 @@ def _interval(problem, tol, lower_side):
 def test_anisotropy_narrows_the_surviving_size_control_interval(sigma, n):
     """Paper, Fig. 7B/C: with sigma* = 0.15 or -0.4 (chi = 6.5, p_ext = -1, kappa = 1) the
     size-control interval is narrower than the analytic sigma* = 0 one, when size control means
-    that at least half of the body survives (see analysis.boundary). Two grid sizes."""
+    that at least half of the body survives (see analysis.phase.boundary). Two grid sizes."""
     problem = BoundaryProblem(chi=6.5, sigma=sigma, n=n)
     analytic = problem.analytic()
     tol = 0.05

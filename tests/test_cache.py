@@ -8,9 +8,9 @@ import warnings
 
 import pytest
 
-import analysis.cache as cache_module
-from analysis.cache import CacheWarning, ResultCache, canonical_json, default_cache_dir
-from spheroid.errors import ParameterError
+import analysis.runtime.cache as cache_module
+from analysis.runtime.cache import CacheWarning, ResultCache, canonical_json, default_cache_dir
+from symbolic.errors import ParameterError
 
 KEY = {"chi": 5.0, "mu": 1.5, "n": 40, "model": "sphere"}
 VALUE = {"outcome": "size_control", "volume_ratio": 2.25, "runs": [1, 2]}

@@ -14,7 +14,7 @@ def test_generated_module_is_up_to_date():
 
 
 def test_numeric_layer_does_not_import_sympy():
-    code = ("import sys, analysis.regions, analysis.fixed_points, symbolic._generated; "
+    code = ("import sys, analysis.reduced.regions, analysis.reduced.fixed_points, symbolic._generated; "
             "print('sympy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -4,9 +4,9 @@ import json
 
 import pytest
 
-from analysis.boundary import BoundaryProblem, find_boundary
+from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.cli import main
-from analysis.continuation import continuation_rows
+from analysis.phase.continuation import continuation_rows
 
 
 @pytest.mark.parametrize("chi", [2.0, 6.5])
@@ -53,7 +53,7 @@ def test_a_neutral_start_is_reported_singular_not_unstable():
 def test_bench_continuation_compares_at_equal_tolerance():
     """The benchmark's rows (a tiny instance): both methods within tol of the analytic fold, and
     the bisection's resolution warning recorded when tol < 2 steady_rate."""
-    from analysis.bench import bench_continuation
+    from analysis.studies.bench import bench_continuation
 
     payload = bench_continuation(chi=(2.0,), n=8, tols=(1e-2, 1e-6))
     coarse, fine = payload["rows"]

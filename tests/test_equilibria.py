@@ -14,10 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from analysis.equilibria import bar_branch_interval, bar_equilibrium, sphere_equilibrium
-from analysis.reduced import ReducedModel
-from analysis.regions import regions
-from spheroid.errors import NoEquilibriumError, ParameterError
+from analysis.reduced.equilibria import bar_branch_interval, bar_equilibrium, sphere_equilibrium
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import regions
+from symbolic.errors import NoEquilibriumError, ParameterError
 
 mp.mp.dps = 30
 

@@ -6,12 +6,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from analysis.fixed_points import fixed_points
-from analysis.reduced import ReducedModel, h
-from analysis.regions import regions
+from analysis.reduced.fixed_points import fixed_points
+from analysis.reduced.model import ReducedModel, h
+from analysis.reduced.regions import regions
 from paper_figs import fig1, fig2, fig3, fig4, fig5, fig9
 from paper_figs.build import FIGURES, build, summary
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 
 BAR = ReducedModel("bar", kappa=1.0, load=-1.0)
 

@@ -218,7 +218,7 @@ def test_build_rejects_undeclared_files(tmp_path, monkeypatch, data6):
 # ---------------------------------------------------------------------------------- Fig. 7
 @pytest.fixture(scope="module")
 def data7(tmp_path_factory):
-    from analysis.cache import ResultCache
+    from analysis.runtime.cache import ResultCache
     from paper_figs import fig7
 
     return fig7.compute("draft", cache=ResultCache(tmp_path_factory.mktemp("cache7")))

@@ -8,11 +8,11 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from analysis.fixed_points import fixed_points, size_curve
-from analysis.reduced import ReducedModel, h, log_slope, rate
-from analysis.regions import REGIMES, regions
-from analysis.trajectories import trajectories
-from spheroid.errors import ParameterError
+from analysis.reduced.fixed_points import fixed_points, size_curve
+from analysis.reduced.model import ReducedModel, h, log_slope, rate
+from analysis.reduced.regions import REGIMES, regions
+from analysis.reduced.trajectories import trajectories
+from symbolic.errors import ParameterError
 
 NONE = ReducedModel("none")
 BAR = ReducedModel("bar", kappa=1.0, load=-1.0)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from analysis.fixed_points import fixed_points
-from analysis.reduced import ReducedModel, rate
+from analysis.reduced.fixed_points import fixed_points
+from analysis.reduced.model import ReducedModel, rate
 from spheroid.discretization import SpheroidParameters
 from spheroid.solver import simulate
 

@@ -8,10 +8,10 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from analysis.equilibria import sphere_equilibrium
+from analysis.reduced.equilibria import sphere_equilibrium
 from spheroid.discretization import Discretization, Grid, SpheroidParameters
 from spheroid.elastic import EquilibriumSolver
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 
 
 def _solve(n, params, y):

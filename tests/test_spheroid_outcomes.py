@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spheroid.discretization import SpheroidParameters
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 from spheroid.solver import simulate
 
 FIG6 = SpheroidParameters(mu=2.0, chi=6.5, sigma=0.15, kappa=1.0, load=-1.0)

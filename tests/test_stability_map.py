@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-import analysis.stability_map as sm
-from analysis.cache import ResultCache
+import analysis.phase.stability_map as sm
+from analysis.runtime.cache import ResultCache
 from analysis.cli import main
-from analysis.stability_map import (
+from analysis.phase.stability_map import (
     BASE,
     KAPPA_NO_TENSION_LIMIT,
     STATUSES,
@@ -24,8 +24,8 @@ from analysis.stability_map import (
     stability_map,
     tension_limit,
 )
-from spheroid import errors
-from spheroid.errors import NoEquilibriumError, ParameterError, SizeControlError, SolverError
+from symbolic import errors
+from symbolic.errors import NoEquilibriumError, ParameterError, SizeControlError, SolverError
 from spheroid.solver import simulate
 
 NUMBERS = ("t_final", "seconds", "volume_ratio", "resorbed_fraction", "resorbed_core_radius",

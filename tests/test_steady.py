@@ -12,20 +12,16 @@ import math
 import numpy as np
 import pytest
 
-from analysis.fixed_points import fixed_points
-from analysis.reduced import ReducedModel, log_slope
-from analysis.regions import regions
+from analysis.reduced.fixed_points import fixed_points
+from analysis.reduced.model import ReducedModel, log_slope
+from analysis.reduced.regions import regions
 from spheroid.discretization import Discretization, Grid, SpheroidParameters
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 from spheroid.solver import simulate
-from spheroid.steady import (
-    SteadySystem,
-    _Continuation,
-    _stability,
-    collapse_fold,
-    continue_branch,
-    solve_steady,
-)
+from analysis.phase.fold import collapse_fold
+from spheroid.steady.continuation import _Continuation, continue_branch
+from spheroid.steady.newton import solve_steady
+from spheroid.steady.system import SteadySystem, linear_stability
 
 MODEL = ReducedModel("sphere", kappa=1.0, load=-1.0)
 
@@ -136,7 +132,7 @@ def test_branch_is_g_plus_stable_then_g_minus_unstable(chi):
         assert math.exp(point.mean_log_g) == pytest.approx(fp.final_size, rel=1e-8)
         assert point.stable and point.max_real < 0 and point.t_mu < 0
         ev = system.evaluate(point.x, point.mu)
-        eig = _stability(system.at(point.mu), ev.lin, system.living)[0]
+        eig = linear_stability(system.at(point.mu), ev.lin, system.living)[0]
         uniform = 3 * log_slope(point.mean_log_g, chi)
         assert np.min(np.abs(eig - uniform)) < 1e-7
     for point in after:

@@ -7,8 +7,8 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import pytest
 
-from analysis.sweep import parallel_map
-from spheroid.errors import ParameterError
+from analysis.runtime.parallel import parallel_map
+from symbolic.errors import ParameterError
 
 ITEMS = list(range(16))
 
@@ -148,10 +148,10 @@ def test_an_unguarded_script_gets_one_clear_error(tmp_path):
     import sys
 
     script = tmp_path / "unguarded.py"
-    script.write_text("from analysis.sweep import parallel_map\n"
+    script.write_text("from analysis.runtime.parallel import parallel_map\n"
                       "parallel_map(abs, [-1, -2, 3], jobs=2)\n")
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode != 0
     last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith("spheroid.errors.SolverError") and "__main__" in last
+    assert last.startswith("symbolic.errors.SolverError") and "__main__" in last

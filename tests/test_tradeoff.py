@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from analysis.cli import main
-from analysis.tradeoff import (
+from analysis.studies.tradeoff import (
     Setting,
     analyse,
     from_rows,
@@ -171,7 +171,7 @@ def test_bad_input_is_one_line(capsys):
 
 
 def test_workers_time_limit_stops_a_slow_setting_and_skips_the_costlier_ones(tmp_path):
-    from analysis.tradeoff import run_settings
+    from analysis.studies.tradeoff import run_settings
 
     fast = Setting("continuation", 12, "continuation", 1e-3)
     slow = Setting("fig6", 50, "RK23", 1e-8)

@@ -33,7 +33,7 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 
 __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",
            "package_version"]

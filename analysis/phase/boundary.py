@@ -20,7 +20,7 @@ definition; this module reports both. Where the size-control interval is empty (
 transitions coincide. Each boundary is found by
 bisection on a bracket ``[lo, hi]`` whose ends are *verified* to have the lower and the upper
 outcome at every step (the invariant is tested). The bracket search starts at the analytic
-``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.regions`) and doubles its step until
+``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.reduced.regions`) and doubles its step until
 the outcome changes.
 
 Undecided runs
@@ -45,57 +45,41 @@ below the exact fold). :func:`find_boundary` warns when ``tol`` asks for more; l
 
 Cache
 -----
-Every classified run and every boundary point is stored in a :class:`analysis.cache.ResultCache`
+Every classified run and every boundary point is stored in a :class:`analysis.runtime.cache.ResultCache`
 (plain JSON with a checksum), keyed by every parameter, every solver option, the package version
-and a fingerprint of the solver's source code, so that an interrupted sweep resumes and a repeated
+and the fingerprint of the source code it depends on
+(:mod:`analysis.runtime.fingerprint`), so that an interrupted sweep resumes and a repeated
 figure is instant, and a changed solver never returns stale results.
 """
 
 from __future__ import annotations
 
-import hashlib
 import time
 import warnings
 from dataclasses import asdict, dataclass, field, replace
-from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
-from spheroid.errors import ParameterError, check_int, check_real
+from symbolic.errors import ParameterError, check_int, check_real
 from spheroid.outcome import OutcomeOptions
 from spheroid.solver import METHODS, simulate
 
-from .cache import ResultCache
-from .reduced import ReducedModel
-from .regions import REGIME_COLORS, regions
-from .sweep import parallel_map
+from analysis.runtime.cache import ResultCache
+from analysis.runtime.fingerprint import code_fingerprint
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import REGIME_COLORS, regions
+from analysis.runtime.parallel import parallel_map
 
 __all__ = ["SIDES", "ALL_SIDES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem", "RunRecord",
            "BoundaryPoint", "BoundarySweep",
-           "classify", "find_boundary", "boundary_sweep", "interval_width", "solver_fingerprint"]
+           "classify", "find_boundary", "boundary_sweep", "interval_width"]
 
 #: the boundaries: complete collapse, survival of at least half the body, unbounded growth
 SIDES = ("collapse", "unbounded")
 ALL_SIDES = ("collapse", "survival", "unbounded")
 #: largest resorbed fraction (of the initial volume) of a body that "survives"
 SURVIVAL_RESORBED_FRACTION = 0.5
-
-
-@lru_cache(maxsize=1)
-def solver_fingerprint() -> str:
-    """sha256 of the source of the solver (``spheroid/*.py`` except the steady-state module, which
-    no run uses; the generated kernels; this module): part of every cache key, so a changed
-    solver never reads old results."""
-    root = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
-    files = [p for p in sorted((root / "spheroid").glob("*.py")) if p.name != "steady.py"]
-    files += [root / "symbolic" / "_generated.py", Path(__file__).resolve()]
-    for path in files:
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -147,7 +131,7 @@ class BoundaryProblem:
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""
         data = asdict(self)
-        data["fingerprint"] = solver_fingerprint()
+        data["fingerprint"] = code_fingerprint(__name__)
         return data
 
     def analytic(self) -> tuple[float, float]:
@@ -444,7 +428,7 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     """The boundaries for every ``chi`` (``problem.chi`` is replaced), in parallel: collapse and
     unbounded, and survival too if ``survival``.
 
-    The tasks ``(chi, side)`` go through :func:`analysis.sweep.parallel_map`: serially for
+    The tasks ``(chi, side)`` go through :func:`analysis.runtime.parallel.parallel_map`: serially for
     ``jobs = 1``, on a process pool for ``jobs > 1``, or on any ``concurrent.futures.Executor``
     (a ``dask.distributed`` client's, say). Results are identical whatever runs them.
     """

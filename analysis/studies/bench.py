@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
            "bench_continuation", "console_command"]
@@ -41,8 +41,8 @@ def _median_seconds(fn, repeat: int) -> float:
 def bench_reduced(repeat: int = 7) -> dict:
     """Whole-process time of ``sizecontrol regions ... --json`` and in-Python ``regions`` for
     10^6 values of chi (issue 2's performance goals: under 1.5 s and under 0.5 s)."""
-    from .reduced import ReducedModel
-    from .regions import regions
+    from analysis.reduced.model import ReducedModel
+    from analysis.reduced.regions import regions
 
     argv = console_command() + ["regions", "--model", "bar", "--kappa", "1", "--load", "-1",
                                 "--chi", "0", "1", "5", "--json"]
@@ -118,9 +118,9 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
                              f"minutes), got {repeat}")
     import tempfile
 
-    from .boundary import BoundaryProblem, boundary_sweep
-    from .cache import ResultCache
-    from .continuation import continuation_rows
+    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.runtime.cache import ResultCache
+    from analysis.phase.continuation import continuation_rows
 
     chi = np.linspace(0.0, 10.0, chi_count)
     problem = BoundaryProblem(chi=0.0, sigma=sigma, n=n)
@@ -170,7 +170,7 @@ def bench_presets(repeat: int = 3) -> dict:
     from spheroid.presets import PRESETS
     from spheroid.solver import simulate
 
-    from .tradeoff import richardson
+    from analysis.studies.tradeoff import richardson
 
     workloads = {"fig6": (SpheroidParameters(), "hoop_stress_edge"),
                  "fig6-core": (SpheroidParameters(core_radius=0.1), "volume_ratio")}
@@ -213,13 +213,13 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
     """The collapse boundary at ``sigma* = 0`` by continuation against bisection at equal
     tolerance, with both errors against the analytic line (issue 4's goal: continuation at
     least 20 times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
-    resolution-limited (:mod:`analysis.boundary`, Resolution): its warning is recorded, not
+    resolution-limited (:mod:`analysis.phase.boundary`, Resolution): its warning is recorded, not
     shown."""
     import warnings
 
-    from spheroid.steady import collapse_fold
+    from analysis.phase.fold import collapse_fold
 
-    from .boundary import BoundaryProblem, find_boundary
+    from analysis.phase.boundary import BoundaryProblem, find_boundary
 
     rows = []
     for c in chi:

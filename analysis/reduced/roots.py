@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spheroid.errors import SolverError
+from symbolic.errors import SolverError
 
 __all__ = ["bracketed_newton"]
 

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 from symbolic import _generated as gen
 
-from .reduced import ReducedModel
+from analysis.reduced.model import ReducedModel
 
 __all__ = ["REGIMES", "REGIME_COLORS", "RegionDiagram", "regions", "classify", "as_chi_array"]
 

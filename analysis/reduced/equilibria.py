@@ -12,7 +12,7 @@ The *physical branch* is the interval of the parameter around the unloaded state
 on which the load increases strictly with the parameter, so that every stretch is positive and
 the state is continuous with the unloaded one. Its ends are either the ends of the admissible
 domain or a *fold* (a limit load), a root of the generated fold polynomial. Beyond a fold no
-physical equilibrium exists and :class:`~spheroid.errors.NoEquilibriumError` is raised:
+physical equilibrium exists and :class:`~symbolic.errors.NoEquilibriumError` is raised:
 
 * the sphere has a tension limit when ``kappa < 4/729`` (at ``a = sqrt(3)`` when ``kappa = 0``);
 * the bar has a compressive limit load for large ``kappa`` (about ``-1.6e3`` at ``kappa = 100``).
@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spheroid.errors import NoEquilibriumError, check_real
+from symbolic.errors import NoEquilibriumError, check_real
 from symbolic import _generated as gen
 
-from .roots import bracketed_newton
+from analysis.reduced.roots import bracketed_newton
 
 __all__ = ["Branch", "BarState", "SphereState", "bar_equilibrium", "sphere_equilibrium",
            "bar_branch_interval", "sphere_branch_interval"]

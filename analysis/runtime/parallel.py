@@ -17,7 +17,7 @@ from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, w
 from concurrent.futures.process import BrokenProcessPool
 from typing import TypeVar
 
-from spheroid.errors import ParameterError, SolverError, check_int
+from symbolic.errors import ParameterError, SolverError, check_int
 
 __all__ = ["parallel_map"]
 

@@ -1,6 +1,6 @@
 """The collapse boundary as the fold of the stable steady-state branch (beyond the paper).
 
-:func:`spheroid.steady.collapse_fold` simulates to a size-control steady state inside the analytic
+:func:`analysis.phase.fold.collapse_fold` simulates to a size-control steady state inside the analytic
 interval and follows the branch of steady states downward in ``mu*`` by pseudo-arclength
 continuation to the fold that ends it. This module runs it over ``chi`` (cached, in parallel) and
 returns rows in the form of ``sizecontrol boundary``.
@@ -29,11 +29,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from spheroid.steady import collapse_fold
+from analysis.phase.fold import collapse_fold
 
-from .boundary import BoundaryProblem
-from .cache import ResultCache
-from .sweep import parallel_map
+from analysis.phase.boundary import BoundaryProblem
+from analysis.runtime.cache import ResultCache
+from analysis.runtime.fingerprint import code_fingerprint
+from analysis.runtime.parallel import parallel_map
 
 __all__ = ["continuation_point", "continuation_rows"]
 
@@ -53,7 +54,8 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False) 
 def _task(args) -> dict:
     problem, follow_front, root, enabled = args
     cache = ResultCache(root, enabled=enabled)
-    key = {"problem": problem.key(), "follow_front": follow_front}
+    key = {"problem": problem.key(), "follow_front": follow_front,
+           "fingerprint": code_fingerprint(__name__)}
     return cache.get_or_compute("continuation", key,
                                 lambda: continuation_point(problem, follow_front=follow_front))
 

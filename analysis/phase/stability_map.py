@@ -6,8 +6,8 @@ cell is run once by :func:`run_cell`, which returns plain data: the outcome of
 ``undecided``), whether it was decided, why the run ended, the final time, wall seconds, steps,
 volume ratio, resorbed fraction and region, and whether every reported number (and every recorded
 state) is finite. A failure that the project raises on purpose (a
-:class:`~spheroid.errors.SizeControlError`, such as a load without elastic equilibrium or a
-:class:`~spheroid.errors.SolverError` out of :func:`simulate`) is reported as a cell with outcome
+:class:`~symbolic.errors.SizeControlError`, such as a load without elastic equilibrium or a
+:class:`~symbolic.errors.SolverError` out of :func:`simulate`) is reported as a cell with outcome
 ``"error"`` and the error's message; any other exception is a bug and propagates. A non-finite
 number is a failure: it is recorded as None, its name listed in ``nonfinite`` and the cell marked
 ``finite: False``.
@@ -28,7 +28,7 @@ and ``p_ext = -3`` at ``N = 400`` need 28 000 and 26 000 steps).
 Where ``mu*`` lies
 ------------------
 Cells are placed in ``mu*`` relative to the analytic ``sigma* = 0`` boundaries of the
-homogeneous sphere at the cell's ``(chi, kappa, p_ext)`` (:func:`analysis.regions.regions`):
+homogeneous sphere at the cell's ``(chi, kappa, p_ext)`` (:func:`analysis.reduced.regions.regions`):
 ``far_below`` is ``mu_collapse - FAR``, ``below`` ``mu_collapse - NEAR``, ``inside`` the middle of
 the size-control interval, ``above`` ``mu_unbounded + NEAR`` and ``far_above``
 ``mu_unbounded + FAR``. The far cells must collapse (all cells resorbed) and grow without bound
@@ -39,14 +39,14 @@ The tension limit
 -----------------
 For ``kappa >= 4/729`` the homogeneous sphere has an equilibrium under every tension; the maps
 use ``p_ext = TENSION``. For ``kappa < 4/729`` a tension beyond the fold of the physical branch
-(:func:`analysis.equilibria.sphere_branch_interval`) has none: the map runs ``kappa = 1e-3`` just
+(:func:`analysis.reduced.equilibria.sphere_branch_interval`) has none: the map runs ``kappa = 1e-3`` just
 below and just above that limit, and the cell above it must end in a project error.
 
 Cache
 -----
-Results are stored in a :class:`analysis.cache.ResultCache` under the kind ``"stability-cell"``,
+Results are stored in a :class:`analysis.runtime.cache.ResultCache` under the kind ``"stability-cell"``,
 keyed by the physical parameters, ``n``, ``t_end``, ``max_steps`` and
-:func:`analysis.boundary.solver_fingerprint` (so a changed solver never returns stale cells).
+:func:`analysis.runtime.fingerprint.code_fingerprint` of this module (so a changed solver never returns stale cells).
 The descriptive fields of a cell (``group``, ``label``, ``expect``) are not part of the key.
 """
 
@@ -60,17 +60,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spheroid.discretization import Grid, SpheroidParameters
-from spheroid.errors import ParameterError, SizeControlError, check_int, check_real
+from symbolic.errors import ParameterError, SizeControlError, check_int, check_real
 from spheroid.outcome import OUTCOMES
 from spheroid.presets import preset
+from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
 
-from .boundary import solver_fingerprint
-from .cache import ResultCache
-from .equilibria import sphere_branch_interval
-from .reduced import ReducedModel
-from .regions import regions
-from .sweep import parallel_map
+from analysis.runtime.fingerprint import code_fingerprint
+from analysis.runtime.cache import ResultCache
+from analysis.reduced.equilibria import sphere_branch_interval
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import regions
+from analysis.runtime.parallel import parallel_map
 
 __all__ = [
     "BASE",
@@ -105,7 +106,7 @@ STEP_BUDGET = 20_000
 #: steps allowed per grid cell, for the front that resorbs the cells one after another
 STEPS_PER_CELL = 100
 #: the base point: the paper's Fig. 6 scenario at N = 25
-BASE = {"mu": 2.0, "chi": 6.5, "sigma": 0.15, "kappa": 1.0, "load": -1.0}
+BASE = {name: getattr(FIG6.params, name) for name in ("mu", "chi", "sigma", "kappa", "load")}
 BASE_N = 25
 #: distance in mu* of the "far" and the "near" cells from the analytic sigma* = 0 boundaries
 FAR = 5.0
@@ -184,7 +185,7 @@ class MapCell:
                 "load": self.load, "n": self.n, "t_end": self.t_end,
                 "max_steps": self.max_steps, "method": "BDF-DAE", "accuracy": self.accuracy,
                 "format": _FORMAT,
-                "fingerprint": solver_fingerprint()}
+                "fingerprint": code_fingerprint(__name__)}
 
     def as_dict(self) -> dict:
         return {"group": self.group, "label": self.label, "mu": self.mu, "chi": self.chi,
@@ -390,7 +391,7 @@ def run_cell(cell: MapCell) -> dict:
     -------
     dict
         ``cell`` (its fields), ``outcome`` (an outcome of :data:`spheroid.outcome.OUTCOMES`, or
-        ``"error"`` for a :class:`~spheroid.errors.SizeControlError`, whose message is in
+        ``"error"`` for a :class:`~symbolic.errors.SizeControlError`, whose message is in
         ``reason`` and ``error``, its class in ``error_type``), ``decided`` (outcome is
         ``collapse``, ``size_control`` or ``unbounded``), ``reason``, ``t_final``, ``seconds``
         (wall time of the cell), ``steps``, ``max_steps``, ``volume_ratio``,
@@ -404,7 +405,7 @@ def run_cell(cell: MapCell) -> dict:
     Raises
     ------
     Exception
-        any exception that is not a :class:`~spheroid.errors.SizeControlError` (a bug).
+        any exception that is not a :class:`~symbolic.errors.SizeControlError` (a bug).
     """
     if not isinstance(cell, MapCell):
         raise ParameterError(f"`cell` must be a MapCell, got {type(cell).__name__}")
@@ -549,7 +550,7 @@ def stability_map(cells=None, *, jobs: int = 1, cache: ResultCache | None = None
     """Run every cell (default :func:`quick_map`) and collect the results in order.
 
     Cells found in ``cache`` are not run again; the others go through
-    :func:`analysis.sweep.parallel_map` (``jobs`` worker processes, or ``executor``) and are
+    :func:`analysis.runtime.parallel.parallel_map` (``jobs`` worker processes, or ``executor``) and are
     stored.
 
     Raises

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .reduced import ReducedModel
-from .regions import regions
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import regions
 
 __all__ = ["PAPER_REDUCED_MODELS", "draw_reduced_diagrams"]
 

@@ -12,13 +12,13 @@ its wall time, peak memory, right-hand-side evaluations and errors are measured:
     The same with the regularised centre ``SpheroidParameters(core_radius=0.1)``.
 ``boundary``
     One ``sigma* = 0.15`` boundary point at ``chi = 6.5`` by bisection on long-time outcomes
-    (:func:`analysis.boundary.find_boundary`), the ``survival`` and the ``collapse`` side.
+    (:func:`analysis.phase.boundary.find_boundary`), the ``survival`` and the ``collapse`` side.
 ``continuation``
     The collapse boundary as the fold of the steady-state branch
-    (:func:`spheroid.steady.collapse_fold`) at ``sigma* = 0, chi = 6.5``, where the fold is the
+    (:func:`analysis.phase.fold.collapse_fold`) at ``sigma* = 0, chi = 6.5``, where the fold is the
     analytic line (the reference is exact); the "tolerance" of a setting is the fold tolerance
     ``tol_mu`` (the continuation has no integrator tolerance). Its ``sigma* = 0.15`` status
-    (:func:`analysis.continuation.continuation_point`) is recorded as ``continuation-sigma`` rows.
+    (:func:`analysis.phase.continuation.continuation_point`) is recorded as ``continuation-sigma`` rows.
 
 Errors
 ------
@@ -53,7 +53,7 @@ How things are measured
   without cache), for ``continuation`` that of the whole call. It is skipped (and says so) when
   one run took over a quarter of the setting's time limit.
 * Right-hand-side evaluations: ``run.stats.nfev`` (residual evaluations for BDF-DAE), summed over
-  all runs of a bisection or continuation (counted by wrapping ``simulate`` during the
+  all runs of a bisection or continuation (counted by an observer of ``simulate`` during the
   measurement); the continuation's Newton iterations are given apart.
 * Each setting runs in a worker process (``spawn``) with single-threaded BLAS, under a time limit;
   a setting over the limit is stopped, and the settings of the same integrator that are at least
@@ -106,19 +106,18 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from spheroid.errors import ParameterError, SolverError, check_int, check_real
+from spheroid.scenarios import FIG6, FIG6_CORE
+
+from . import WORKLOADS
+from symbolic.errors import ParameterError, SolverError, check_int, check_real
 
 __all__ = ["GRIDS", "REFERENCE_METHOD", "WORKLOADS", "Setting", "analyse", "from_rows",
            "measure", "pareto_front", "plot", "presets", "richardson", "run_settings",
            "settings_of", "to_markdown", "tradeoff"]
 
-WORKLOADS = ("fig6", "fig6-core", "boundary", "continuation", "continuation-sigma")
 REFERENCE_METHOD = "BDF-DAE"
 #: the Fig. 6 scenario and the boundary problem
-FIG6 = {"mu": 2.0, "chi": 6.5, "sigma": 0.15, "kappa": 1.0, "load": -1.0}
-FIG6_T_END = 500.0
-CORE_RADIUS = 0.1
-BOUNDARY_CHI, BOUNDARY_SIGMA = 6.5, 0.15
+BOUNDARY_CHI, BOUNDARY_SIGMA = FIG6.params.chi, FIG6.params.sigma
 #: quantities of each workload, with the order assumed for the extrapolation (None: observed)
 QUANTITIES = {"fig6": ("volume_ratio", "hoop_stress_edge"),
               "fig6-core": ("volume_ratio", "hoop_stress_edge"),
@@ -262,37 +261,29 @@ def settings_of(grid) -> list[Setting]:
 # ----------------------------------------------------------------------------- measuring
 @contextlib.contextmanager
 def _counting_runs():
-    """Wrap ``simulate`` (as seen by the solver module and by :mod:`analysis.boundary`) so that
-    the runs of a bisection or continuation are counted; restored on exit."""
-    import spheroid.solver as solver_module
+    """Count the runs of a bisection or continuation inside the block, with their evaluations
+    and steps, and remember the call of the costliest (:mod:`spheroid.observers`)."""
+    from spheroid.observers import observe_runs
 
-    from . import boundary as boundary_module
-
-    original = solver_module.simulate
     record = {"runs": 0, "nfev": 0, "steps": 0, "largest": None, "largest_nfev": -1}
 
-    def counting(*args, **kwargs):
-        run = original(*args, **kwargs)
+    def count(run, call):
         record["runs"] += 1
         record["nfev"] += run.stats.nfev
         record["steps"] += run.stats.steps
         if run.stats.nfev > record["largest_nfev"]:
-            record["largest_nfev"], record["largest"] = run.stats.nfev, (args, kwargs)
-        return run
+            params = call.pop("params")
+            record["largest_nfev"], record["largest"] = run.stats.nfev, ((params,), call)
 
-    solver_module.simulate = boundary_module.simulate = counting
-    try:
+    with observe_runs(count):
         yield record
-    finally:
-        solver_module.simulate = boundary_module.simulate = original
 
 
 def _fig6(setting: Setting) -> dict:
-    from spheroid.discretization import SpheroidParameters
     from spheroid.solver import simulate
 
-    core = CORE_RADIUS if setting.workload == "fig6-core" else 0.0
-    run = simulate(SpheroidParameters(**FIG6, core_radius=core), n=setting.n, t_end=FIG6_T_END,
+    scenario = FIG6_CORE if setting.workload == "fig6-core" else FIG6
+    run = simulate(scenario.params, n=setting.n, t_end=scenario.t_end,
                    g0=1.0, method=setting.method, rtol=setting.rtol, atol=setting.atol,
                    max_records=4)
     final = run.profiles()
@@ -308,7 +299,7 @@ def _fig6(setting: Setting) -> dict:
 
 
 def _boundary(setting: Setting) -> tuple[dict, dict]:
-    from .boundary import BoundaryProblem, find_boundary
+    from analysis.phase.boundary import BoundaryProblem, find_boundary
 
     problem = BoundaryProblem(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA, n=setting.n,
                               method=setting.method, rtol=setting.rtol, atol=setting.atol)
@@ -326,13 +317,13 @@ def _boundary(setting: Setting) -> tuple[dict, dict]:
 
 
 def _continuation(setting: Setting) -> dict:
-    from spheroid.steady import collapse_fold
+    from analysis.phase.fold import collapse_fold
 
-    from .boundary import BoundaryProblem
+    from analysis.phase.boundary import BoundaryProblem
 
     problem = BoundaryProblem(chi=BOUNDARY_CHI, sigma=0.0, n=setting.n)
     lower, upper = problem.analytic()
-    mu_start = lower + 0.5 * (upper - lower)  # as analysis.continuation.continuation_point
+    mu_start = lower + 0.5 * (upper - lower)  # as analysis.phase.continuation.continuation_point
     with _counting_runs() as counted:
         result = collapse_fold(problem.params(mu_start), setting.n, g0=problem.g0,
                                mu_start=mu_start, tol_mu=setting.rtol)
@@ -345,8 +336,8 @@ def _continuation(setting: Setting) -> dict:
 
 
 def _continuation_sigma(setting: Setting) -> dict:
-    from .boundary import BoundaryProblem
-    from .continuation import continuation_point
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.continuation import continuation_point
 
     point = continuation_point(BoundaryProblem(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA,
                                                n=setting.n))
@@ -812,7 +803,7 @@ def analyse(rows: list[dict], grid) -> dict:
             entry = {"workload": workload, "quantity": quantity, "method": ref_method,
                      "rtol": ref_rtol, "ladder_n": list(w["ref_n"])}
             if workload == "continuation":  # sigma* = 0: the fold is the analytic line
-                from .boundary import BoundaryProblem
+                from analysis.phase.boundary import BoundaryProblem
 
                 exact = BoundaryProblem(chi=BOUNDARY_CHI, sigma=0.0).analytic()[0]
                 entry.update({"kind": "analytic", "value": exact, "error_estimate": 0.0,

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spheroid.errors import ParameterError, SolverError, check_real
+from symbolic.errors import ParameterError, SolverError, check_real
 
-from .reduced import ReducedModel, log_slope, rate
+from analysis.reduced.model import ReducedModel, log_slope, rate
 
 __all__ = ["Trajectory", "Trajectories", "trajectories"]
 
@@ -130,7 +130,7 @@ def trajectories(model: ReducedModel, chi: float, mu: float, g0=(0.2, 0.5, 1.0, 
     model : the reduced model.
     chi, mu : growth penalty (``>= 0``) and chemical potential.
     g0 : initial sizes ``|G|(0) > 0``.
-    t_end : end time (in the time of the tensor law, see :mod:`analysis.reduced`).
+    t_end : end time (in the time of the tensor law, see :mod:`analysis.reduced.model`).
     g_min, g_max : collapse and unbounded-growth thresholds on ``|G|``.
     steady_tol : a run is steady when ``|d log g/dt|`` falls below this.
     rtol, atol : integrator tolerances (LSODA, analytic Jacobian).

@@ -24,11 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spheroid.errors import ParameterError, check_real
+from symbolic.errors import ParameterError, check_real
 
-from .reduced import ReducedModel, log_slope, rate
-from .regions import REGIMES, as_chi_array, classify
-from .roots import bracketed_newton
+from analysis.reduced.model import ReducedModel, log_slope, rate
+from analysis.reduced.regions import REGIMES, as_chi_array, classify
+from analysis.reduced.roots import bracketed_newton
 
 __all__ = ["FixedPoint", "FixedPoints", "SizeCurve", "fixed_points", "size_curve"]
 

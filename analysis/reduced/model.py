@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spheroid.errors import ParameterError, check_real
+from symbolic.errors import ParameterError, check_real
 from symbolic import _generated as gen
 
-from .equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
+from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
 
 __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 

@@ -1,0 +1,126 @@
+"""``boundary`` and ``stability-map``: phase boundaries of the spheroid and its behaviour at the
+extremes of the parameters (:mod:`analysis.phase`)."""
+
+from __future__ import annotations
+
+from spheroid.presets import PRESETS
+from spheroid.scenarios import FIG6
+
+from ._common import add_accuracy, add_cache, add_json, emit, fmt, save_figure
+
+__all__ = ["register"]
+
+
+def _boundary(args) -> None:
+    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.runtime.cache import ResultCache
+    from spheroid.outcome import OutcomeOptions
+    from spheroid.presets import preset
+
+    settings = preset(args.accuracy)
+    args.n = settings.n if args.n is None else args.n
+    args.tol = settings.boundary_tol if args.tol is None else args.tol
+    problem = BoundaryProblem(chi=args.chi[0], sigma=args.sigma, kappa=args.kappa,
+                              load=args.load, n=args.n, core_radius=args.core_radius,
+                              rtol=settings.rtol, atol=settings.atol,
+                              outcome=OutcomeOptions(steady_rate=settings.steady_rate))
+    cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
+    if args.method == "continuation":
+        from analysis.phase.continuation import continuation_rows
+
+        rows = continuation_rows(problem, args.chi, cache=cache, jobs=args.jobs,
+                                 progress=not args.json)
+    else:
+        sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=args.jobs,
+                               progress=not args.json, survival=args.survival)
+        rows = sweep.rows()
+        if args.plot:
+            save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
+    payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
+               "tol": args.tol, "method": args.method, "rows": rows}
+
+    def cell(value):  # None: not determined (undecided, or not offered by the method)
+        return "n/a" if value is None else fmt(value)
+
+    def table(p):
+        lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']} "
+                 f"({p['method']}, tol {p['tol']:g})",
+                 f"{'chi':>8} {'mu_collapse':>14} {'mu_unbounded':>14} {'runs':>6} {'seconds':>9}"]
+        for r in p["rows"]:
+            lines.append(f"{r['chi']:>8g} {cell(r['mu_collapse']):>14} "
+                         f"{cell(r['mu_unbounded']):>14} {r['runs']:>6} {r['seconds']:>9.3g}")
+            if "mu_survival" in r:
+                lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
+            if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
+                lines.append(f"{'':>8} {r['status']}: {r['message']}")
+        return "\n".join(lines)
+
+    emit(payload, args.json, table)
+
+
+def _stability_map(args) -> None:
+    from dataclasses import replace
+
+    from analysis.phase.stability_map import full_map, quick_map, stability_map
+    from analysis.runtime.cache import ResultCache
+    from symbolic.errors import ParameterError, SolverError
+
+    cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
+    cells = full_map() if args.full else quick_map()
+    if args.accuracy is not None:
+        cells = [replace(cell, accuracy=args.accuracy) for cell in cells]
+    result = stability_map(cells, jobs=args.jobs, cache=cache, progress=not args.json)
+    payload = {"map": "full" if args.full else "quick", **result.as_dict()}
+    if args.out:
+        try:
+            with open(args.out, "w", encoding="utf-8") as handle:
+                handle.write(result.to_markdown())
+        except OSError as exc:
+            raise ParameterError(f"`out`: cannot write {args.out} ({exc})") from None
+        payload["out"] = args.out
+    emit(payload, args.json, lambda p: result.to_markdown(cells=False)
+         + (f"\nreport: {p['out']}" if "out" in p else ""))
+    summary = payload["summary"]
+    if summary["non_finite"] or summary["unexpected"]:  # printed above; the exit status says it
+        raise SolverError(f"stability map: {len(summary['non_finite'])} cell(s) with non-finite "
+                          f"numbers, {len(summary['unexpected'])} cell(s) missed their expected "
+                          "outcome")
+
+
+def register(sub) -> None:
+    """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
+    fig6 = FIG6.params
+    p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
+    p.add_argument("--sigma", type=float, required=True, help="deviatoric homeostatic stress")
+    p.add_argument("--chi", type=float, nargs="+", required=True, help="growth penalties")
+    p.add_argument("--kappa", type=float, default=fig6.kappa,
+                   help=f"bulk/shear modulus (default {fig6.kappa:g})")
+    p.add_argument("--load", type=float, default=fig6.load,
+                   help=f"external pressure p_ext (default {fig6.load:g})")
+    p.add_argument("--n", type=int, default=None, help="grid cells (default from --accuracy)")
+    p.add_argument("--tol", type=float, default=None, help="bracket width in mu* (default from "
+                   "--accuracy: " + " / ".join(f"{s.boundary_tol:g}" for s in PRESETS.values())
+                   + ")")
+    add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--method", choices=("bisection", "continuation"), default="bisection",
+                   help="bisection on long-time outcomes (default), or steady-state continuation")
+    p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
+                   "half of the body alive; grid-robust for sigma* != 0)")
+    p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
+    add_cache(p)
+    p.add_argument("--plot", default=None, help="also draw the region diagram into this PNG")
+    add_json(p)
+    p.set_defaults(handler=_boundary)
+
+    p = sub.add_parser("stability-map", help="run the spheroid at the extremes of the parameters "
+                       "and check that every run ends classified and finite")
+    p.add_argument("--full", action="store_true", help="the full map (N up to 400, more cells; "
+                   "long) instead of the quick one")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    add_accuracy(p, "tolerance preset of every cell (rtol, atol, steady-state threshold; "
+                 "each cell keeps its own N)")
+    add_cache(p)
+    p.add_argument("--out", default=None, help="also write the Markdown report to this file")
+    add_json(p)
+    p.set_defaults(handler=_stability_map)

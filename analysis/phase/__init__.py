@@ -1,0 +1,10 @@
+"""Phase boundaries of the full spheroid (:mod:`spheroid`), where the reduced models do not apply.
+
+* :mod:`analysis.phase.boundary` -- :class:`~analysis.phase.boundary.BoundaryProblem`, bisection
+  on long-time outcomes with verified brackets, sweeps over ``chi``;
+* :mod:`analysis.phase.fold` -- the collapse fold of the steady branch in ``mu*``, found by
+  continuation and confirmed or bypassed by time integration;
+* :mod:`analysis.phase.continuation` -- boundaries from that fold, as rows like a bisection's;
+* :mod:`analysis.phase.stability_map` -- runs at the extremes of the parameters, each of which
+  must end classified and finite.
+"""

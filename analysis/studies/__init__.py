@@ -1,0 +1,12 @@
+"""Studies of the software itself: what it costs and how accurate it is.
+
+* :mod:`analysis.studies.bench` -- benchmarks (``sizecontrol bench``), never run as timed tests;
+* :mod:`analysis.studies.tradeoff` -- accuracy against cost over grid size, tolerance and
+  integrator on the :data:`WORKLOADS` (``sizecontrol tradeoff``).
+
+Importing this package is free (it imports nothing).
+"""
+
+#: the workloads of the trade-off study: the Fig. 6 run, the same regularised, a sigma* = 0.15
+#: boundary point by bisection, and the collapse fold by continuation at sigma* = 0 and 0.15
+WORKLOADS = ("fig6", "fig6-core", "boundary", "continuation", "continuation-sigma")

@@ -1,0 +1,13 @@
+"""Names of the time integrators of :func:`spheroid.solver.simulate` (importing this is free).
+
+``BDF-DAE`` (the default) is the package's own variable-order BDF on the growth/equilibrium DAE
+(:mod:`spheroid.dae`); the others are scipy's integrators on the nested formulation, in which
+every evaluation of the growth rates solves the elastic equilibrium (the implicit ones with the
+analytic Jacobian).
+"""
+
+__all__ = ["METHODS", "IMPLICIT_METHODS"]
+
+METHODS = ("BDF-DAE", "BDF", "Radau", "LSODA", "RK45", "DOP853", "RK23")
+#: scipy's implicit integrators, which take the Jacobian
+IMPLICIT_METHODS = ("BDF", "Radau", "LSODA")
