@@ -1,4 +1,5 @@
-"""parallel_map: the same results in the same order, whatever runs the work."""
+"""parallel_map: the same results in the same order, whatever runs the work; run_with_time_limits:
+every task gets an outcome, and a task over its time limit is stopped."""
 
 import multiprocessing
 import threading
@@ -7,7 +8,7 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import pytest
 
-from analysis.runtime.parallel import parallel_map
+from analysis.runtime.parallel import parallel_map, run_with_time_limits
 from symbolic.errors import ParameterError
 
 ITEMS = list(range(16))
@@ -155,3 +156,58 @@ def test_an_unguarded_script_gets_one_clear_error(tmp_path):
     assert done.returncode != 0
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("symbolic.errors.SolverError") and "__main__" in last
+
+
+def timed_task(task, report):
+    """``("sleep", s)`` reports a partial result, then sleeps; ``("fail", _)`` raises;
+    ``("threads", _)`` returns the BLAS thread setting the worker sees."""
+    import os
+
+    kind, value = task
+    if kind == "fail":
+        raise ValueError(f"bad task {value}")
+    if kind == "threads":
+        return os.environ.get("OPENBLAS_NUM_THREADS")
+    report(f"started {value}")
+    time.sleep(value)
+    return value
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_time_limited_tasks_are_stopped_and_reported(jobs):
+    tasks = [("sleep", 0.0), ("sleep", 60.0), ("fail", 3), ("threads", None), ("sleep", 0.1)]
+    seen = []
+    start = time.perf_counter()
+    outcomes = run_with_time_limits(timed_task, tasks, jobs=jobs,
+                                    time_limit=lambda task: 1.0 if task[1] == 60.0 else 30.0,
+                                    on_outcome=lambda task, outcome: seen.append(task))
+    assert time.perf_counter() - start < 30  # the 60 s task did not run to its end
+    assert [task for task, _ in outcomes] == tasks  # in the order taken
+    assert sorted(seen) == sorted(tasks)
+    status = {task: outcome for task, outcome in outcomes}
+    assert status[("sleep", 0.0)].status == "done" and status[("sleep", 0.0)].result == 0.0
+    stopped = status[("sleep", 60.0)]
+    assert stopped.status == "timeout" and stopped.message == "stopped at the time limit 1 s"
+    assert stopped.result == "started 60.0" and 1.0 <= stopped.seconds < 10.0
+    failed = status[("fail", 3)]
+    assert failed.status == "error" and failed.message == "ValueError: bad task 3"
+    assert status[("threads", None)].result == "1"  # single-threaded BLAS in the workers
+    assert status[("sleep", 0.1)].status == "done"  # the replaced worker goes on
+
+
+def test_time_limited_tasks_are_read_lazily_and_may_be_skipped():
+    """The next task is taken after the outcomes before it are known: a generator can skip."""
+    stopped = []
+
+    def tasks():
+        for value in (60.0, 0.0):
+            if stopped:  # the first one was stopped: skip the rest
+                return
+            yield ("sleep", value)
+
+    outcomes = run_with_time_limits(timed_task, tasks(), time_limit=0.5,
+                                    on_outcome=lambda task, o: stopped.append(o.status))
+    assert [o.status for _, o in outcomes] == ["timeout"]
+    assert run_with_time_limits(timed_task, []) == []
+    with pytest.raises(ParameterError, match="`jobs`"):
+        run_with_time_limits(timed_task, [("sleep", 0.0)], jobs=0)

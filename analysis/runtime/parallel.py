@@ -1,25 +1,36 @@
-"""Apply a function to many parameter sets, serially or on any executor, results in input order.
+"""Where the project starts worker processes: a parallel map, and tasks under time limits.
 
-:func:`parallel_map` is the one place where the analysis layer fans work out. It accepts any
-:class:`concurrent.futures.Executor` (a thread or process pool, or the executor of a
-``dask.distributed`` client, ``client.get_executor()``), or creates a process pool itself for
-``jobs > 1``. Whatever runs the work, the results come back in the order of the items, so a sweep
-gives the same list serially and in parallel.
+:func:`parallel_map`
+    ``[fn(item) for item in items]`` serially or in parallel, results in input order. It accepts
+    any :class:`concurrent.futures.Executor` (a thread or process pool, or the executor of a
+    ``dask.distributed`` client, ``client.get_executor()``), or creates a process pool itself
+    for ``jobs > 1``, so a sweep gives the same list serially and in parallel. The sweeps of the
+    analysis (boundaries, stability maps, continuation) use it.
+:func:`run_with_time_limits`
+    tasks in fresh worker processes, each warmed up before it is timed, with single-threaded
+    BLAS and a time limit per task; a task over its limit is stopped (its worker is ended and
+    replaced) and reported as a :class:`TaskOutcome`, as is an exception. The measurements of
+    :mod:`analysis.studies.tradeoff` use it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import os
 import sys
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import TypeVar
+from dataclasses import dataclass
+from multiprocessing.connection import wait as connection_wait
+from typing import Any, TypeVar
 
 from symbolic.errors import ParameterError, SolverError, check_int
 
-__all__ = ["parallel_map"]
+__all__ = ["TaskOutcome", "parallel_map", "run_with_time_limits"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -157,3 +168,237 @@ class _ProgressBar:
         self.draw()
         sys.stderr.write("\n")
         sys.stderr.flush()
+
+
+# ----------------------------------------------------------------------------- time limits
+#: the variables that set the thread count of OpenBLAS, OpenMP and MKL
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+#: seconds between two checks of the time limits
+POLL_INTERVAL = 0.25
+
+
+@dataclass(frozen=True)
+class TaskOutcome:
+    """How one task of :func:`run_with_time_limits` ended.
+
+    Attributes
+    ----------
+    status : ``"done"`` (``fn`` returned), ``"error"`` (``fn`` raised, or the worker process
+        died) or ``"timeout"`` (stopped at its time limit).
+    result : the return value of ``fn`` (``"done"``); for ``"timeout"`` the last partial result
+        the task reported before it was stopped (None if it reported none); else None.
+    message : what went wrong (``"TypeError: ..."``, ``"the worker process died"``,
+        ``"stopped at the time limit 2 s"``); empty when done.
+    seconds : wall time from handing the task to its worker until the outcome was known.
+    """
+
+    status: str
+    result: Any = None
+    message: str = ""
+    seconds: float = 0.0
+
+
+def run_with_time_limits(fn: Callable, tasks: Iterable, *, jobs: int = 1,
+                         time_limit: float | Callable | None = None,
+                         warm_up: Callable | None = None, blas_threads: int | None = 1,
+                         on_outcome: Callable | None = None) -> list[tuple[Any, TaskOutcome]]:
+    """Run ``fn(task, report)`` for every task in worker processes, each under a time limit.
+
+    Where :func:`parallel_map` maps a function and waits for it, this is for measurements:
+    each worker is a fresh process (started with "spawn"), warmed up before its first task so
+    that the start-up is not timed, and a task over its time limit is stopped by ending its
+    worker, which is replaced. Failures never end the run: every task gets a
+    :class:`TaskOutcome`.
+
+    Parameters
+    ----------
+    fn : picklable function (top level of an importable module, or a
+        :func:`functools.partial` of one) called in a worker as ``fn(task, report)``.
+        ``report(partial)`` sends a partial result to this process at once: if the task is
+        stopped later, the last one is its outcome's ``result`` (a measurement keeps its timing
+        when a slower second phase runs out of time, say).
+    tasks : iterable of picklable tasks, read lazily: the next task is taken only when a
+        worker is free, after the outcomes known by then have been passed to ``on_outcome``,
+        so a generator may skip tasks according to them.
+    jobs : worker processes.
+    time_limit : seconds per task, or a function of the task returning seconds (evaluated in
+        this process); None: no limit.
+    warm_up : picklable function of no arguments that each worker runs once before its first
+        task (imports, lazily built kernels); None: nothing.
+    blas_threads : threads of OpenBLAS, OpenMP and MKL in each worker (the variables
+        :data:`BLAS_THREAD_VARIABLES`), so that concurrent workers do not compete for cores;
+        None: inherited.
+    on_outcome : optional callable ``on_outcome(task, outcome)`` called in this process as each
+        task ends.
+
+    Returns
+    -------
+    list of ``(task, outcome)``
+        in the order the tasks were taken from ``tasks``.
+
+    Raises
+    ------
+    ParameterError
+        if ``jobs`` is not an integer >= 1 or ``blas_threads`` not None or >= 1.
+    SolverError
+        if a worker process dies before its warm-up has finished (in a script, most often
+        the missing ``if __name__ == "__main__":`` guard).
+
+    Examples
+    --------
+    >>> def square(x, report):  # doctest: +SKIP
+    ...     return x * x
+    >>> [o.result for _, o in run_with_time_limits(square, [1, 2], time_limit=10)]  # doctest: +SKIP
+    [1, 4]
+    """
+    jobs = check_int("jobs", jobs, lower=1)
+    if blas_threads is not None:
+        check_int("blas_threads", blas_threads, lower=1)
+    limit_of = time_limit if callable(time_limit) else (lambda task: time_limit)
+    tasks = iter(tasks)
+    taken: list[list] = []  # [task, outcome] in the order taken
+    first = next(tasks, _NO_TASK)
+    if first is _NO_TASK:
+        return []
+    backlog = deque([first])
+
+    def take():
+        if backlog:
+            return backlog.popleft()
+        return next(tasks, _NO_TASK)
+
+    def settle(worker: _LimitedWorker, outcome: TaskOutcome) -> None:
+        entry = worker.entry
+        worker.entry = None
+        entry[1] = outcome
+        if on_outcome is not None:
+            on_outcome(entry[0], outcome)
+
+    context = multiprocessing.get_context("spawn")
+
+    def start() -> _LimitedWorker:
+        return _LimitedWorker(context, fn, warm_up, blas_threads)
+
+    workers = [start() for _ in range(jobs)]
+    exhausted = False
+    try:
+        while True:
+            for w in workers:
+                while w.ready and w.entry is None and not exhausted:
+                    task = take()
+                    if task is _NO_TASK:
+                        exhausted = True
+                        break
+                    entry = [task, None]
+                    taken.append(entry)
+                    w.submit(entry, limit_of(task))
+            busy = [w for w in workers if w.entry is not None or not w.ready]
+            if exhausted and not any(w.entry is not None for w in workers):
+                break
+            for conn in connection_wait([w.conn for w in busy], timeout=POLL_INTERVAL):
+                w = next(w for w in busy if w.conn is conn)
+                try:
+                    kind, data = conn.recv()
+                except (EOFError, OSError):
+                    kind, data = "died", None
+                if kind == "ready":
+                    w.ready = True
+                elif w.entry is None:  # died while warming up
+                    raise SolverError(
+                        "a worker process died while starting. Worker processes start by "
+                        "importing the main module: in a script, put the call under "
+                        "`if __name__ == \"__main__\":`")
+                elif kind == "partial":
+                    w.partial = data
+                elif kind == "done":
+                    settle(w, TaskOutcome("done", data, "", w.elapsed()))
+                elif kind == "error":
+                    settle(w, TaskOutcome("error", None, data, w.elapsed()))
+                else:
+                    settle(w, TaskOutcome("error", None, "the worker process died",
+                                          w.elapsed()))
+                    w.kill()
+                    workers[workers.index(w)] = start()
+            for i, w in enumerate(workers):
+                if w.entry is not None and w.limit is not None and w.elapsed() > w.limit:
+                    w.kill()
+                    settle(w, TaskOutcome("timeout", w.partial,
+                                          f"stopped at the time limit {w.limit:g} s",
+                                          w.elapsed()))
+                    workers[i] = start()
+    finally:
+        for w in workers:
+            if w.entry is not None:
+                w.kill()
+            else:
+                w.stop()
+    return [(task, outcome) for task, outcome in taken]
+
+
+_NO_TASK = object()
+
+
+def _limited_worker_main(conn, fn, warm_up) -> None:
+    """Loop of a worker of :func:`run_with_time_limits`: warm up, then run the tasks received,
+    sending ``ready``, ``partial``, ``done`` and ``error`` messages."""
+    if warm_up is not None:
+        warm_up()
+    conn.send(("ready", None))
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        try:
+            result = fn(task, lambda partial: conn.send(("partial", partial)))
+            conn.send(("done", result))
+        except Exception as exc:  # noqa: BLE001 - reported as the task's outcome, never lost
+            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
+class _LimitedWorker:
+    """One worker process of :func:`run_with_time_limits` and the task it runs."""
+
+    def __init__(self, context, fn, warm_up, blas_threads: int | None):
+        saved = {k: os.environ.get(k) for k in BLAS_THREAD_VARIABLES}
+        if blas_threads is not None:  # the child inherits the environment at its start
+            os.environ.update({k: str(blas_threads) for k in BLAS_THREAD_VARIABLES})
+        try:
+            self.conn, child = context.Pipe()
+            self.process = context.Process(target=_limited_worker_main,
+                                           args=(child, fn, warm_up), daemon=True)
+            self.process.start()
+            child.close()
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        self.ready = False  # warmed up: the time limit does not count the start-up
+        self.entry: list | None = None  # [task, outcome] while a task runs
+        self.limit: float | None = None
+        self.started = 0.0
+        self.partial = None
+
+    def submit(self, entry: list, limit: float | None) -> None:
+        self.entry, self.limit, self.partial = entry, limit, None
+        self.started = time.perf_counter()
+        self.conn.send(entry[0])
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def stop(self) -> None:
+        with contextlib.suppress(Exception):
+            self.conn.send(None)
+        self.process.join(timeout=5)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join()
+
+    def kill(self) -> None:
+        self.process.terminate()
+        self.process.join()
