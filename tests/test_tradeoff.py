@@ -1,7 +1,9 @@
-"""The trade-off measurements: Pareto front, Richardson extrapolation, and a tiny run end to end."""
+"""The trade-off measurements: Pareto front, Richardson extrapolation, the JSON form of the typed
+results, and a tiny run end to end."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +12,9 @@ from hypothesis import strategies as st
 
 from analysis.cli import main
 from analysis.studies.tradeoff import (
+    Measurement,
+    Payload,
+    Quantity,
     Setting,
     analyse,
     from_rows,
@@ -51,23 +56,24 @@ def test_richardson_recovers_limit_and_order_of_a_synthetic_sequence(order):
     limit, c = 1.8687, -0.37
     values = [limit + c * k ** -order for k in n]
     observed = richardson(n, values)  # order from the data
-    assert observed["order_observed"] == pytest.approx(order, rel=1e-6)
-    assert observed["value"] == pytest.approx(limit, abs=1e-12)
-    assert observed["monotone"] and observed["trusted"]
+    assert observed.order_observed == pytest.approx(order, rel=1e-6)
+    assert observed.value == pytest.approx(limit, abs=1e-12)
+    assert observed.monotone and observed.trusted
     assumed = richardson(n, values, order=order)
-    assert assumed["value"] == pytest.approx(limit, abs=1e-12)
-    assert assumed["error_estimate"] == pytest.approx(abs(values[-1] - limit), rel=1e-6)
+    assert assumed.value == pytest.approx(limit, abs=1e-12)
+    assert assumed.error_estimate == pytest.approx(abs(values[-1] - limit), rel=1e-6)
+    assert assumed["value"] == assumed.value  # read-only mapping access by field name
 
 
 def test_richardson_with_a_higher_order_term_estimates_its_own_error():
     n = np.array([50, 100, 200])
     values = 2.0 + n ** -2.0 + 30.0 * n ** -3.0
     result = richardson(n, values, order=2.0)
-    true_error = abs(result["value"] - 2.0)
+    true_error = abs(result.value - 2.0)
     # the difference of two extrapolations bounds the error of the last one here
-    assert true_error <= result["difference_of_extrapolations"]
+    assert true_error <= result.difference_of_extrapolations
     assert true_error < abs(values[-1] - 2.0)
-    assert 2.0 < result["order_observed"] < 3.0
+    assert 2.0 < result.order_observed < 3.0
 
 
 def test_richardson_with_an_observed_order_needs_a_fourth_grid_to_trust_it():
@@ -75,18 +81,18 @@ def test_richardson_with_an_observed_order_needs_a_fourth_grid_to_trust_it():
     values = [0.2 - 0.3 * k ** -1.3 for k in n]
     three = richardson(n[1:], values[1:])
     # the order comes from the same three grids: their two extrapolations agree by construction
-    assert three["difference_of_extrapolations"] is None and not three["trusted"]
+    assert three.difference_of_extrapolations is None and not three.trusted
     four = richardson(n, values)
-    assert four["order_observed_before"] == pytest.approx(1.3, rel=1e-6)
-    assert four["trusted"] and four["difference_of_extrapolations"] < 1e-12
+    assert four.order_observed_before == pytest.approx(1.3, rel=1e-6)
+    assert four.trusted and four.difference_of_extrapolations < 1e-12
     growing = richardson(n, [0.44, 0.57, 0.68, 0.79])  # steps that do not shrink
-    assert growing["order_observed"] is None and not growing["trusted"]
+    assert growing.order_observed is None and not growing.trusted
 
 
 def test_richardson_flags_a_non_monotone_sequence():
     result = richardson([100, 200, 400], [1.8685639, 1.8687, 1.8681108], order=2.0)
-    assert result["monotone"] is False and result["order_observed"] is None
-    assert not result["trusted"]
+    assert result.monotone is False and result.order_observed is None
+    assert not result.trusted
     with pytest.raises(ValueError, match="two distinct"):
         richardson([50], [1.0])
 
@@ -114,23 +120,24 @@ def test_settings_include_the_reference_runs():
 def test_tiny_grid_end_to_end_gives_finite_numbers(tmp_path):
     rows = [measure(s, repeat=1) for s in settings_of(TINY)]
     payload = from_rows(rows, TINY)
-    text = json.dumps(payload, allow_nan=False)  # no NaN or infinity anywhere
+    text = json.dumps(payload.to_dict(), allow_nan=False)  # no NaN or infinity anywhere
     assert json.loads(text)["rows"]
-    for row in payload["rows"]:
-        assert row["status"] == "ok", row["reason"]
-        assert row["seconds"] > 0 and row["nfev"] > 0
-        if row["role"] == "grid":
-            assert row["peak_bytes"] > 0
-        for quantity, error in row["errors"].items():
-            assert math.isfinite(row["values"][quantity])
-            assert math.isfinite(error["total"]) and math.isfinite(error["integration"])
-    ref = {(r["workload"], r["quantity"]): r for r in payload["references"]}
+    assert Payload.from_dict(json.loads(text)) == payload  # the JSON form loses nothing
+    for row in payload.rows:
+        assert row.status == "ok", row.reason
+        assert row.seconds > 0 and row.nfev > 0
+        if row.setting.role == "grid":
+            assert row.peak_bytes > 0
+        for quantity, error in row.errors.items():
+            assert math.isfinite(row.values[quantity])
+            assert math.isfinite(error.total) and math.isfinite(error.integration)
+    fold = Quantity("continuation", "mu_fold")
     # the sigma* = 0 fold is the analytic line: tol_mu = 1e-8 gets it to about 1e-11
-    assert ref[("continuation", "mu_fold")]["kind"] == "analytic"
-    tight = next(r for r in payload["rows"] if r["workload"] == "continuation"
-                 and r["rtol"] == 1e-8)
-    assert tight["errors"]["mu_fold"]["total"] < 1e-9
-    assert payload["fronts"]["continuation:mu_fold"]
+    assert payload.reference(fold).kind == "analytic"
+    tight = next(r for r in payload.rows if r.setting.workload == "continuation"
+                 and r.setting.rtol == 1e-8)
+    assert tight.errors["mu_fold"].total < 1e-9
+    assert payload.fronts[fold]
     markdown = to_markdown(payload)
     assert "## fig6-core" in markdown and "Pareto" in markdown
     axes = plot(payload)
@@ -144,21 +151,41 @@ def test_tiny_grid_end_to_end_gives_finite_numbers(tmp_path):
     assert (tmp_path / "t.md").read_text() == markdown
 
 
+DOCS = Path(__file__).resolve().parent.parent / "docs" / "tradeoff"
+
+
+@pytest.mark.skipif(not (DOCS / "quick.json").exists(), reason="no stored payload")
+def test_a_stored_payload_reads_back_unchanged_and_renders_its_markdown():
+    """The JSON written by earlier versions stays readable: the payload in docs/tradeoff/ goes
+    through the typed form to the same JSON and to the Markdown stored beside it."""
+    data = json.loads((DOCS / "quick.json").read_text())
+    payload = Payload.from_dict(data)
+    for key in ("out", "plot"):  # what the command line adds: the files it wrote
+        data.pop(key, None)
+    assert json.dumps(payload.to_dict()) == json.dumps(data)
+    assert to_markdown(payload) == (DOCS / "quick.md").read_text()
+    assert Quantity("fig6-core", "volume_ratio") in payload.presets
+    row = next(r for r in payload.rows if r.on_front)
+    assert Measurement.from_dict(row.to_dict()) == row
+
+
+def row_of(n, rtol, volume, hoop):
+    return Measurement(Setting("fig6-core", n, "BDF-DAE", rtol), "ok",
+                       seconds=1.0 / rtol ** 0.1 * n,
+                       values={"volume_ratio": volume, "hoop_stress_edge": hoop})
+
+
 def test_errors_separate_grid_and_integration_parts():
-    rows = [
-        {"workload": "fig6-core", "side": "", "n": n, "method": "BDF-DAE", "rtol": rtol,
-         "status": "ok", "seconds": 1.0 / rtol ** 0.1 * n, "values": {
-             "volume_ratio": 2.0 + n ** -2.0 + rtol, "hoop_stress_edge": -0.6 + n ** -2.0},
-         "role": "grid"}
-        for n in (50, 100, 200) for rtol in (1e-3, 1e-10)]
+    rows = [row_of(n, rtol, 2.0 + n ** -2.0 + rtol, -0.6 + n ** -2.0)
+            for n in (50, 100, 200) for rtol in (1e-3, 1e-10)]
     grid = {"workloads": {"fig6-core": {"blocks": [], "ref_rtol": 1e-10,
                                         "ref_n": (50, 100, 200)}}}
-    analyse(rows, grid)
-    loose = next(r for r in rows if r["n"] == 50 and r["rtol"] == 1e-3)
-    errors = loose["errors"]["volume_ratio"]
-    assert errors["integration"] == pytest.approx(1e-3 - 1e-10, rel=1e-6)
-    assert errors["grid"] == pytest.approx(50 ** -2.0, rel=1e-6)
-    assert errors["total"] == pytest.approx(50 ** -2.0 + 1e-3, rel=1e-6)
+    rows = analyse(rows, grid).rows
+    loose = next(r for r in rows if r.setting.n == 50 and r.setting.rtol == 1e-3)
+    errors = loose.errors["volume_ratio"]
+    assert errors.integration == pytest.approx(1e-3 - 1e-10, rel=1e-6)
+    assert errors.grid == pytest.approx(50 ** -2.0, rel=1e-6)
+    assert errors.total == pytest.approx(50 ** -2.0 + 1e-3, rel=1e-6)
 
 
 def test_bad_input_is_one_line(capsys):
@@ -181,8 +208,10 @@ def test_workers_time_limit_stops_a_slow_setting_and_skips_the_costlier_ones(tmp
     rows = run_settings([fast, slow, costlier], repeat=1, jobs=1, checkpoint=checkpoint,
                         timeouts={"continuation": 60, "fig6": {"RK23": 1.0}},
                         progress=lines.append)
-    assert [r["status"] for r in rows] == ["ok", "timeout", "skipped"]
-    assert rows[0]["peak_bytes"] > 0 and len(lines) == 3
+    assert [r.status for r in rows] == ["ok", "timeout", "skipped"]
+    assert rows[0].peak_bytes > 0 and len(lines) == 3
+    assert rows[1].reason == "stopped at the time limit 1 s"
+    assert rows[2].reason == f"skipped: {slow.label()} timed out"
     # the checkpoint resumes: nothing is run again
     again = run_settings([fast, slow, costlier], checkpoint=checkpoint, timeouts={})
-    assert [r["status"] for r in again] == ["ok", "timeout", "skipped"]
+    assert again == rows

@@ -56,23 +56,24 @@ def _tradeoff(args) -> None:
                 rows = [json.loads(line) for line in text.splitlines() if line.strip()]
                 payload = tradeoff.from_rows(rows, grid)
             else:
-                payload = json.loads(text)
-        except (OSError, ValueError, KeyError) as exc:
+                payload = tradeoff.Payload.from_dict(json.loads(text))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ParameterError(f"`from_json`: cannot read {args.from_json} ({exc})") from None
     else:
         payload = tradeoff.tradeoff(grid, jobs=args.jobs, repeat=args.repeat,
                                     timeout=args.timeout, workloads=args.workloads,
                                     checkpoint=args.checkpoint,
                                     progress=None if args.json else stderr_line)
+    data = payload.to_dict()  # the JSON form, with the files written
     if args.out:
         _write(args.out, tradeoff.to_markdown(payload), "out")
-        payload["out"] = args.out
+        data["out"] = args.out
     if args.plot:
         save_figure(tradeoff.plot(payload)[0].figure, args.plot)
-        payload["plot"] = args.plot
+        data["plot"] = args.plot
     if args.save:
-        _write(args.save, json.dumps(payload, allow_nan=False), "save")
-    emit(payload, args.json, tradeoff.to_markdown)
+        _write(args.save, json.dumps(data, allow_nan=False), "save")
+    emit(data, args.json, lambda _: tradeoff.to_markdown(payload))
 
 
 def register(sub) -> None:
