@@ -42,6 +42,7 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from .discretization import Discretization, Linearization
 from .errors import SolverError
+from .stepping import Stepper
 
 __all__ = ["BDFDAE"]
 
@@ -70,7 +71,7 @@ def _change_step(differences: np.ndarray, order: int, factor: float) -> None:
     differences[: order + 1] = transform.T @ differences[: order + 1]
 
 
-class BDFDAE:
+class BDFDAE(Stepper):
     """Integrate the discrete spheroid from a consistent state ``(y0, z0)``.
 
     Parameters
@@ -311,6 +312,11 @@ class BDFDAE:
     def _norm(error: np.ndarray, scale: np.ndarray, mask: np.ndarray) -> float:
         """RMS of ``error / scale`` over the growth variables."""
         return math.sqrt(np.mean((error[mask] / scale[mask]) ** 2))
+
+    def observed(self):
+        """``(rho_N, rates, log_g)`` at the last evaluated Newton iterate (``lin``)."""
+        lin = self.lin
+        return float(lin.rho[-1]), self.disc.rates(lin).reshape(2, self.disc.n), lin.log_g
 
     @property
     def y(self) -> np.ndarray:

@@ -349,7 +349,7 @@ class Discretization:
     def _logistic(log_g):
         return np.exp(-np.logaddexp(0.0, -log_g)), np.exp(-np.logaddexp(0.0, log_g))
 
-    def _penalty(self, log_g: np.ndarray) -> np.ndarray:
+    def penalty(self, log_g: np.ndarray) -> np.ndarray:
         """``chi h(|G|)`` alone (the residual does not need its derivative)."""
         return self.params.chi * gen.h_logistic(*self._logistic(log_g))
 
@@ -366,7 +366,7 @@ class Discretization:
     def damping(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Raw rates ``(F_R, F_theta)`` (shape ``(2, n)``), the resorption damping factor per
         cell and its derivative with respect to ``log|G|`` (see "Resorbed cells" above)."""
-        penalty = self._penalty(lin.log_g)
+        penalty = self.penalty(lin.log_g)
         raw = np.stack((lin.m_r + penalty, lin.m_theta + penalty))
         factor, dfactor = np.ones(self.n), np.zeros(self.n)
         active, f, df = self._floor(lin.log_g, raw[0], raw[1])
@@ -376,7 +376,7 @@ class Discretization:
     def rates(self, lin: Linearization) -> np.ndarray:
         """``dy/dt``: ``(d lR/dt, d lT/dt)`` per cell (``eq:full-sphere-gamma-R``, ``-Theta``),
         with the resorption damping of resorbed, shrinking cells."""
-        penalty = self._penalty(lin.log_g)
+        penalty = self.penalty(lin.log_g)
         out = np.concatenate((lin.m_r + penalty, lin.m_theta + penalty))
         if np.min(lin.log_g) < self.log_floor + self.FLOOR_WIDTH:  # damping may act
             n = self.n

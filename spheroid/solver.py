@@ -19,6 +19,7 @@ follows the homogeneous-sphere ODE ``d log|G|/dt = 3 (mu + chi h + c_hat)`` exac
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -34,12 +35,15 @@ from .initial import initial_growth
 from .outcome import OutcomeOptions, classify_state
 from .limits import check_homogeneous_load
 from .presets import preset
+from .stepping import Stepper
 
-__all__ = ["METHODS", "GrowthSystem", "SolverStats", "simulate"]
+__all__ = ["METHODS", "KERNELS", "GrowthSystem", "SolverStats", "simulate"]
 
 #: integrators on offer: the combined DAE integrator (default), and scipy's explicit Runge-Kutta
 #: and implicit integrators on the nested formulation (implicit ones with the analytic Jacobian)
-METHODS = ("BDF-DAE", "BDF", "Radau", "LSODA", "RK45", "DOP853", "RK23")
+METHODS = ("BDF-DAE", "IDA", "BDF", "Radau", "LSODA", "RK45", "DOP853", "RK23")
+#: model kernels: compiled (numba) if installed, or the numpy reference
+KERNELS = ("auto", "numba", "numpy")
 _IMPLICIT = {"BDF", "Radau", "LSODA"}
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
 _DETOUR_STEPS = 20
@@ -65,6 +69,10 @@ class GrowthSystem:
         self._y: np.ndarray | None = None
         self._last: Equilibrium | None = None
 
+    def warm_start(self, y: np.ndarray, z: np.ndarray) -> None:
+        """Take ``z``, the elastic state of ``y``, as the warm start of the next solve."""
+        self._z, self._y, self._last = np.array(z, dtype=float), np.array(y, dtype=float), None
+
     def equilibrium(self, y: np.ndarray) -> Equilibrium:
         """Elastic equilibrium at ``y``, warm-started from the last one computed (and returned
         as is when ``y`` is that same state)."""
@@ -88,8 +96,9 @@ class GrowthSystem:
         return f_y - f_z @ dz_dy
 
 
-class _NestedStepper:
-    """A scipy OdeSolver on the nested formulation, presenting ``step, t, y, z, lin, status``."""
+class _NestedStepper(Stepper):
+    """A scipy OdeSolver on the nested formulation as a :class:`~spheroid.stepping.Stepper`
+    (its evaluations are counted by the :class:`GrowthSystem`)."""
 
     def __init__(self, method, system: GrowthSystem, t0, y0, t_end, rtol, atol,
                  first_step=None):
@@ -102,8 +111,8 @@ class _NestedStepper:
             kwargs["jac"] = system.jac
         self.system = system
         self.solver = getattr(integrate, method)(system.rhs, t0, y0, t_end, **kwargs)
-        self.lin = system.equilibrium(y0).lin
-        self.z = system._z
+        eq = system.equilibrium(y0)
+        self.lin, self.z = eq.lin, eq.z
 
     def step(self) -> None:
         message = self.solver.step()
@@ -111,6 +120,10 @@ class _NestedStepper:
             raise SolverError(f"integrator failed at t = {self.solver.t:g}: {message}")
         eq = self.system.equilibrium(self.solver.y)
         self.lin, self.z = eq.lin, eq.z
+
+    def observed(self):
+        disc, lin = self.system.disc, self.lin
+        return float(lin.rho[-1]), disc.rates(lin).reshape(2, disc.n), lin.log_g
 
     t = property(lambda self: self.solver.t)
     y = property(lambda self: self.solver.y)
@@ -147,13 +160,110 @@ def _progress_bar(t: float, t_end: float, start: float) -> None:
     sys.stderr.flush()
 
 
+def _use_compiled(kernels: str, method: str) -> bool:
+    """Whether the run evaluates the model with the compiled kernels of :mod:`spheroid.compiled`."""
+    if kernels not in KERNELS:
+        raise ParameterError(f"`kernels` must be one of {', '.join(KERNELS)}, got {kernels!r}")
+    if method not in ("BDF-DAE", "IDA") or kernels == "numpy":
+        if kernels == "numba":
+            raise ParameterError(f"`kernels` = 'numba' needs method BDF-DAE or IDA, got {method!r}")
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        if kernels == "numba":
+            raise ParameterError("`kernels` = 'numba' needs numba (pip install sizecontrol[fast])"
+                                 ) from None
+        return False
+    return True
+
+
+class _Integration:
+    """The steppers of one run: the chosen method, with a detour on the nested formulation over
+    a fold of the elastic equilibrium where the combined DAE integrator cannot follow it (module
+    docstring of :mod:`spheroid.dae`)."""
+
+    def __init__(self, method, compiled, system, y0, z0, t_end, rtol, atol):
+        self.method, self.compiled, self.system = method, compiled, system
+        self.t_end, self.rtol, self.atol = t_end, rtol, atol
+        self.finished_counts = np.zeros(4, dtype=int)  # counts of steppers already replaced
+        self.fallback_at = None  # time of the first fold stepped over on the nested formulation
+        self.detour_steps = 0
+        self.stepper = self._dae(0.0, y0, z0) if method in ("BDF-DAE", "IDA") else \
+            _NestedStepper(method, system, 0.0, y0, t_end, rtol, atol)
+
+    def _dae(self, t, y, z) -> Stepper:
+        disc, kw = self.system.disc, {"rtol": self.rtol, "atol": self.atol}
+        if self.method == "IDA":
+            from .ida import IDAStepper
+            return IDAStepper(disc, t, y, z, self.t_end, compiled=self.compiled, **kw)
+        if self.compiled:
+            from .dae_compiled import CompiledBDFDAE
+            return CompiledBDFDAE(disc, t, y, z, self.t_end, **kw)
+        return BDFDAE(disc, t, y, z, self.t_end, **kw)
+
+    def _replace(self, new: Stepper) -> None:
+        self.finished_counts += self.stepper.counts
+        self.stepper = new
+
+    def step(self) -> None:
+        """One accepted step; a DAE stepper that fails is replaced by the nested BDF for
+        ``_DETOUR_STEPS`` steps (raises :class:`SolverError` if that fails too)."""
+        stepper = self.stepper
+        try:
+            stepper.step()
+        except SolverError as exc:
+            if isinstance(stepper, _NestedStepper):
+                raise
+            self.fallback_at = stepper.t if self.fallback_at is None else self.fallback_at
+            self.system.warm_start(stepper.y, stepper.z)
+            try:
+                detour = _NestedStepper("BDF", self.system, stepper.t, stepper.y, self.t_end,
+                                        self.rtol, self.atol, first_step=_DETOUR_FIRST_STEP)
+            except SolverError as detour_failure:
+                raise SolverError(f"{exc}; stepping over it failed: {detour_failure}") from None
+            self._replace(detour)
+            self.detour_steps = _DETOUR_STEPS
+            self.stepper.step()
+        if self.method in ("BDF-DAE", "IDA") and isinstance(self.stepper, _NestedStepper):
+            self.detour_steps -= 1
+            if self.detour_steps <= 0 and self.stepper.status == "running":
+                s = self.stepper
+                self._replace(self._dae(s.t, s.y, s.z))
+
+    def counts(self) -> tuple[int, int, int, int]:
+        """``(nfev, njev, nlu, newton_iterations)`` of all steppers and nested evaluations."""
+        total = self.finished_counts + self.stepper.counts
+        system = self.system
+        return (int(total[0]) + system.nfev, int(total[1]) + system.njev, int(total[2]),
+                int(total[3]) + system.solver.total_iterations)
+
+
+class _Records:
+    """The stored states, thinned by half whenever they exceed ``max_records``."""
+
+    def __init__(self, max_records, t, y, z):
+        self.max_records = max_records
+        self.t, self.y, self.z = [t], [y.copy()], [z.copy()]
+
+    def append(self, t, y, z):
+        self.t.append(t)
+        self.y.append(y)
+        self.z.append(z)
+        if len(self.t) > self.max_records:  # keep the first and last, thin the rest by half
+            keep = list(range(0, len(self.t) - 1, 2)) + [len(self.t) - 1]
+            self.t = [self.t[i] for i in keep]
+            self.y = [self.y[i] for i in keep]
+            self.z = [self.z[i] for i in keep]
+
+
 def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
              t_end: float = 100.0, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
              y0: np.ndarray | None = None, z0: np.ndarray | None = None,
-             method: str = "BDF-DAE", rtol: float | None = None, atol: float | None = None,
-             accuracy: str | None = None, outcome: OutcomeOptions | None = None,
-             max_steps: int = 200_000, max_records: int = 2000, progress: bool = False,
-             raise_on_failure: bool = False):
+             method: str = "BDF-DAE", kernels: str = "auto", rtol: float | None = None,
+             atol: float | None = None, accuracy: str | None = None,
+             outcome: OutcomeOptions | None = None, max_steps: int = 200_000,
+             max_records: int = 2000, progress: bool = False, raise_on_failure: bool = False):
     """Simulate the growing spheroid until a terminal condition or ``t_end``.
 
     Parameters
@@ -166,11 +276,15 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     z0 : elastic state of ``y0`` (``SpheroidRun.z[-1]`` of the run that ended there), a warm
         start for continuing a run.
     method : integrator, one of :data:`METHODS`. The default, ``"BDF-DAE"``
-        (:mod:`spheroid.dae`), integrates growth and equilibrium together; the others run scipy's
-        integrators on the nested formulation. Implicit methods approach a stiff steady state
-        cleanly; an explicit method runs at its stability limit there and leaves rates of about
-        ``lambda_max * rtol`` (measured ``1e-5`` at ``rtol = 1e-6`` for ``sigma* = -0.4``), above
-        the steady-state threshold.
+        (:mod:`spheroid.dae`), integrates growth and equilibrium together; ``"IDA"``
+        (:mod:`spheroid.ida`, needs scikit-sundae) is SUNDIALS' DAE integrator on the same
+        residual and Jacobian; the others run scipy's integrators on the nested formulation.
+        Implicit methods approach a stiff steady state cleanly; an explicit method runs at its
+        stability limit there and leaves rates of about ``lambda_max * rtol`` (measured ``1e-5``
+        at ``rtol = 1e-6`` for ``sigma* = -0.4``), above the steady-state threshold.
+    kernels : ``"auto"`` (the default: the compiled kernels of :mod:`spheroid.compiled` when
+        numba is installed), ``"numba"`` (required) or ``"numpy"`` (the reference
+        implementation of :mod:`spheroid.discretization`). Only BDF-DAE and IDA use them.
     rtol, atol : integrator tolerances on the log-growth variables (default from ``accuracy``).
     accuracy : ``"fast"``, ``"default"`` (the default) or ``"accurate"``
         (:mod:`spheroid.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
@@ -204,13 +318,9 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     max_records = check_int("max_records", max_records, lower=2)
     if method not in METHODS:
         raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
+    compiled = _use_compiled(kernels, method)
     outcome = OutcomeOptions(steady_rate=settings.steady_rate) if outcome is None else outcome
-    if y0 is None:
-        y0 = initial_growth(grid, g0, noise, seed)
-    else:
-        y0 = np.array(y0, dtype=float)
-        if y0.shape != (2 * n,) or not np.all(np.isfinite(y0)):
-            raise ParameterError(f"`y0` must be {2 * n} finite log-growth values")
+    y0 = _initial_state(grid, y0, g0, noise, seed)
 
     disc = Discretization(grid, params)
     system = GrowthSystem(disc)
@@ -218,72 +328,33 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         z0 = np.array(z0, dtype=float)
         if z0.shape != (2 * n,) or not np.all(np.isfinite(z0)):
             raise ParameterError(f"`z0` must be {2 * n} finite values")
-        system._z, system._y = z0, y0.copy()
+        system.warm_start(y0, z0)
     start = time.perf_counter()
-    last_draw = -1.0
     first = system.equilibrium(y0)
     volume0 = float(np.exp(3.0 * first.z[-1]))
-    if method == "BDF-DAE":
-        stepper = BDFDAE(disc, 0.0, y0, first.z, t_end, rtol=rtol, atol=atol)
-    else:
-        stepper = _NestedStepper(method, system, 0.0, y0, t_end, rtol, atol)
-    dae_counts = [0, 0, 0, 0]  # (nfev, njev, nlu, newton) of finished DAE segments
-    fallback_at = None  # time of the first fold stepped over on the nested formulation
-    detour_steps = 0  # steps left on the nested formulation before returning to BDF-DAE
-
-    times, states, elastic = [0.0], [y0.copy()], [first.z.copy()]
-    verdict_outcome, reason, steps = None, "", 0
+    run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
+    records = _Records(max_records, 0.0, y0, first.z)
+    verdict_outcome, reason, steps, last_draw = None, "", 0, -1.0
     while verdict_outcome is None:
         if steps >= max_steps:
             verdict_outcome, reason = "undecided", f"step limit max_steps = {max_steps} reached"
             break
         try:
-            stepper.step()
+            run.step()
         except SolverError as exc:
-            if isinstance(stepper, BDFDAE):
-                # a fold of the equilibrium (module docstring of spheroid.dae): step over it on
-                # the nested formulation, which re-solves the equilibrium on its new branch
-                for i, count in enumerate((stepper.nfev, stepper.njev, stepper.nlu,
-                                           stepper.newton_iterations)):
-                    dae_counts[i] += count
-                fallback_at = stepper.t if fallback_at is None else fallback_at
-                system._z, system._y, system._last = stepper.z, stepper.y.copy(), None
-                try:
-                    stepper = _NestedStepper("BDF", system, stepper.t, stepper.y, t_end, rtol,
-                                             atol, first_step=_DETOUR_FIRST_STEP)
-                except SolverError as detour_failure:
-                    if raise_on_failure:
-                        raise
-                    verdict_outcome = "undecided"
-                    reason = f"solver failure: {exc}; stepping over it failed: {detour_failure}"
-                    break
-                detour_steps = _DETOUR_STEPS
-                continue
             if raise_on_failure:
                 raise
             verdict_outcome, reason = "undecided", f"solver failure: {exc}"
             break
-        if method == "BDF-DAE" and not isinstance(stepper, BDFDAE):
-            detour_steps -= 1
-            if detour_steps <= 0 and stepper.status == "running":
-                stepper = BDFDAE(disc, stepper.t, stepper.y, stepper.z, t_end, rtol=rtol,
-                                 atol=atol)
         steps += 1
-        lin = stepper.lin
-        times.append(stepper.t)
-        states.append(stepper.y.copy())
-        elastic.append(stepper.z.copy())
-        if len(times) > max_records:  # keep the first and last, thin the rest by half
-            keep = list(range(0, len(times) - 1, 2)) + [len(times) - 1]
-            times = [times[i] for i in keep]
-            states = [states[i] for i in keep]
-            elastic = [elastic[i] for i in keep]
-        rates = disc.rates(lin).reshape(2, n)
-        penalty, _ = disc.growth_penalty(lin.log_g)
-        asymptotic = rates - penalty - 0.5 * params.chi  # chi h(inf) = -chi/2
-        verdict = classify_state(float(np.exp(3.0 * lin.rho[-1])) / volume0, rates, lin.log_g,
-                                 asymptotic, outcome)
-        verdict_outcome, reason = verdict.outcome, verdict.reason
+        stepper = run.stepper
+        records.append(stepper.t, *stepper.state())
+        if stepper.may_be_terminal(volume0, outcome, params.chi):
+            rho_edge, rates, log_g = stepper.observed()
+            asymptotic = rates - disc.penalty(log_g) - 0.5 * params.chi  # chi h(inf) = -chi/2
+            verdict = classify_state(math.exp(3.0 * rho_edge) / volume0, rates, log_g,
+                                     asymptotic, outcome)
+            verdict_outcome, reason = verdict.outcome, verdict.reason
         if verdict_outcome is None and stepper.status == "finished":
             verdict_outcome, reason = "undecided", f"end time t_end = {t_end:g} reached"
         now = time.perf_counter()
@@ -292,17 +363,19 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
             last_draw = now
     if progress:
         sys.stderr.write("\n")
-    seconds = time.perf_counter() - start
-    nfev, njev = system.nfev, system.njev
-    newton, solves = system.solver.total_iterations, system.solver.solves
-    if isinstance(stepper, BDFDAE):
-        for i, count in enumerate((stepper.nfev, stepper.njev, stepper.nlu,
-                                   stepper.newton_iterations)):
-            dae_counts[i] += count
-    nfev, njev, nlu = nfev + dae_counts[0], njev + dae_counts[1], dae_counts[2]
-    newton += dae_counts[3]
-    stats = SolverStats(steps, nfev, njev, newton, solves, seconds, nlu, fallback_at)
+    nfev, njev, nlu, newton = run.counts()
+    stats = SolverStats(steps, nfev, njev, newton, system.solver.solves,
+                        time.perf_counter() - start, nlu, run.fallback_at)
     return SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
-                       outcome_options=outcome, t=np.array(times), y=np.array(states),
-                       z=np.array(elastic), volume0=volume0, outcome=verdict_outcome,
+                       outcome_options=outcome, t=np.array(records.t), y=np.array(records.y),
+                       z=np.array(records.z), volume0=volume0, outcome=verdict_outcome,
                        reason=reason, stats=stats)
+
+
+def _initial_state(grid: Grid, y0, g0, noise, seed) -> np.ndarray:
+    if y0 is None:
+        return initial_growth(grid, g0, noise, seed)
+    y0 = np.array(y0, dtype=float)
+    if y0.shape != (2 * grid.n,) or not np.all(np.isfinite(y0)):
+        raise ParameterError(f"`y0` must be {2 * grid.n} finite log-growth values")
+    return y0

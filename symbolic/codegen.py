@@ -7,12 +7,18 @@ written to ``symbolic/_generated.py`` and committed, so that importing the packa
 command-line interface) never imports sympy. ``tests/test_codegen.py`` regenerates the source and
 checks that the committed file is identical, so the file cannot drift from the derivation.
 
+The cell kernels of the spheroid (and the growth penalty ``h``) are written a second time, to
+``symbolic/_generated_scalar.py``, as scalar functions of :mod:`math` that return tuples: the form
+the compiled kernels of :mod:`spheroid.compiled` hand to ``numba.njit``. Both files come from the
+same expressions.
+
 Regenerate with ``python -m symbolic.codegen``.
 """
 
 from __future__ import annotations
 
 import inspect
+import math
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,10 +26,13 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from . import phase, reductions
+from . import phase, reductions, spheroid_kernels
 from .model import kappa
 
 GENERATED_PATH = Path(__file__).with_name("_generated.py")
+SCALAR_PATH = Path(__file__).with_name("_generated_scalar.py")
+#: the functions that the compiled spheroid kernels evaluate per cell
+SCALAR_NAMES = ("h_logistic", "log_slope_logistic", "cell_values", "cell_partials")
 
 
 @dataclass(frozen=True)
@@ -98,21 +107,23 @@ def _reduced_specs() -> tuple[list[Constant], list[Spec]]:
 
 def all_specs() -> tuple[list[Constant], list[Spec]]:
     """Every constant and function that goes into the generated module."""
-    from . import spheroid_kernels  # local: the spheroid kernels are a separate derivation
-
     constants, specs = _reduced_specs()
     more_constants, more_specs = spheroid_kernels.specs()
-    return constants + more_constants, specs + more_specs
+    more_specs = [Spec(*spec) for spec in more_specs]
+    return constants + list(more_constants), specs + more_specs
 
 
-def _function_source(spec: Spec) -> tuple[str, set[str]]:
-    """Lambdify one spec and return its source, renamed, and the numpy names it uses."""
-    func = sp.lambdify(spec.args, spec.expr, modules="numpy", cse=True)
+def _function_source(spec: Spec, module: str = "numpy") -> tuple[str, set[str]]:
+    """Lambdify one spec and return its source, renamed, and the names it uses from ``module``
+    (``"numpy"``: list-valued functions of arrays; ``"math"``: tuple-valued scalar functions)."""
+    expr = tuple(spec.expr) if module == "math" and isinstance(spec.expr, list) else spec.expr
+    func = sp.lambdify(spec.args, expr, modules=module, cse=True)
     source = inspect.getsource(func)
     header, body = source.split("\n", 1)
     header = header.replace("_lambdifygenerated", spec.name)
     doc = textwrap.indent(f'"""{spec.doc}."""\n', "    ")
-    used = {name for name in func.__code__.co_names if hasattr(np, name)}
+    namespace = np if module == "numpy" else math
+    used = {name for name in func.__code__.co_names if hasattr(namespace, name)}
     return f"{header}\n{doc}{body}", used
 
 
@@ -147,9 +158,39 @@ def build_source() -> str:
     return "\n".join(lines) + "\n\n" + body
 
 
+def build_scalar_source() -> str:
+    """The full text of ``_generated_scalar.py``: the per-cell functions of
+    :data:`SCALAR_NAMES` as scalar :mod:`math` code."""
+    _, specs = all_specs()
+    by_name = {spec.name: spec for spec in specs}
+    functions, names = [], set()
+    for name in SCALAR_NAMES:
+        text, used = _function_source(by_name[name], module="math")
+        functions.append(text)
+        names |= used
+    lines = [
+        '"""Scalar cell kernels generated from the symbolic model. DO NOT EDIT.',
+        "",
+        "Written by ``python -m symbolic.codegen`` from the same expressions as",
+        ":mod:`symbolic._generated`, as scalar :mod:`math` functions returning tuples, for the",
+        "compiled kernels of :mod:`spheroid.compiled`; ``tests/test_codegen.py`` checks that this",
+        "file matches a fresh generation.",
+        '"""',
+        "",
+        "# ruff: noqa",
+        f"from math import {', '.join(sorted(names))}",
+        "",
+        f"__all__ = {list(SCALAR_NAMES)!r}",
+        "",
+    ]
+    return "\n".join(lines) + "\n\n" + "\n\n".join(functions)
+
+
 def main() -> None:
     GENERATED_PATH.write_text(build_source())
     print(f"wrote {GENERATED_PATH}")
+    SCALAR_PATH.write_text(build_scalar_source())
+    print(f"wrote {SCALAR_PATH}")
 
 
 if __name__ == "__main__":

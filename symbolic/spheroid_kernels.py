@@ -84,23 +84,22 @@ def elastic_energy_qb() -> sp.Expr:
 
 
 def specs():
-    """Constants and functions for :mod:`symbolic.codegen`."""
-    from .codegen import Spec
-
+    """Constants and functions for :mod:`symbolic.codegen`, as ``(name, args, expr, doc)``
+    tuples (:mod:`symbolic.codegen` imports this module, never the other way round)."""
     t_r, t_theta = stresses()
     rate_r, rate_theta = mechanical_rates()
     outputs = [t_r, t_theta, rate_r, rate_theta]
     partials = [_merged(sp.diff(expr, var)) for expr in outputs for var in (q, b)]
     functions = [
-        Spec("cell_stresses", (q, b, kappa), [t_r, t_theta],
+        ("cell_stresses", (q, b, kappa), [t_r, t_theta],
              "(T_R, T_theta) of a cell with q = log|A|, b = log alpha_theta (eq:constitutive-law)"),
-        Spec("cell_values", (q, b, kappa, mu, sigma), outputs,
+        ("cell_values", (q, b, kappa, mu, sigma), outputs,
              "T_R, T_theta and the mechanical growth rates m_R, m_theta of a cell "
              "(eq:full-sphere-gamma-R, eq:full-sphere-gamma-Theta without chi h)"),
-        Spec("cell_partials", (q, b, kappa), partials,
+        ("cell_partials", (q, b, kappa), partials,
              "d/dq and d/db of T_R, T_theta, m_R, m_theta, in that order (they do not depend on "
              "mu and sigma)"),
-        Spec("cell_elastic_energy", (q, b, kappa), elastic_energy_qb(),
+        ("cell_elastic_energy", (q, b, kappa), elastic_energy_qb(),
              "W_el of a cell in q = log|A|, b = log alpha_theta"),
     ]
     for expr in partials:

@@ -1,0 +1,301 @@
+"""Compiled kernels of the discrete spheroid (optional, needs numba: ``pip install .[fast]``).
+
+The numpy implementation of :mod:`spheroid.discretization` is the reference; this module
+evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
+
+* :func:`dae_residual`: the semi-explicit system ``M x' = Phi(x)`` (growth rates
+  ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` with the resorption damping, the
+  discrete force balance of ``eq:full-sphere-stress-balance`` and the kinematic recurrence) and
+  the scale of every row;
+* :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
+* :func:`band_factor` / :func:`band_solve`: a banded LU with partial pivoting (the algorithm of
+  LAPACK ``dgbtf2``/``dgbtrs``, same storage, same pivots), so that a whole Newton iteration of
+  the integrator runs without returning to Python.
+
+The per-cell model (stresses, mechanical growth rates, their partial derivatives, the growth
+penalty ``h``) is not written here: it is the generated :mod:`symbolic._generated_scalar`,
+compiled as is. ``tests/test_spheroid_compiled.py`` checks that both paths agree to ``1e-12``.
+
+Compiled code is cached on disk (``cache=True``). Numba writes the cache next to this file, or,
+where the package directory is read-only, in its user-wide cache directory; ``NUMBA_CACHE_DIR``
+overrides both.
+
+The state ``x`` is in the per-cell ordering ``(lR_k, lT_k, q_k, rho_k)`` of
+:meth:`spheroid.discretization.Discretization.combine`; the model enters as the arrays of
+:func:`model_arrays`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from symbolic import _generated_scalar as _scalar
+
+__all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
+           "LOWER", "UPPER"]
+
+LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
+_LOG2 = math.log(2.0)
+_LOG3 = math.log(3.0)
+
+_cell_values = njit(cache=True)(_scalar.cell_values)
+_cell_partials = njit(cache=True)(_scalar.cell_partials)
+_h = njit(cache=True)(_scalar.h_logistic)
+_log_slope = njit(cache=True)(_scalar.log_slope_logistic)
+
+# per-cell quantities stored by _cells, one column each
+_LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
+_NCOL = 12
+# entries of the parameter vector of model_arrays
+_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH = range(6)
+
+
+def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
+    """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
+    constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k)`` as a ``(3, n)`` array and the
+    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width)``."""
+    per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
+                                              np.asarray(disc.sigma, dtype=float))))
+    p = disc.params
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
+    return per_cell, par
+
+
+@njit(cache=True)
+def _logaddexp(x, y):
+    """``log(e^x + e^y)`` as numpy computes it (exact for ``x = -inf``)."""
+    if x == y:
+        return x + _LOG2
+    tmp = x - y
+    if tmp > 0:
+        return x + math.log1p(math.exp(-tmp))
+    if tmp <= 0:
+        return y + math.log1p(math.exp(tmp))
+    return tmp
+
+
+@njit(cache=True)
+def _cells(x, per_cell, par, w, full):
+    """Fill ``w`` (shape ``(n, 12)``) with the cell quantities of
+    :class:`~spheroid.discretization.Linearization` at the state ``x`` (``theta`` and ``phi``,
+    which only the Jacobian needs, if ``full``)."""
+    n = per_cell.shape[1]
+    kappa, mu = par[_KAPPA], par[_MU]
+    rho_in = -np.inf
+    for k in range(n):
+        l_r, l_t, q, rho = x[4 * k], x[4 * k + 1], x[4 * k + 2], x[4 * k + 3]
+        log_g = l_r + 2.0 * l_t
+        pair = _logaddexp(rho_in, rho)
+        b = pair - (_LOG2 + per_cell[1, k]) - l_t
+        log_v = q + log_g + per_cell[0, k]
+        outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
+        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, per_cell[2, k])
+        w[k, _LOG_G] = log_g
+        w[k, _B] = b
+        w[k, _U] = math.exp(log_v - pair)
+        w[k, _R_SQ] = math.exp(2.0 * rho)
+        w[k, _KIN] = rho - outer / 3.0
+        w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
+        if full:
+            w[k, _THETA] = math.exp(rho_in - pair)
+            w[k, _PHI] = math.exp(3.0 * rho_in - outer)
+        w[k, _Q] = q
+        rho_in = rho
+
+
+@njit(cache=True)
+def _logistic(log_g):
+    """``(s, sc) = (g/(1+g), 1/(1+g))`` from ``log g``, with one exponential that cannot
+    overflow."""
+    if log_g > 0:
+        e = math.exp(-log_g)
+        return 1.0 / (1.0 + e), e / (1.0 + e)
+    e = math.exp(log_g)
+    return e / (1.0 + e), 1.0 / (1.0 + e)
+
+
+@njit(cache=True)
+def _damping(log_g, raw_r, raw_t, par):
+    """Resorption damping factor of a cell and its derivative with respect to ``log|G|``."""
+    width = par[_FLOOR_WIDTH]
+    xf = (log_g - par[_LOG_FLOOR]) / width
+    if xf < 1.0 and raw_r + 2.0 * raw_t < 0:
+        xa = min(max(xf, 0.0), 1.0)
+        dfactor = 6.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
+        return xa * xa * (3.0 - 2.0 * xa), dfactor
+    return 1.0, 0.0
+
+
+@njit(cache=True)
+def _residual_from_cells(w, par, phi, scale):
+    n = w.shape[0]
+    chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
+    const = 1.0 + kappa + abs(load)
+    hoop_next = 0.0
+    for k in range(n - 1, -1, -1):  # from the edge inwards: cell k+1's hoop term is known
+        hoop = 2.0 * (w[k, _T_T] - w[k, _T_R]) * w[k, _U]
+        outer_stress = w[k + 1, _T_R] if k < n - 1 else load
+        r_sq = w[k, _R_SQ]
+        phi[4 * k + 2] = r_sq * (w[k, _T_R] - outer_stress) + hoop + hoop_next
+        scale[4 * k + 2] = (r_sq * (abs(w[k, _T_R]) + abs(outer_stress) + const)
+                            + abs(hoop) + abs(hoop_next))
+        phi[4 * k + 3] = w[k, _KIN]
+        s, sc = _logistic(w[k, _LOG_G])
+        penalty = chi * _h(s, sc)
+        raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
+        factor, _ = _damping(w[k, _LOG_G], raw_r, raw_t, par)
+        phi[4 * k] = raw_r * factor
+        phi[4 * k + 1] = raw_t * factor
+        scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
+        hoop_next = hoop
+
+
+@njit(cache=True)
+def dae_residual(x, per_cell, par, w, phi, scale):
+    """``Phi(x)`` and its row scales into ``phi`` and ``scale`` (cell data left in ``w``);
+    returns whether every entry of ``phi`` is finite. Same values as
+    :meth:`~spheroid.discretization.Discretization.dae_residual`."""
+    _cells(x, per_cell, par, w, False)
+    _residual_from_cells(w, par, phi, scale)
+    for i in range(phi.size):
+        if not math.isfinite(phi[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _add(ab, r, c, v):
+    ab[UPPER + r - c, c] += v
+
+
+@njit(cache=True)
+def dae_jacobian(x, per_cell, par, w, ab):
+    """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
+    finite. Same values as :meth:`~spheroid.discretization.Discretization.dae_jacobian_banded`."""
+    n = per_cell.shape[1]
+    _cells(x, per_cell, par, w, True)
+    ab[:, :] = 0.0
+    chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
+    for k in range(n):
+        lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
+        dtr_dq, dtr_db, dtt_dq, dtt_db, dmr_dq, dmr_db, dmt_dq, dmt_db = _cell_partials(
+            w[k, _Q], w[k, _B], kappa)
+        d = w[k, _T_T] - w[k, _T_R]
+        dd_dq, dd_db = dtt_dq - dtr_dq, dtt_db - dtr_db
+        th, r_sq, log_g = w[k, _THETA], w[k, _R_SQ], w[k, _LOG_G]
+        s, sc = _logistic(log_g)
+        penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
+        raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
+        factor, dfactor = _damping(log_g, raw_r, raw_t, par)
+        # growth rates of cell k
+        for block in range(2):
+            row = 4 * k + block
+            raw = raw_r if block == 0 else raw_t
+            dm_dq = dmr_dq if block == 0 else dmt_dq
+            dm_db = dmr_db if block == 0 else dmt_db
+            _add(ab, row, lr, factor * dpen + dfactor * raw)
+            _add(ab, row, lt, factor * (2.0 * dpen - dm_db) + 2.0 * dfactor * raw)
+            _add(ab, row, q, factor * dm_dq)
+            _add(ab, row, rho, factor * dm_db * (1.0 - th))
+            if k > 0:
+                _add(ab, row, rho - 4, factor * dm_db * th)
+        # cell k's terms in the force balance of its outer node k (row 4k+2)
+        two_u = 2.0 * w[k, _U]
+        hoop_dq = two_u * (dd_dq + d)
+        hoop_in = two_u * (dd_db - d) * th
+        hoop_out = two_u * (dd_db - d) * (1.0 - th)
+        hoop_db = two_u * dd_db
+        hoop_dv = two_u * d
+        outer_stress = w[k + 1, _T_R] if k < n - 1 else load
+        row = 4 * k + 2
+        _add(ab, row, q, r_sq * dtr_dq + hoop_dq)
+        _add(ab, row, rho, 2.0 * r_sq * (w[k, _T_R] - outer_stress)
+             + r_sq * dtr_db * (1.0 - th) + hoop_out)
+        if k > 0:
+            _add(ab, row, rho - 4, r_sq * dtr_db * th + hoop_in)
+        _add(ab, row, lr, hoop_dv)
+        _add(ab, row, lt, -(r_sq * dtr_db + hoop_db) + 2.0 * hoop_dv)
+        # and in the balance of its inner node k-1 (row 4k-2)
+        if k > 0:
+            r_in = w[k - 1, _R_SQ]
+            inner = row - 4
+            _add(ab, inner, rho - 4, -r_in * dtr_db * th + hoop_in)
+            _add(ab, inner, q, -r_in * dtr_dq + hoop_dq)
+            _add(ab, inner, rho, -r_in * dtr_db * (1.0 - th) + hoop_out)
+            _add(ab, inner, lr, hoop_dv)
+            _add(ab, inner, lt, -(-r_in * dtr_db + hoop_db) + 2.0 * hoop_dv)
+        # kinematic recurrence of cell k (row 4k+3)
+        row = 4 * k + 3
+        ph = w[k, _PHI]
+        dkin = -(1.0 - ph) / 3.0
+        _add(ab, row, rho, 1.0)
+        _add(ab, row, q, dkin)
+        if k > 0:
+            _add(ab, row, rho - 4, -ph)
+        _add(ab, row, lr, dkin)
+        _add(ab, row, lt, 2.0 * dkin)
+    for i in range(ab.shape[0]):
+        for j in range(ab.shape[1]):
+            if not math.isfinite(ab[i, j]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def band_factor(lu, piv, kl, ku):
+    """LU factorisation with partial pivoting of a band matrix, in place (LAPACK ``dgbtf2``).
+
+    ``lu`` has ``2 kl + ku + 1`` rows, the matrix in rows ``kl:`` as for ``dgbtrf``; returns 0 or
+    the 1-based index of the first zero pivot."""
+    n = lu.shape[1]
+    kv = ku + kl
+    ju = 0
+    info = 0
+    for j in range(n):
+        km = min(kl, n - 1 - j)
+        jp = 0
+        big = abs(lu[kv, j])
+        for i in range(1, km + 1):
+            if abs(lu[kv + i, j]) > big:
+                big, jp = abs(lu[kv + i, j]), i
+        piv[j] = j + jp
+        if lu[kv + jp, j] == 0.0:
+            if info == 0:
+                info = j + 1
+            continue
+        ju = max(ju, min(j + ku + jp, n - 1))
+        if jp != 0:
+            for c in range(j, ju + 1):
+                a, b = kv + j - c, kv + j + jp - c
+                lu[a, c], lu[b, c] = lu[b, c], lu[a, c]
+        pivot = lu[kv, j]
+        for i in range(1, km + 1):
+            lu[kv + i, j] /= pivot
+        for c in range(j + 1, ju + 1):
+            top = lu[kv + j - c, c]
+            if top != 0.0:
+                for i in range(1, km + 1):
+                    lu[kv + j + i - c, c] -= lu[kv + i, j] * top
+    return info
+
+
+@njit(cache=True)
+def band_solve(lu, piv, kl, ku, b):
+    """Solve ``A x = b`` in place with the factors of :func:`band_factor` (LAPACK ``dgbtrs``)."""
+    n = lu.shape[1]
+    kv = ku + kl
+    for j in range(n - 1):
+        lm = min(kl, n - 1 - j)
+        p = piv[j]
+        if p != j:
+            b[p], b[j] = b[j], b[p]
+        for i in range(1, lm + 1):
+            b[j + i] -= lu[kv + i, j] * b[j]
+    for j in range(n - 1, -1, -1):
+        b[j] /= lu[kv, j]
+        bj = b[j]
+        for i in range(max(0, j - kv), j):
+            b[i] -= lu[kv + i - j, j] * bj
