@@ -18,3 +18,9 @@ def test_numeric_layer_does_not_import_sympy():
             "print('sympy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_generated_scalar_module_is_up_to_date():
+    fresh = codegen.build_scalar_source()
+    committed = codegen.SCALAR_PATH.read_text()
+    assert committed == fresh, "run `python -m symbolic.codegen` and commit the result"

@@ -1,0 +1,88 @@
+"""The compiled kernels (spheroid.compiled, spheroid.dae_compiled) against the numpy reference of
+spheroid.discretization and spheroid.dae."""
+
+import numpy as np
+import pytest
+
+from spheroid.discretization import Discretization, Grid, SpheroidParameters
+from spheroid.errors import ParameterError
+from spheroid.solver import simulate
+
+numba = pytest.importorskip("numba")
+compiled = pytest.importorskip("spheroid.compiled")
+
+
+def _state(disc, rng, resorbed):
+    """A random state; the first cells resorbed (``log|G|`` below the floor, in its damping band
+    and just above it) when ``resorbed``."""
+    n = disc.n
+    y = rng.normal(0.0, 0.3, 2 * n)
+    if resorbed:
+        floor = disc.log_floor
+        for k, log_g in enumerate((floor - 3.0, floor + 0.5, floor + 2.0, floor + 4.0, -8.0)):
+            y[k], y[n + k] = log_g + 0.1, -0.05  # log|G| = lR + 2 lT
+    z = disc.uniform_guess(y) + rng.normal(0.0, 0.05, 2 * n)
+    return y, z
+
+
+@pytest.mark.parametrize("resorbed", [False, True])
+@pytest.mark.parametrize("core_radius", [0.0, 0.3])
+def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius):
+    params = SpheroidParameters(sigma=0.3, core_radius=core_radius, mu=-1.0)
+    disc = Discretization(Grid(12), params)
+    per_cell, par = compiled.model_arrays(disc)
+    n = disc.n
+    damped = 0
+    for _ in range(5):
+        y, z = _state(disc, rng, resorbed)
+        x = disc.combine(y, z)
+        with np.errstate(all="ignore"):
+            lin = disc.linearize(y, z)
+            phi, scale = disc.dae_residual(lin)
+            ab = disc.dae_jacobian_banded(lin)
+            _, factor, _ = disc.damping(lin)
+        damped += np.count_nonzero((factor > 0) & (factor < 1))
+        w, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
+        ab_c = np.empty((10, 4 * n))
+        assert compiled.dae_residual(x, per_cell, par, w, phi_c, scale_c)
+        assert compiled.dae_jacobian(x, per_cell, par, w, ab_c)
+        # relative to the size of the terms each row balances
+        assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))
+        np.testing.assert_allclose(scale_c, scale, rtol=1e-12)
+        np.testing.assert_allclose(ab_c, ab, rtol=1e-12, atol=1e-12 * np.max(np.abs(ab)))
+    if resorbed:
+        assert damped > 0  # the resorption damping was exercised
+
+
+def test_band_lu_matches_lapack(rng):
+    from scipy.linalg import solve_banded
+
+    size, kl, ku = 40, 4, 5
+    ab = rng.normal(size=(kl + ku + 1, size))
+    ab[ku] += 0.1  # weak diagonal: pivoting happens
+    lu = np.zeros((2 * kl + ku + 1, size))
+    lu[kl:] = ab
+    piv = np.zeros(size, dtype=np.int64)
+    assert compiled.band_factor(lu, piv, kl, ku) == 0
+    b = rng.normal(size=size)
+    x = b.copy()
+    compiled.band_solve(lu, piv, kl, ku, x)
+    np.testing.assert_allclose(x, solve_banded((kl, ku), ab, b), rtol=1e-10, atol=1e-12)
+
+
+def test_compiled_run_matches_numpy_run():
+    params = SpheroidParameters()
+    runs = [simulate(params, n=12, t_end=60.0, kernels=k) for k in ("numpy", "numba")]
+    reference, fast = (r.as_dict() for r in runs)
+    assert runs[0].stats.steps == runs[1].stats.steps
+    for key in ("hoop_stress_edge",):
+        assert fast[key] == pytest.approx(reference[key], rel=1e-9)
+    assert runs[1].volume_ratio[-1] == pytest.approx(runs[0].volume_ratio[-1], rel=1e-9)
+    assert runs[1].outcome == runs[0].outcome
+
+
+def test_kernels_argument_is_checked():
+    with pytest.raises(ParameterError, match="`kernels`"):
+        simulate(n=8, t_end=1.0, kernels="fortran")
+    with pytest.raises(ParameterError, match="`kernels`"):
+        simulate(n=8, t_end=1.0, method="RK45", kernels="numba")
