@@ -86,3 +86,11 @@ def test_kernels_argument_is_checked():
         simulate(n=8, t_end=1.0, kernels="fortran")
     with pytest.raises(ParameterError, match="`kernels`"):
         simulate(n=8, t_end=1.0, method="RK45", kernels="numba")
+
+
+def test_ida_matches_bdf_dae():
+    pytest.importorskip("sksundae")
+    params = SpheroidParameters()
+    runs = [simulate(params, n=12, t_end=60.0, method=m) for m in ("BDF-DAE", "IDA")]
+    assert runs[1].volume_ratio[-1] == pytest.approx(runs[0].volume_ratio[-1], rel=1e-5)
+    assert runs[1].outcome == runs[0].outcome
