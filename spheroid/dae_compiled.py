@@ -20,7 +20,7 @@ from . import compiled
 from .compiled import LOWER, UPPER, band_factor, band_solve, dae_jacobian, dae_residual
 from .dae import _ALPHA, _ERROR_CONST, _GAMMA, BDFDAE, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, \
     NEWTON_MAXITER
-from .errors import SolverError
+from symbolic.errors import SolverError
 from .stepping import Stepper
 
 __all__ = ["CompiledBDFDAE", "bdf_step"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .dae import BDFDAE
-from .errors import ParameterError, SolverError
+from symbolic.errors import ParameterError, SolverError
 from .stepping import Stepper
 
 __all__ = ["IDAStepper"]

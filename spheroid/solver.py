@@ -27,24 +27,24 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_banded
 
+from symbolic.errors import ParameterError, SolverError, check_int, check_real
+
 from .dae import BDFDAE
 from .discretization import Discretization, Grid, SpheroidParameters
 from .elastic import Equilibrium, EquilibriumSolver
-from .errors import ParameterError, SolverError, check_int, check_real
 from .initial import initial_growth
 from .outcome import OutcomeOptions, classify_state
 from .limits import check_homogeneous_load
+from .methods import IMPLICIT_METHODS, METHODS
+from .observers import notify_run
 from .presets import preset
 from .stepping import Stepper
 
 __all__ = ["METHODS", "KERNELS", "GrowthSystem", "SolverStats", "simulate"]
 
-#: integrators on offer: the combined DAE integrator (default), and scipy's explicit Runge-Kutta
-#: and implicit integrators on the nested formulation (implicit ones with the analytic Jacobian)
-METHODS = ("BDF-DAE", "IDA", "BDF", "Radau", "LSODA", "RK45", "DOP853", "RK23")
 #: model kernels: compiled (numba) if installed, or the numpy reference
 KERNELS = ("auto", "numba", "numpy")
-_IMPLICIT = {"BDF", "Radau", "LSODA"}
+_IMPLICIT = set(IMPLICIT_METHODS)
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
 _DETOUR_STEPS = 20
 #: first step of that detour (scipy's own choice probes a far state whose equilibrium may fail)
@@ -300,6 +300,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     -------
     spheroid.result.SpheroidRun
     """
+    call = dict(locals())  # the arguments, for the observers of spheroid.observers
     from .result import SpheroidRun
 
     params = SpheroidParameters() if params is None else params
@@ -366,10 +367,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     nfev, njev, nlu, newton = run.counts()
     stats = SolverStats(steps, nfev, njev, newton, system.solver.solves,
                         time.perf_counter() - start, nlu, run.fallback_at)
-    return SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
-                       outcome_options=outcome, t=np.array(records.t), y=np.array(records.y),
-                       z=np.array(records.z), volume0=volume0, outcome=verdict_outcome,
-                       reason=reason, stats=stats)
+    run = SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
+                      outcome_options=outcome, t=np.array(records.t), y=np.array(records.y),
+                      z=np.array(records.z), volume0=volume0, outcome=verdict_outcome,
+                      reason=reason, stats=stats)
+    notify_run(run, call)
+    return run
 
 
 def _initial_state(grid: Grid, y0, g0, noise, seed) -> np.ndarray:

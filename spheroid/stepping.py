@@ -40,7 +40,7 @@ class Stepper:
     newton_iterations: int = 0
 
     def step(self) -> None:
-        """Advance by one accepted step, or raise :class:`~spheroid.errors.SolverError` if that
+        """Advance by one accepted step, or raise :class:`~symbolic.errors.SolverError` if that
         is impossible (the state is then the last accepted one)."""
         raise NotImplementedError
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from spheroid.discretization import Discretization, Grid, SpheroidParameters
-from spheroid.errors import ParameterError
+from symbolic.errors import ParameterError
 from spheroid.solver import simulate
 
 numba = pytest.importorskip("numba")
