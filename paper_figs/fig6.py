@@ -14,8 +14,7 @@ until the steady test (``max |d log gamma/dt| < 1e-6`` in every living cell) dec
 * **D** the residual stress: the final growth field re-equilibrated with ``p_ext = 0``
   (``SpheroidRun.unloaded``).
 
-Grid: ``n = 50`` cells (draft: run 1-2 s, with drawing about 3 s) or ``n = 200`` (paper: run
-11-13 s, with drawing about 17 s); measured on this machine, one core, while other jobs ran.
+Grid: ``n = 50`` cells (draft) or ``n = 200`` (paper); build times are in docs/figures.md.
 
 What matches the caption (measured at n = 25, 50, 100, 200):
 
@@ -30,12 +29,12 @@ What matches the caption (measured at n = 25, 50, 100, 200):
   unloaded radius ``~ 1.2``. The unloaded radial stress is compressive throughout (negative in
   every living cell, zero at the free edge).
 
-What the caption does not say (DESIGN.md, point 5): for ``sigma* != 0`` a steady state needs
+What the caption does not say (docs/design.md, point 5): for ``sigma* != 0`` a steady state needs
 ``|A| (T_theta - T_R) = 3 sigma*/2``, so ``T_R`` diverges logarithmically at the centre and the
 innermost cells are crushed and resorbed (``|G| -> 0`` from ``t ~ 7``). The run therefore ends
 with a *resorbed core* of a few cells at the centre inside a living body: ``resorbed_cells`` =
 1, 2, 4, 10 at n = 25, 50, 100, 200, i.e. ``resorbed_core_radius`` (initial radius) = 0.04 at
-n = 25-100, 0.05 at 200 (measured here) and 0.0675 at 400 (measured for the issue): it depends
+n = 25-100, 0.05 at 200 and 0.0675 at 400 (docs/numerics.md): it depends
 on the grid, while the far field (volume, edge stresses, profiles away from the centre)
 converges. The centre values (innermost
 living cell) do not converge either: the unloaded centre hoop stress is -3.8, -4.8, -5.9, -6.4 at

@@ -24,9 +24,9 @@ Panels:
   ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) with the necrotic radius
   that appears after the window.
 
-Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A (12.7 s in all);
-paper ``n = 200`` for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000``
-(82.8 s). Both measured in ``sizecontrol figures`` builds from an empty cache on this machine.
+Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A; paper ``n = 200``
+for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000`` (build times in
+docs/figures.md).
 
 What matches the caption (A measured at n = 25, 50, 100, 200; the numbers converge):
 
@@ -46,7 +46,7 @@ What matches the caption (A measured at n = 25, 50, 100, 200; the numbers conver
 What differs, and why:
 
 * A does not come to rest at ``t ~ 8.5``. From ``t ~ 6.5`` the central cells are crushed and
-  resorbed one after another (DESIGN.md points 5 and 6: a collapse front running outward from
+  resorbed one after another (docs/design.md points 5 and 6: a collapse front running outward from
   the singular centre) while the rest of the body keeps shrinking slowly. The front position
   converges with the grid at early and moderate times (initial radius 0.38-0.40 at ``t = 100``
   for n = 25-200; 0.50 at ``t = 200`` for n = 50, 100, 200; 0.66 at ``t = 500`` for n = 100

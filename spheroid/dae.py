@@ -27,7 +27,7 @@ forces there, Newton cannot follow ``z(y)`` through the fold (measured: the step
 the run falls back to the slower nested formulation).
 
 A fold of the elastic equilibrium (the crushed central cell of a spheroid with ``sigma* != 0``
-snapping to a stretched state, DESIGN.md point 5) is a discontinuity of ``z(y)`` that no DAE
+snapping to a stretched state, docs/design.md point 5) is a discontinuity of ``z(y)`` that no DAE
 integrator can step over: the step size collapses and :class:`~symbolic.errors.SolverError` is
 raised; :func:`spheroid.solver.simulate` then continues with the nested formulation, which
 re-solves the equilibrium from its previous branch.

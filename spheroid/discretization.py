@@ -20,7 +20,7 @@ The current volume of a cell (over ``4 pi``) is ``v_k = |A|_k |G|_k V0_k`` with
           \\rho_k = \\tfrac13 \\operatorname{logaddexp}(3\\rho_{k-1}, \\log 3 v_k),
 
 so a cell's thickness is never formed as a difference of nearly equal radii: a cell that is
-resorbed (``|G| -> 0``) or crushed keeps full relative precision (DESIGN.md, point 6). The hoop
+resorbed (``|G| -> 0``) or crushed keeps full relative precision (docs/design.md, point 6). The hoop
 stretch of a cell is taken at the arithmetic-mean radius,
 ``alpha_theta,k = (r_{k-1}+r_k) / ((R_{k-1}+R_k) gamma_theta,k)``, and ``alpha_R = |A|/alpha_theta^2``
 (``log alpha_theta = b_k``).
@@ -41,7 +41,7 @@ natural). This is a conservative, second-order discretisation of
 ``d(r^2 T_R)/dr = 2 r T_theta``. Because ``dW/d|A| = T_R`` and ``dW/d alpha_theta = 0`` at an
 isotropic state, a uniform isotropic growth field has the exact discrete solution
 ``r_j = lambda R_j``: the uniform state is preserved to round-off for every ``N``
-(DESIGN.md, point 7), including in the first cell, whose hoop stretch is ``r_1/(R_1 gamma_theta)``.
+(docs/design.md, point 7), including in the first cell, whose hoop stretch is ``r_1/(R_1 gamma_theta)``.
 The equilibrium Jacobian is banded (2 sub-, 3 super-diagonals in the interleaved ordering
 ``q_1, rho_1, q_2, rho_2, ...``).
 
@@ -50,7 +50,7 @@ Growth
 Per cell, ``d lR/dt = m_R(q, b) + chi h(|G|)``, ``d lT/dt = m_theta(q, b) + chi h(|G|)`` with the
 mechanical rates ``m`` of :mod:`symbolic.spheroid_kernels` (generated code). The deviatoric
 homeostatic stress can be switched off smoothly inside a core radius ``R_c`` (an optional
-regularisation of the singular centre, DESIGN.md point 5): ``sigma(R) = sigma S(R/R_c)`` with the
+regularisation of the singular centre, docs/design.md point 5): ``sigma(R) = sigma S(R/R_c)`` with the
 smoothstep ``S(x) = 3x^2 - 2x^3`` for ``x < 1``, evaluated at cell centroids.
 
 Resorbed cells

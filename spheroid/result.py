@@ -4,7 +4,7 @@ Profiles are cell values at the cells' volume centroids; radii are current radii
 extrapolated linearly from the last two cells (second order for smooth fields). The *centre*
 values are those of the innermost living cell (cells resorbed at the centre carry no material,
 only the crushed remnant of it): for ``sigma* != 0`` the radial stress diverges at the centre
-(DESIGN.md, point 5), so these values depend on the grid and are reported as such, not as limits.
+(docs/design.md, point 5), so these values depend on the grid and are reported as such, not as limits.
 
 A *resorbed core* is the set of cells from the centre outwards whose ``|G|`` fell below
 ``OutcomeOptions.resorbed_size``; its initial radius says how far a collapse front ran before it
@@ -247,7 +247,7 @@ class SpheroidRun:
 
     # ------------------------------------------------------------------ summaries
     def as_dict(self) -> dict:
-        """The JSON form of ``sizecontrol simulate`` (DESIGN.md)."""
+        """The JSON form of ``sizecontrol simulate`` (docs/design.md)."""
         final = self.profiles()
         unloaded = self.unloaded()
         return {

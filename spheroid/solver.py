@@ -14,7 +14,7 @@ with one banded factorisation and ``2N`` banded solves. The driver steps a
 
 Time is the time of the tensor growth law; with ``sigma* = 0`` and a uniform start the volume
 follows the homogeneous-sphere ODE ``d log|G|/dt = 3 (mu + chi h + c_hat)`` exactly
-(DESIGN.md, point 3; ``tests/test_spheroid_dynamics.py``).
+(docs/design.md, point 3; ``tests/test_spheroid_dynamics.py``).
 """
 
 from __future__ import annotations

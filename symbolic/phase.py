@@ -6,7 +6,7 @@ For every reduced model (:mod:`symbolic.reductions`) the per-direction growth ra
 * the extremes of ``h``: its maximum from ``h' = 0`` (``g = 1/2``, ``h = 5/54``) and its limits
   ``h(0) = h(inf) = -1/2`` together with the identity ``h + 1/2 = 4 g / (g+1)^3 >= 0``;
 * the region inequalities and the two boundary lines in the ``(mu*, chi)`` plane. The paper's
-  printed middle line ("size control") is garbled (DESIGN.md, point 1); the correct statement is
+  printed middle line ("size control") is garbled (docs/design.md, point 1); the correct statement is
   ``mu + chi h(0) + c_hat < 0 <= mu + chi h(1/2) + c_hat``;
 * the fixed points, roots of a cubic once the denominator ``2 (g+1)^3`` is cleared, and their
   stability from the sign of ``d f / d log g``; ``g = 0`` attracts when ``f(0) < 0``;

@@ -7,7 +7,7 @@ Each reduction turns the tensor growth law into one scalar equation
 where ``n`` is the number of growing directions: ``n = 3`` for isotropic growth (no mechanics,
 homogeneous sphere) and ``n = 1`` for the uniaxially growing bar.
 
-Time convention (DESIGN.md, point 3)
+Time convention (docs/design.md, point 3)
 ------------------------------------
 Taking the trace of the tensor law for isotropic growth ``G = |G|^{1/3} 1`` gives
 ``d|G|/dt / |G| = 3 (mu* - W + |A| p - |G| W_g')``. The paper's ``eq:growth-dynamics-no-MF``
@@ -158,7 +158,7 @@ class LoadBranch:
     The load balance is solved for every stretch and the load as functions of one parameter
     (``J = |A|`` for the bar, ``a = |A|^{1/3}`` for the sphere). The physical branch is the piece
     on which ``d load / d parameter > 0`` that contains the unloaded state (parameter = 1); see
-    DESIGN.md, point 4.
+    docs/design.md, point 4.
     """
 
     parameter: sp.Symbol

@@ -16,7 +16,7 @@ from spheroid.solver import simulate
 @pytest.mark.parametrize("n", [8, 50, 200])
 def test_uniform_growth_stays_uniform_and_follows_the_homogeneous_sphere(n):
     """sigma* = 0, uniform start: profiles uniform to 1e-10, and |G|(t) equals the solution of
-    d log|G|/dt = 3 (mu + chi h + c_hat) (time of the tensor law, DESIGN.md point 3)."""
+    d log|G|/dt = 3 (mu + chi h + c_hat) (time of the tensor law, docs/design.md point 3)."""
     params = SpheroidParameters(mu=2.0, chi=6.5, sigma=0.0, kappa=1.0, load=-1.0)
     run = simulate(params, n=n, t_end=3.0, g0=0.4, rtol=1e-10, atol=1e-12)
     log_g = run.y[:, :n] + 2 * run.y[:, n:]

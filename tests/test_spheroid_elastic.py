@@ -23,7 +23,7 @@ def _solve(n, params, y):
 @pytest.mark.parametrize("pressure, g0", [(-1.0, 1.3), (0.0, 0.4), (0.3, 2.0), (-10.0, 1.0)])
 def test_uniform_growth_has_the_exact_homogeneous_solution(n, pressure, g0):
     """Uniform isotropic growth: r = a g^(1/3) R with a from eq:detA-positive-root, to round-off,
-    in every cell including the first (DESIGN.md, point 7)."""
+    in every cell including the first (docs/design.md, point 7)."""
     params = SpheroidParameters(sigma=0.0, load=pressure)
     y = np.full(2 * n, math.log(g0) / 3)
     disc, eq = _solve(n, params, y)

@@ -90,7 +90,7 @@ def test_far_below_collapses_and_far_above_grows_without_bound(kappa, sigma):
 
 
 def test_collapse_front_is_followed_to_its_end():
-    """DESIGN.md point 6 (mu* = 0.5, Fig. 6 otherwise): the front from the centre is followed to
+    """docs/design.md point 6 (mu* = 0.5, Fig. 6 otherwise): the front from the centre is followed to
     its end; at N = 25 it stops and leaves a living shell around a resorbed core. (It runs
     further on finer grids: resorbed fraction 0.59, 0.89, 0.96 at N = 25, 100, 400; see
     docs/stability_map.md.)"""

@@ -66,7 +66,7 @@ def test_growth_dynamics_no_mechanical_feedback():
     """eq:growth-dynamics-no-MF is the per-direction rate; d log|G|/dt is 3 times it.
 
     The paper writes the left-hand side as d|G|/dt / |G|, but the trace of the tensor law for
-    G = |G|^(1/3) 1 gives 3 (mu - W_g - |G| W_g') (DESIGN.md, point 3): the printed equation is the
+    G = |G|^(1/3) 1 gives 3 (mu - W_g - |G| W_g') (docs/design.md, point 3): the printed equation is the
     growth rate of each stretch, or d log|G|/dt in a time rescaled by 3.
     """
     printed = mu - (g - 1) * (g * (g + 4) - 1) * chi / (2 * (g + 1) ** 3)
@@ -154,7 +154,7 @@ def test_h_extremes_are_derived():
 def test_region_inequalities_and_boundaries():
     """Size control: mu + chi h(0) + c < 0 <= mu + chi h(1/2) + c.
 
-    The paper's middle line "h(0) <= h(|G|) <= h(1/2)" is garbled (DESIGN.md, point 1): it is a
+    The paper's middle line "h(0) <= h(|G|) <= h(1/2)" is garbled (docs/design.md, point 1): it is a
     statement about h, not a condition on the parameters. The correct condition is that the
     right-hand side is negative at its infimum (g -> 0) and non-negative at its maximum (g = 1/2).
     """

@@ -29,8 +29,7 @@ A run that ends ``undecided`` at ``t_end`` is repeated with ``t_end`` multiplied
 ``max_t_end``; if it is still undecided the boundary point is reported as ``undecided`` with its
 bracket so far, rather than guessed. Near a boundary the dynamics slows down (the passage past the
 fold near ``mu_collapse``, the huge final size ``~ sqrt(8 chi / (mu_unbounded - mu))`` near
-``mu_unbounded``); see the measurements in the closing notes of issue 4 and
-``sizecontrol bench boundary``.
+``mu_unbounded``); docs/numerics.md has the measurements (``sizecontrol bench boundary``).
 
 Resolution
 ----------

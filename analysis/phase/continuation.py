@@ -5,14 +5,11 @@ interval and follows the branch of steady states downward in ``mu*`` by pseudo-a
 continuation to the fold that ends it. This module runs it over ``chi`` (cached, in parallel) and
 returns rows in the form of ``sizecontrol boundary``.
 
-What it gives, measured (``kappa = 1``, ``p_ext = -1``, ``N = 50``):
+What it gives (``kappa = 1``, ``p_ext = -1``; timings against bisection at equal accuracy in
+docs/numerics.md, from ``sizecontrol bench continuation``):
 
-* ``sigma* = 0``: the fold is global and equals the analytic ``mu_collapse`` to ~1e-11. At
-  equal accuracy (chi = 2, 4, 6.5, 8, 10): with ``tol = 1e-3`` 0.09-0.11 s against 1.2-1.5 s
-  for a bisection (9-11 runs), 13-14 times faster; with ``tol = 1e-6`` 0.10-0.12 s (error below
-  6e-9) against 3.4-3.8 s (19-21 runs, error 1.4e-6: the bisection's resolution is limited by the
-  steady-state threshold of its runs near the fold), 32-38 times faster
-  (``sizecontrol bench continuation``).
+* ``sigma* = 0``: the fold is global and equals the analytic ``mu_collapse`` to ~1e-11, tested;
+  the bisection's resolution is limited by the steady-state threshold of its runs near the fold.
 * ``sigma* != 0``: the centre is singular (resorbed cells) and the first fold is *local* (one
   central cell collapses, the body goes on); the row reports ``status = "local_fold"`` and no
   ``mu_collapse``. With ``follow_front`` the front is followed fold by fold to the *quasi-static*

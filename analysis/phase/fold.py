@@ -52,7 +52,7 @@ class FoldResult:
     mu_fold : the first fold below ``mu_start`` (global or local; None if there is none).
     kind : ``"global"`` (null vector spread over the body: participation >=
         :data:`GLOBAL_PARTICIPATION`) or ``"local"`` (a few central cells collapse, the body goes on
-        with a larger resorbed core, DESIGN.md point 6); None without a fold.
+        with a larger resorbed core, docs/design.md point 6); None without a fold.
     status : ``"fold"``, or why not: ``"local_fold"`` (only a local fold, ``follow_front`` off),
         ``"no_steady_start"`` (the run at ``mu_start`` did not end in size control),
         ``"singular"`` (the steady-state system is singular at resorbed cells: use
@@ -230,7 +230,7 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
         return finish("singular", f"the steady state at mu = {mu_start:g} has a neutral "
                       f"direction (max Re lambda = {start.max_real:.3g}, round-off of 0): "
                       f"{int(np.sum(start.resorbed))} resorbed cells at the singular centre "
-                      "(DESIGN.md 5); freeze_resorbed=True or follow_front=True treats them")
+                      "(docs/design.md, point 5); freeze_resorbed=True or follow_front=True treats them")
     if not start.stable:
         return finish("start_unstable", f"the steady state at mu = {mu_start:g} is unstable "
                       f"(max Re lambda = {start.max_real:.3g})")

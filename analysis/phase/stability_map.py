@@ -17,13 +17,10 @@ Wall-clock guard
 :func:`simulate` has no timer; a run is bounded by its step limit instead. Every cell runs with
 ``max_steps = step_budget(n) = max(STEP_BUDGET, STEPS_PER_CELL * n)`` (20 000 steps up to
 ``N = 200``, 40 000 at ``N = 400``) unless the cell says otherwise, and then reports
-``undecided`` with the reason ``step limit max_steps = ... reached``. A step of the default
-BDF-DAE integrator costs about 1.5-3 ms at ``N = 25``, 3-5 ms at ``N = 100`` and 3-6.5 ms at
-``N = 400`` in long runs (two workers on two cores; measured, see ``docs/stability_map.md``), so
-a cell that exhausts its budget stops after about a minute at ``N <= 100`` and about four
-minutes at ``N = 400``. The budget grows with ``N`` because a collapse front that creeps
-outwards resorbs one cell after another, at about 70 steps per cell (measured: ``sigma* = 0.3``
-and ``p_ext = -3`` at ``N = 400`` need 28 000 and 26 000 steps).
+``undecided`` with the reason ``step limit max_steps = ... reached`` (what a step costs, and so
+how long a cell that exhausts its budget runs, is measured in ``docs/stability_map.md``). The
+budget grows with ``N`` because a collapse front that creeps outwards resorbs one cell after
+another, at a roughly constant number of steps per cell.
 
 Where ``mu*`` lies
 ------------------
@@ -313,7 +310,7 @@ def _grid_and_time(ns, t_ends) -> list[MapCell]:
 
 
 def quick_map() -> list[MapCell]:
-    """The default map (about 80 cells, mostly ``N = 25``; a few minutes of CPU)."""
+    """The default map (about 80 cells, mostly ``N = 25``)."""
     return (_one_at_a_time(BASE_N, full=False) + _corners(BASE_N) + _load_chi_corners(BASE_N)
             + _stiff_anisotropic(BASE_N) + _tension_edge()
             + _grid_and_time((8, 50, 100), (1.0, 100.0)))
@@ -321,7 +318,7 @@ def quick_map() -> list[MapCell]:
 
 def full_map() -> list[MapCell]:
     """The quick map, denser one-at-a-time variations, and the corners at ``N = 100`` and
-    ``N = 400`` (tens of minutes of CPU)."""
+    ``N = 400`` (long)."""
     cells = (_one_at_a_time(BASE_N, full=True) + _corners(BASE_N) + _load_chi_corners(BASE_N)
              + _stiff_anisotropic(BASE_N) + _tension_edge()
              + _grid_and_time((8, 16, 50, 100, 200, 400), (1.0, 100.0)))

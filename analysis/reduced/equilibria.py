@@ -1,7 +1,7 @@
 """Elastic equilibria of the loaded bar and the loaded homogeneous sphere, on the physical branch.
 
 The load balances ``eq:implicit-alpha-alphaZ`` (bar) and ``eq:detA-positive-root`` (sphere) have
-several algebraic roots (DESIGN.md, point 4). Both are solved here along a one-parameter
+several algebraic roots (docs/design.md, point 4). Both are solved here along a one-parameter
 description of the equilibria derived in :func:`symbolic.reductions.bar_branch` and
 :func:`symbolic.reductions.sphere_branch`:
 

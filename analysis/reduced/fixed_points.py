@@ -10,7 +10,7 @@ exactly two:
 
 ``g = 0`` attracts whenever ``f(0) = mu + c_hat - chi/2 < 0``, i.e. outside unbounded growth.
 So "the same final size whatever the initial condition" holds for initial sizes above
-``g_minus``; below it the body collapses (DESIGN.md, point 2).
+``g_minus``; below it the body collapses (docs/design.md, point 2).
 
 Both roots are found in ``u = log g`` by a safeguarded Newton iteration on the monotone pieces,
 with brackets that follow from ``0 <= h + 1/2 = 4 g/(g+1)^3 <= min(4 g, 4/g^2)``:

@@ -8,7 +8,7 @@ tensor growth law to
 with ``g = |G|``, ``h`` of ``eq:h-definition`` and ``c_hat`` of ``eq:c-bar-definition`` /
 ``eq:c-definition``. ``n`` is the number of growing directions (3 for isotropic growth, 1 for the
 bar): this package keeps the time of the tensor law, whereas the paper's printed scalar equations
-drop the factor 3 (DESIGN.md, point 3; :mod:`symbolic.reductions`).
+drop the factor 3 (docs/design.md, point 3; :mod:`symbolic.reductions`).
 
 ``f`` is evaluated through the logistic variables ``s = g/(1+g)``, ``sc = 1/(1+g)`` from
 ``u = log g``, in which ``h = -1/2 + 4 s sc^2`` has neither overflow nor cancellation for any

@@ -141,7 +141,7 @@ def regions(model: ReducedModel, chi) -> RegionDiagram:
     Examples
     --------
     >>> d = regions(ReducedModel("none"), [1.0])
-    >>> round(d.mu_collapse[0], 12), d.mu_unbounded[0]
+    >>> float(round(d.mu_collapse[0], 12)), float(d.mu_unbounded[0])
     (-0.092592592593, 0.5)
     """
     chi = as_chi_array(chi)

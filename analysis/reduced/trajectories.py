@@ -69,7 +69,7 @@ class Trajectories:
 
 
 def _one(model, chi, mu, g0, t_end, g_min, g_max, steady_tol, rtol, atol) -> Trajectory:
-    from scipy.integrate import solve_ivp  # deferred: scipy.integrate costs 0.5 s to import
+    from scipy.integrate import solve_ivp  # deferred: scipy.integrate is slow to import
 
     n = model.directions
     shifted = mu + model.c_hat

@@ -40,7 +40,7 @@ def _median_seconds(fn, repeat: int) -> float:
 
 def bench_reduced(repeat: int = 7) -> dict:
     """Whole-process time of ``sizecontrol regions ... --json`` and in-Python ``regions`` for
-    10^6 values of chi (issue 2's performance goals: under 1.5 s and under 0.5 s)."""
+    10^6 values of chi (the goals: under 1.5 s and under 0.5 s)."""
     from analysis.reduced.model import ReducedModel
     from analysis.reduced.regions import regions
 
@@ -67,8 +67,8 @@ def bench_simulate(repeat: int = 3, sizes=(25, 50, 100, 200),
     """The Fig. 6 scenario (uniform start) at several grid sizes, for each integrator in
     ``methods``, in one run: wall time, right-hand-side evaluations, steps and Newton
     iterations, the speed ratio of the first method over the others, and the whole
-    ``sizecontrol simulate`` process at ``N = 50`` (issue 3's goals: under 1 s, and growth no
-    faster than linear in ``N``)."""
+    ``sizecontrol simulate`` process at ``N = 50`` (the goals: under 1 s, and growth no faster
+    than linear in ``N``)."""
     from spheroid.discretization import SpheroidParameters
     from spheroid.solver import simulate
 
@@ -104,8 +104,8 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
                    tol: float = 1e-3, workers=(1, 2)) -> dict:
     """The Fig. 7B sweep (``chi_count`` values of chi in [0, 10], both boundaries) by bisection
     with 1 and 2 worker processes, each on a fresh cache (nothing reused), and the same collapse
-    boundaries by steady-state continuation (issue 4's goals: the sweep in under 3 minutes with
-    2 workers; continuation at least 20 times faster than bisection at equal accuracy).
+    boundaries by steady-state continuation (the goals: the sweep in under 3 minutes with 2
+    workers; continuation at least 20 times faster than bisection at equal accuracy).
 
     Continuation is also timed at ``sigma* = 0``, where its fold is exact, against bisection at
     the same points: there the ratio compares a 1e-11-accurate fold with a ``tol`` bracket
@@ -211,8 +211,8 @@ def bench_presets(repeat: int = 3) -> dict:
 def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: int = 50,
                        tols=(1e-3, 1e-6)) -> dict:
     """The collapse boundary at ``sigma* = 0`` by continuation against bisection at equal
-    tolerance, with both errors against the analytic line (issue 4's goal: continuation at
-    least 20 times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
+    tolerance, with both errors against the analytic line (the goal: continuation at least 20
+    times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
     resolution-limited (:mod:`analysis.phase.boundary`, Resolution): its warning is recorded, not
     shown."""
     import warnings
