@@ -49,9 +49,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
+from spheroid.presets import preset
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
 
+from . import QUALITY_PRESETS
 from ._common import check_quality, new_figure, save
 
 __all__ = ["CHI", "KAPPA", "LOAD", "MU", "NOISE", "SEED", "SIGMA", "Fig6Data", "compute",
@@ -68,7 +70,7 @@ T_END = 1000.0  # an upper bound: the run stops when the steady test decides siz
 SNAPSHOT_TIMES = (0.0, 0.05, 0.15, 0.4, 1.0, 3.0, 10.0)
 T_SHOW = 12.0  # time axis of A (the run goes on, with relative volume changes below 1e-3)
 FINAL_COLOR = "#d9467a"  # rose: the final (equilibrium) state, as in the caption
-_N = {"draft": 50, "paper": 200}
+_N = {quality: preset(name).n for quality, name in QUALITY_PRESETS.items()}
 
 
 def parameters() -> SpheroidParameters:

@@ -57,12 +57,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.phase.boundary import BoundaryProblem, boundary_sweep
-from analysis.runtime.cache import ResultCache
-from spheroid.discretization import SpheroidParameters
-from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
-from spheroid.solver import simulate
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
+from analysis.runtime.cache import ResultCache
+from spheroid.discretization import SpheroidParameters
+from spheroid.presets import preset
+from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
+from spheroid.solver import simulate
 
 from ._common import check_quality, new_figure, save
 
@@ -72,10 +73,14 @@ SIGMAS = FIG7_SIGMAS
 #: the black dot of the caption: (mu*, chi)
 MARK = FIG7_MARK
 KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
+#: the sweeps: the paper quality bisects on the grid and bracket width of the ``default`` preset
+#: (an ``accurate`` sweep at N = 200 would take hours); the draft is a coarser sketch than any
+#: preset (N = 16, four chi, bracket 0.05)
 SETTINGS = {
     "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25},
-    "paper": {"n": 50, "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)), "tol": 1e-3,
-              "jobs": 2, "inset_n": 100},
+    "paper": {"n": preset("default").n,
+              "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)),
+              "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100},
 }
 
 

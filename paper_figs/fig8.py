@@ -85,9 +85,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
+from spheroid.presets import preset
 from spheroid.scenarios import FIG8A, FIG8B
 from spheroid.solver import simulate
 
+from . import QUALITY_PRESETS
 from ._common import check_quality, new_figure, save
 
 __all__ = ["CHI", "KAPPA", "LOAD", "MU_A", "MU_B", "SIGMA_A", "SIGMA_B", "WINDOW_A", "WINDOW_B",
@@ -110,7 +112,7 @@ T_END_B = FIG8B.t_end  # B runs on after the window until its outcome is decided
 T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
 #: grid of the A and B runs; grids of the long A runs
-_N = {"draft": 50, "paper": 200}
+_N = {quality: preset(name).n for quality, name in QUALITY_PRESETS.items()}
 _LONG = {"draft": ((25, T_LONG), (50, T_LONG)),
          "paper": ((25, T_LONG), (50, T_LONG), (100, T_LONG), (200, T_LONG))}
 _LONG_SAMPLES = {"draft": 600, "paper": 1500}

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dae import BDFDAE
 from symbolic.errors import ParameterError, SolverError
+
+from .dae import BDFDAE
 from .stepping import Stepper
 
 __all__ = ["IDAStepper"]

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .discretization import Grid
 from symbolic.errors import ParameterError, check_real
+
+from .discretization import Grid
 
 __all__ = ["NOISE_MODES", "smooth_noise", "initial_growth"]
 

@@ -14,7 +14,6 @@ import math
 import numpy as np
 
 from symbolic import _generated as gen
-
 from symbolic.errors import NoEquilibriumError
 
 __all__ = ["sphere_tension_limit", "check_homogeneous_load"]

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .model import chi, detG, growth_rates, kappa, mu, sigma, cauchy_stress, elastic_energy
+from .model import cauchy_stress, chi, detG, elastic_energy, growth_rates, kappa, mu, sigma
 from .reductions import h_expression
 
 #: logarithm of the elastic volume ratio, ``log |A|``

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.cli import main
+from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.phase.continuation import continuation_rows
 
 

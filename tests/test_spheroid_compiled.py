@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from spheroid.discretization import Discretization, Grid, SpheroidParameters
-from symbolic.errors import ParameterError
 from spheroid.solver import simulate
+from symbolic.errors import ParameterError
 
 numba = pytest.importorskip("numba")
 compiled = pytest.importorskip("spheroid.compiled")

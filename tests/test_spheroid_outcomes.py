@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spheroid.discretization import SpheroidParameters
-from symbolic.errors import ParameterError
 from spheroid.solver import simulate
+from symbolic.errors import ParameterError
 
 FIG6 = SpheroidParameters(mu=2.0, chi=6.5, sigma=0.15, kappa=1.0, load=-1.0)
 

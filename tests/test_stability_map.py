@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 import analysis.phase.stability_map as sm
-from analysis.runtime.cache import ResultCache
 from analysis.cli import main
 from analysis.phase.stability_map import (
     BASE,
@@ -24,9 +23,10 @@ from analysis.phase.stability_map import (
     stability_map,
     tension_limit,
 )
+from analysis.runtime.cache import ResultCache
+from spheroid.solver import simulate
 from symbolic import errors
 from symbolic.errors import NoEquilibriumError, ParameterError, SizeControlError, SolverError
-from spheroid.solver import simulate
 
 NUMBERS = ("t_final", "seconds", "volume_ratio", "resorbed_fraction", "resorbed_core_radius",
            "hoop_stress_edge", "radial_stress_centre", "min_det_g", "max_det_g")

@@ -12,16 +12,16 @@ import math
 import numpy as np
 import pytest
 
+from analysis.phase.fold import collapse_fold
 from analysis.reduced.fixed_points import fixed_points
 from analysis.reduced.model import ReducedModel, log_slope
 from analysis.reduced.regions import regions
 from spheroid.discretization import Discretization, Grid, SpheroidParameters
-from symbolic.errors import ParameterError
 from spheroid.solver import simulate
-from analysis.phase.fold import collapse_fold
 from spheroid.steady.continuation import _Continuation, continue_branch
 from spheroid.steady.newton import solve_steady
 from spheroid.steady.system import SteadySystem, linear_stability
+from symbolic.errors import ParameterError
 
 MODEL = ReducedModel("sphere", kappa=1.0, load=-1.0)
 

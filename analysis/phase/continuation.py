@@ -26,9 +26,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from analysis.phase.fold import collapse_fold
-
 from analysis.phase.boundary import BoundaryProblem
+from analysis.phase.fold import collapse_fold
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map

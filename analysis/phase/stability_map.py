@@ -56,19 +56,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from analysis.reduced.equilibria import sphere_branch_interval
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import regions
+from analysis.runtime.cache import ResultCache
+from analysis.runtime.fingerprint import code_fingerprint
+from analysis.runtime.parallel import parallel_map
 from spheroid.discretization import Grid, SpheroidParameters
-from symbolic.errors import ParameterError, SizeControlError, check_int, check_real
 from spheroid.outcome import OUTCOMES
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
-
-from analysis.runtime.fingerprint import code_fingerprint
-from analysis.runtime.cache import ResultCache
-from analysis.reduced.equilibria import sphere_branch_interval
-from analysis.reduced.model import ReducedModel
-from analysis.reduced.regions import regions
-from analysis.runtime.parallel import parallel_map
+from symbolic.errors import ParameterError, SizeControlError, check_int, check_real
 
 __all__ = [
     "BASE",

@@ -25,10 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import NoEquilibriumError, check_real
-from symbolic import _generated as gen
-
 from analysis.reduced.roots import bracketed_newton
+from symbolic import _generated as gen
+from symbolic.errors import NoEquilibriumError, check_real
 
 __all__ = ["Branch", "BarState", "SphereState", "bar_equilibrium", "sphere_equilibrium",
            "bar_branch_interval", "sphere_branch_interval"]

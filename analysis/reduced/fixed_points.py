@@ -24,11 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError, check_real
-
 from analysis.reduced.model import ReducedModel, log_slope, rate
 from analysis.reduced.regions import REGIMES, as_chi_array, classify
 from analysis.reduced.roots import bracketed_newton
+from symbolic.errors import ParameterError, check_real
 
 __all__ = ["FixedPoint", "FixedPoints", "SizeCurve", "fixed_points", "size_curve"]
 

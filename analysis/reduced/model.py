@@ -21,10 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbolic.errors import ParameterError, check_real
-from symbolic import _generated as gen
-
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
+from symbolic import _generated as gen
+from symbolic.errors import ParameterError, check_real
 
 __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 

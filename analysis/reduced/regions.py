@@ -18,10 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError
-from symbolic import _generated as gen
-
 from analysis.reduced.model import ReducedModel
+from symbolic import _generated as gen
+from symbolic.errors import ParameterError
 
 __all__ = ["REGIMES", "REGIME_COLORS", "RegionDiagram", "regions", "classify", "as_chi_array"]
 

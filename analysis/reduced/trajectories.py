@@ -18,9 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError, SolverError, check_real
-
 from analysis.reduced.model import ReducedModel, log_slope, rate
+from symbolic.errors import ParameterError, SolverError, check_real
 
 __all__ = ["Trajectory", "Trajectories", "trajectories"]
 

@@ -42,8 +42,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..discretization import Discretization
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
+
+from ..discretization import Discretization
 from .newton import check_state, diagnose, frozen_system, newton_solve
 from .system import Evaluation, SteadySystem, linear_stability
 

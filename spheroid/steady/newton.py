@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..discretization import Discretization
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
+
+from ..discretization import Discretization
 from .system import Evaluation, SteadySystem, floor_values, linear_stability, resorbed_cells
 
 __all__ = ["SteadyState", "check_state", "diagnose", "frozen_system", "newton_solve",

@@ -30,8 +30,9 @@ import numpy as np
 from scipy.linalg import solve_banded
 from scipy.linalg.lapack import dgbtrf, dgbtrs
 
-from ..discretization import Discretization, Linearization
 from symbolic.errors import SolverError
+
+from ..discretization import Discretization, Linearization
 
 __all__ = ["Evaluation", "NEUTRAL_TOLERANCE", "SteadySystem", "floor_values", "reduced_jacobian",
            "resorbed_cells", "linear_stability"]
