@@ -14,10 +14,10 @@ setting (:class:`~analysis.studies.tradeoff.records.ErrorParts`):
   ``N`` (the time-integration error at fixed ``N``; None if no run at or below the reference
   tolerance finished there). The setting that is its own integration reference has 0.
 
-The paper's model has a resorbed core at the centre that grows with ``N``, so its volume ratio
-converges only to a few digits and not monotonically; the extrapolation reports
-``monotone = False`` / ``trusted = False`` there, and the regularised workload ``fig6-core`` is the
-one on which the volume's error means something.
+The paper's model has a resorbed core at the centre that grows with ``N`` (``docs/design.md``,
+point 5), so its volume ratio converges only to a few digits and not monotonically; the
+extrapolation reports ``monotone = False`` / ``trusted = False`` there, and the regularised
+workload ``fig6-core`` is the one on which the volume's error means something.
 """
 
 from __future__ import annotations
