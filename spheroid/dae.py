@@ -31,6 +31,11 @@ snapping to a stretched state, docs/design.md point 5) is a discontinuity of ``z
 integrator can step over: the step size collapses and :class:`~symbolic.errors.SolverError` is
 raised; :func:`spheroid.solver.simulate` then continues with the nested formulation, which
 re-solves the equilibrium from its previous branch.
+
+The integrator knows the spheroid only through :class:`DAEProblem`, the contract of a
+semi-explicit index-1 system ``y' = f(y, z), 0 = g(y, z)`` with a banded Jacobian;
+:class:`SpheroidDAE` states the discrete spheroid in its terms. Any other such system (the
+problems with known solutions of ``tests/test_dae.py``, for instance) runs through the same code.
 """
 
 from __future__ import annotations
@@ -45,7 +50,7 @@ from symbolic.errors import SolverError
 
 from .stepping import Stepper
 
-__all__ = ["BDFDAE"]
+__all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 6
@@ -72,37 +77,156 @@ def _change_step(differences: np.ndarray, order: int, factor: float) -> None:
     differences[: order + 1] = transform.T @ differences[: order + 1]
 
 
-class BDFDAE(Stepper):
-    """Integrate the discrete spheroid from a consistent state ``(y0, z0)``.
+class DAEProblem:
+    """The contract between :class:`BDFDAE` and the system it integrates.
 
-    Parameters
-    ----------
-    disc : the discretisation.
-    t0, y0, z0 : initial time and consistent initial state (``E(y0, z0) = 0``).
-    t_bound : end time.
-    rtol, atol : tolerances (atol applies to the log-growth variables).
+    A semi-explicit index-1 DAE in one combined state vector ``x`` of length :attr:`size`,
+
+    .. math:: M \\dot x = \\Phi(x), \\qquad M = \\operatorname{diag}(\\text{differential}),
+
+    i.e. ``y' = f(y, z)`` on the rows where :attr:`differential` is true and ``0 = g(y, z)`` on
+    the others, with ``dg/dz`` non-singular along the solution (index 1). The Jacobian
+    ``dPhi/dx`` is banded with :attr:`lower` sub- and :attr:`upper` super-diagonals, in LAPACK
+    band storage: ``ab[upper + i - j, j] = dPhi_i/dx_j``.
+
+    Subclasses define :attr:`size`, :attr:`lower`, :attr:`upper`, :attr:`differential`,
+    :meth:`residual` and :meth:`jacobian_banded`; the other methods have defaults.
 
     Attributes
     ----------
-    t, x : current time and combined state; ``lin`` its :class:`Linearization`.
+    size : int
+        Length of ``x``.
+    lower, upper : int
+        Band widths of ``dPhi/dx`` below and above the diagonal.
+    differential : numpy.ndarray
+        Boolean mask of length :attr:`size`: the rows and unknowns of ``y``. The local error is
+        controlled on these only (for an index-1 system ``z`` follows from ``y``).
+    """
+
+    size: int
+    lower: int
+    upper: int
+    differential: np.ndarray
+
+    def evaluate(self, x: np.ndarray):
+        """What :meth:`residual`, :meth:`jacobian_banded` and :meth:`observed` need at ``x``
+        (an object of the problem's choosing, computed once per iterate). Default: ``x``."""
+        return x
+
+    def residual(self, point) -> np.ndarray:
+        """``Phi`` at an :meth:`evaluate` result: ``f`` on the differential rows, ``g`` on the
+        algebraic rows. Non-finite entries mark a state outside the domain."""
+        raise NotImplementedError
+
+    def jacobian_banded(self, point) -> np.ndarray:
+        """``dPhi/dx`` at an :meth:`evaluate` result, shape ``(lower + upper + 1, size)``."""
+        raise NotImplementedError
+
+    def combine(self, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The combined state from the differential part ``y`` and the algebraic part ``z``.
+        Default: ``y`` and ``z`` in the order of the :attr:`differential` mask."""
+        x = np.empty(self.size)
+        x[self.differential], x[~self.differential] = y, z
+        return x
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inverse of :meth:`combine`: ``(y, z)``."""
+        return x[self.differential], x[~self.differential]
+
+    def observed(self, point):
+        """What the driver's outcome test reads at an :meth:`evaluate` result
+        (:meth:`spheroid.stepping.Stepper.observed`); only the spheroid defines it."""
+        raise NotImplementedError(f"{type(self).__name__} defines no observed quantities")
+
+
+class SpheroidDAE(DAEProblem):
+    """The discrete spheroid as a :class:`DAEProblem`.
+
+    The combined state interleaves growth and elastic unknowns per cell,
+    ``x = (lR_k, lT_k, q_k, rho_k)`` (:meth:`Discretization.combine`); the growth rows are the
+    rates ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``, the elastic rows the force
+    balance and the kinematic recurrence; the band is ``(l, u) = (4, 5)``.
+
+    Parameters
+    ----------
+    disc : Discretization
+        The discretisation.
+    """
+
+    def __init__(self, disc: Discretization):
+        self.disc = disc
+        self.size = 4 * disc.n
+        self.lower, self.upper = disc.DAE_LOWER, disc.DAE_UPPER
+        self.differential = np.zeros(self.size, dtype=bool)
+        self.differential[0::4] = self.differential[1::4] = True
+
+    def evaluate(self, x: np.ndarray) -> Linearization:
+        return self.disc.linearize(*self.disc.split(x))
+
+    def residual(self, lin: Linearization) -> np.ndarray:
+        return self.disc.dae_residual(lin)[0]
+
+    def jacobian_banded(self, lin: Linearization) -> np.ndarray:
+        return self.disc.dae_jacobian_banded(lin)
+
+    def combine(self, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+        return self.disc.combine(y, z)
+
+    def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.disc.split(x)
+
+    def observed(self, lin: Linearization):
+        """``(rho_N, rates, log_g)`` at ``lin``."""
+        return float(lin.rho[-1]), self.disc.rates(lin).reshape(2, self.disc.n), lin.log_g
+
+
+class BDFDAE(Stepper):
+    """Integrate a semi-explicit index-1 DAE from a consistent state ``(y0, z0)``.
+
+    Parameters
+    ----------
+    problem : DAEProblem or Discretization
+        The system; a :class:`~spheroid.discretization.Discretization` is wrapped in
+        :class:`SpheroidDAE`.
+    t0 : float
+        Initial time.
+    y0, z0 : numpy.ndarray
+        Consistent initial state (``g(y0, z0) = 0``; for the spheroid ``E(y0, z0) = 0``), in
+        the layout of ``problem.combine``.
+    t_bound : float
+        End time.
+    rtol, atol : float
+        Tolerances; the local error is controlled on the differential unknowns (for the
+        spheroid the log-growth variables), the Newton iteration on all.
+
+    Attributes
+    ----------
+    problem : DAEProblem
+        The system.
+    t, x : current time and combined state; ``lin`` the ``problem.evaluate`` result of the last
+        evaluated Newton iterate (within the Newton tolerance of ``x``).
+    h, order : size and BDF order of the next step.
     status : ``"running"`` or ``"finished"``.
     nfev, njev, nlu : residual evaluations, Jacobian evaluations, LU factorisations.
     """
 
-    def __init__(self, disc: Discretization, t0: float, y0: np.ndarray, z0: np.ndarray,
-                 t_bound: float, *, rtol: float = 1e-6, atol: float = 1e-9):
-        self.disc = disc
+    def __init__(self, problem: DAEProblem | Discretization, t0: float, y0: np.ndarray,
+                 z0: np.ndarray, t_bound: float, *, rtol: float = 1e-6, atol: float = 1e-9):
+        if isinstance(problem, Discretization):
+            problem = SpheroidDAE(problem)
+        self.problem = problem
         self.t, self.t_bound = float(t0), float(t_bound)
         self.rtol, self.atol = rtol, atol
-        self.x = disc.combine(y0, z0)
+        self.x = problem.combine(y0, z0)
         size = self.x.size
-        self.differential = np.zeros(size, dtype=bool)
-        self.differential[0::4] = self.differential[1::4] = True
+        if size != problem.size:
+            raise ValueError(f"`y0`, `z0` give {size} unknowns, the problem has {problem.size}")
+        self.differential = np.asarray(problem.differential, dtype=bool)
         self.nfev = self.njev = self.nlu = 0
         self.newton_iterations = 0
         self.status = "running"
         self.newton_tol = max(10 * np.finfo(float).eps / rtol, min(0.03, rtol**0.5))
-        lower, upper = disc.DAE_LOWER, disc.DAE_UPPER
+        lower, upper = problem.lower, problem.upper
         self._lower, self._upper = lower, upper
         rows = np.arange(lower + upper + 1)[:, None]
         cols = np.arange(size)[None, :]
@@ -137,18 +261,17 @@ class BDFDAE(Stepper):
     # ------------------------------------------------------------------ model
     def _evaluate(self, x: np.ndarray):
         self.nfev += 1
-        y, z = self.disc.split(x)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            lin = self.disc.linearize(y, z)
-            phi, _ = self.disc.dae_residual(lin)
+            lin = self.problem.evaluate(x)
+            phi = self.problem.residual(lin)
         if not np.all(np.isfinite(phi)):
             return None, None
         return lin, phi
 
-    def _jacobian(self, lin: Linearization) -> np.ndarray:
+    def _jacobian(self, lin) -> np.ndarray:
         self.njev += 1
         with np.errstate(over="ignore", invalid="ignore"):
-            jac = self.disc.dae_jacobian_banded(lin)
+            jac = self.problem.jacobian_banded(lin)
         if not np.all(np.isfinite(jac)):
             raise SolverError("BDF-DAE: the Jacobian overflowed (a cell is stretched or crushed "
                               "beyond floating-point range)")
@@ -315,14 +438,19 @@ class BDFDAE(Stepper):
         return math.sqrt(np.mean((error[mask] / scale[mask]) ** 2))
 
     def observed(self):
-        """``(rho_N, rates, log_g)`` at the last evaluated Newton iterate (``lin``)."""
-        lin = self.lin
-        return float(lin.rho[-1]), self.disc.rates(lin).reshape(2, self.disc.n), lin.log_g
+        """``problem.observed`` at the last evaluated Newton iterate (``lin``); for the spheroid
+        ``(rho_N, rates, log_g)``."""
+        return self.problem.observed(self.lin)
+
+    @property
+    def disc(self) -> Discretization:
+        """The spheroid discretisation (only for a :class:`SpheroidDAE` problem)."""
+        return self.problem.disc
 
     @property
     def y(self) -> np.ndarray:
-        return self.disc.split(self.x)[0]
+        return self.problem.split(self.x)[0]
 
     @property
     def z(self) -> np.ndarray:
-        return self.disc.split(self.x)[1]
+        return self.problem.split(self.x)[1]
