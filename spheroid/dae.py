@@ -217,10 +217,11 @@ class BDFDAE(Stepper):
         self.problem = problem
         self.t, self.t_bound = float(t0), float(t_bound)
         self.rtol, self.atol = rtol, atol
+        if np.size(y0) + np.size(z0) != problem.size:
+            raise ValueError(f"`y0`, `z0` give {np.size(y0) + np.size(z0)} unknowns, the problem "
+                             f"has {problem.size}")
         self.x = problem.combine(y0, z0)
         size = self.x.size
-        if size != problem.size:
-            raise ValueError(f"`y0`, `z0` give {size} unknowns, the problem has {problem.size}")
         self.differential = np.asarray(problem.differential, dtype=bool)
         self.nfev = self.njev = self.nlu = 0
         self.newton_iterations = 0
