@@ -62,7 +62,6 @@ def test_richardson_recovers_limit_and_order_of_a_synthetic_sequence(order):
     assumed = richardson(n, values, order=order)
     assert assumed.value == pytest.approx(limit, abs=1e-12)
     assert assumed.error_estimate == pytest.approx(abs(values[-1] - limit), rel=1e-6)
-    assert assumed["value"] == assumed.value  # read-only mapping access by field name
 
 
 def test_richardson_with_a_higher_order_term_estimates_its_own_error():

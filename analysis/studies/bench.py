@@ -187,7 +187,7 @@ def bench_presets(repeat: int = 3) -> dict:
                   for n in ladder]
         ref = richardson(ladder, values, order=2.0)
         references[label] = {"quantity": quantity, "n": list(ladder), "values": values,
-                             "value": ref["value"], "error_estimate": ref["error_estimate"]}
+                             "value": ref.value, "error_estimate": ref.error_estimate}
     rows = []
     for name, preset in PRESETS.items():
         row = {"preset": name, "n": preset.n, "rtol": preset.rtol, "atol": preset.atol,

@@ -61,12 +61,6 @@ class Extrapolation:
         :attr:`difference_of_extrapolations`."""
         return max(self.finest_minus_extrapolate, self.difference_of_extrapolations or 0.0)
 
-    def __getitem__(self, name: str):
-        """``result["value"]``: the attribute of that name (read-only mapping access)."""
-        if name == "error_estimate" or name in self._names():
-            return getattr(self, name)
-        raise KeyError(name)
-
     @classmethod
     def _names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
