@@ -96,21 +96,104 @@ class GrowthSystem:
         return f_y - f_z @ dz_dy
 
 
+class _BandedJacobian:
+    """``dF/dy`` of the nested formulation kept implicit, as the banded ``dPhi/dx`` of the
+    combined system at ``(y, z(y))`` (:func:`spheroid.compiled.dae_jacobian`).
+
+    scipy's BDF only forms ``I - c J``, factorises it and solves with it. ``c J`` and
+    ``I - c J`` are represented here by ``(band, c)``: by the implicit-function theorem,
+    ``(I - c F_y + c F_z E_z^{-1} E_y) v = b`` is the growth part of the banded system
+
+    .. math:: \begin{pmatrix} I - c F_y & -c F_z \\ E_y & E_z \end{pmatrix}
+              \begin{pmatrix} v \\ w \end{pmatrix} = \begin{pmatrix} b \\ 0 \end{pmatrix},
+
+    the iteration matrix of the combined BDF-DAE in the per-cell ordering (``O(N)`` to
+    factorise, where the dense ``2N x 2N`` matrix costs ``O(N^3)``).
+    """
+
+    __array_ufunc__ = None  # ``ndarray - self`` and ``float * self`` come here
+
+    def __init__(self, band: np.ndarray, c: float = 1.0):
+        self.band, self.c = band, c
+
+    def __rmul__(self, c):
+        return _BandedJacobian(self.band, self.c * float(c))
+
+
+class _BandedIdentity:
+    """The ``I`` of scipy's ``I - c J`` for a :class:`_BandedJacobian` ``J``."""
+
+    def __sub__(self, scaled: _BandedJacobian):
+        return scaled
+
+
+class _BandedNested:
+    """Banded Jacobian, factorisation and solve of the nested formulation for scipy's BDF,
+    evaluated with the compiled kernels of :mod:`spheroid.compiled`."""
+
+    def __init__(self, system: GrowthSystem):
+        from . import compiled
+        from .dae_compiled import _iteration_matrix
+
+        self.system, self._compiled, self._factor = system, compiled, _iteration_matrix
+        disc = system.disc
+        self._per_cell, self._par = compiled.model_arrays(disc)
+        self._w = np.empty((disc.n, 12))
+        self._size = 4 * disc.n
+
+    def jac(self, t: float, y: np.ndarray) -> _BandedJacobian:
+        system, compiled = self.system, self._compiled
+        system.njev += 1
+        eq = system.equilibrium(y)
+        x = system.disc.combine(y, eq.z)
+        band = np.zeros((compiled.LOWER + compiled.UPPER + 1, self._size))
+        if not compiled.dae_jacobian(x, self._per_cell, self._par, self._w, band):
+            raise SolverError("nested BDF: the Jacobian overflowed (a cell is stretched or "
+                              "crushed beyond floating-point range)")
+        return _BandedJacobian(band)
+
+    def lu(self, matrix: _BandedJacobian):
+        compiled = self._compiled
+        lu = np.zeros((2 * compiled.LOWER + compiled.UPPER + 1, self._size))
+        piv = np.zeros(self._size, dtype=np.int64)
+        if self._factor(matrix.band, matrix.c, lu, piv) != 0:
+            raise SolverError("nested BDF: singular iteration matrix (zero pivot in the "
+                              "banded LU)")
+        return lu, piv
+
+    def solve_lu(self, factors, b: np.ndarray) -> np.ndarray:
+        lu, piv = factors
+        n = self.system.disc.n
+        rhs = np.zeros(self._size)
+        rhs[0::4], rhs[1::4] = b[:n], b[n:]
+        self._compiled.band_solve(lu, piv, self._compiled.LOWER, self._compiled.UPPER, rhs)
+        return np.concatenate((rhs[0::4], rhs[1::4]))
+
+
 class _NestedStepper(Stepper):
     """A scipy OdeSolver on the nested formulation as a :class:`~spheroid.stepping.Stepper`
-    (its evaluations are counted by the :class:`GrowthSystem`)."""
+    (its evaluations are counted by the :class:`GrowthSystem`). With ``banded``, an implicit
+    method works with the banded matrices of :class:`_BandedNested` in place of the dense
+    ``dF/dy`` (same linear systems, so the same steps to round-off)."""
 
     def __init__(self, method, system: GrowthSystem, t0, y0, t_end, rtol, atol,
-                 first_step=None):
+                 first_step=None, banded=False):
         from scipy import integrate
 
         kwargs = {"rtol": rtol, "atol": atol}
         if first_step is not None:  # skip scipy's probing of a far trial state
             kwargs["first_step"] = min(first_step, t_end - t0)
+        banded = banded and method == "BDF"
         if method in _IMPLICIT:
-            kwargs["jac"] = system.jac
+            # a placeholder for the banded path: the real Jacobian is installed below
+            kwargs["jac"] = (lambda t, y: np.zeros((y.size, y.size))) if banded else system.jac
         self.system = system
         self.solver = getattr(integrate, method)(system.rhs, t0, y0, t_end, **kwargs)
+        if banded:
+            nested, solver = _BandedNested(system), self.solver
+            solver.jac = nested.jac
+            solver.J = nested.jac(t0, solver.y)
+            solver.lu, solver.solve_lu, solver.I = nested.lu, nested.solve_lu, _BandedIdentity()
         eq = system.equilibrium(y0)
         self.lin, self.z = eq.lin, eq.z
 
@@ -219,7 +302,8 @@ class _Integration:
             self.system.warm_start(stepper.y, stepper.z)
             try:
                 detour = _NestedStepper("BDF", self.system, stepper.t, stepper.y, self.t_end,
-                                        self.rtol, self.atol, first_step=_DETOUR_FIRST_STEP)
+                                        self.rtol, self.atol, first_step=_DETOUR_FIRST_STEP,
+                                        banded=self.compiled)
             except SolverError as detour_failure:
                 raise SolverError(f"{exc}; stepping over it failed: {detour_failure}") from None
             self._replace(detour)

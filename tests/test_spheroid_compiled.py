@@ -94,3 +94,20 @@ def test_ida_matches_bdf_dae():
     runs = [simulate(params, n=12, t_end=60.0, method=m) for m in ("BDF-DAE", "IDA")]
     assert runs[1].volume_ratio[-1] == pytest.approx(runs[0].volume_ratio[-1], rel=1e-5)
     assert runs[1].outcome == runs[0].outcome
+
+
+def test_banded_nested_solve_matches_dense_jacobian(rng):
+    """The banded iteration matrix of the nested BDF detour solves ``(I - c dF/dy) v = b`` with
+    the dense implicit-function Jacobian ``F_y - F_z E_z^{-1} E_y``."""
+    from spheroid.solver import GrowthSystem, _BandedIdentity, _BandedNested
+
+    disc = Discretization(Grid(16), SpheroidParameters())
+    system = GrowthSystem(disc)
+    y = 0.05 * rng.standard_normal(32)
+    dense = system.jac(0.0, y)
+    nested = _BandedNested(system)
+    c = 0.3
+    factors = nested.lu(_BandedIdentity() - c * nested.jac(0.0, y))
+    b = rng.standard_normal(32)
+    expected = np.linalg.solve(np.eye(32) - c * dense, b)
+    np.testing.assert_allclose(nested.solve_lu(factors, b), expected, rtol=1e-10, atol=1e-12)
