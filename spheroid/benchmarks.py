@@ -1,17 +1,21 @@
-"""Speed of the spheroid solver against a previous implementation, measured in one run.
+"""Speed of the spheroid solver, before and after the compiled kernels, measured in one run.
 
 :func:`speed_table` times the Fig. 6 scenario (``SpheroidParameters()``, ``t_end = 500``) with
 
-* the previous implementation: a checkout of an earlier commit (``baseline``), run in a
-  subprocess with that checkout first on ``sys.path``; the time is measured inside that process
-  around ``simulate`` (so import time is excluded, as in the in-process rows);
-* the numpy reference path of this checkout (``kernels="numpy"``);
+* the numpy reference path of this checkout (``kernels="numpy"``), the "before" of every ratio;
 * the compiled kernels (``kernels="numba"``, after one warm-up run that loads the disk cache);
-* SUNDIALS IDA (``method="IDA"``) when scikit-sundae is installed;
+* SUNDIALS IDA (``method="IDA"``) when asked for and scikit-sundae is installed;
+* optionally a checkout of an earlier commit (``baseline``), run in a subprocess with that
+  checkout first on ``sys.path``, timed inside that process around ``simulate`` (so import time
+  is excluded, as in the in-process rows);
 
 interleaved, so that the load of a shared machine falls on all of them alike. It also times the
-whole ``sizecontrol simulate --n 50 --json`` process of both checkouts. :func:`markdown` writes
-the table of ``docs/speed.md``; regenerate it with ``python -m spheroid.benchmarks BASELINE``.
+compiled BDF-DAE alone over more grid sizes (the cost per step against ``N``), the whole
+``sizecontrol simulate --n 50 --json`` process of this checkout (and of the baseline), and what
+such a process spends its time on (imports, loading the compiled cache, the run).
+:func:`document` writes ``docs/speed.md``; regenerate it with
+``sizecontrol bench speed --baseline BASELINE --out docs/speed.md`` or
+``python -m spheroid.benchmarks [BASELINE]``.
 """
 
 from __future__ import annotations
@@ -25,9 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["speed_table", "markdown"]
+__all__ = ["speed_table", "document", "GOALS"]
 
 _FIG6_T_END = 500.0
+#: the speed-ups asked for: Fig. 6 at N = 400 in-process, and the whole N = 50 process
+GOALS = {"n400": 10.0, "process": 4.0}
 
 _CHILD = """
 import json, sys, time
@@ -40,6 +46,27 @@ seconds = time.perf_counter() - start
 print(json.dumps({{"seconds": seconds, "volume_ratio": float(run.volume_ratio[-1]),
                   "hoop_stress_edge": run.as_dict()["hoop_stress_edge"],
                   "steps": run.stats.steps}}))
+"""
+
+# the phases of a ``sizecontrol simulate --n 50`` process, each timed once in a fresh interpreter
+_PHASES = """
+import json, time
+marks = [("start", time.perf_counter())]
+import numpy
+marks.append(("import numpy", time.perf_counter()))
+import scipy.linalg
+marks.append(("import scipy.linalg", time.perf_counter()))
+import analysis.cli, spheroid.solver
+marks.append(("import analysis.cli, spheroid.solver", time.perf_counter()))
+import numba
+marks.append(("import numba", time.perf_counter()))
+from spheroid.discretization import SpheroidParameters
+from spheroid.solver import simulate
+simulate(SpheroidParameters(), n=8, t_end=1e-3, kernels="numba")
+marks.append(("load the compiled cache (a tiny run)", time.perf_counter()))
+simulate(SpheroidParameters(), n=50, t_end=500)
+marks.append(("simulate(n=50, t_end=500)", time.perf_counter()))
+print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:])]))
 """
 
 
@@ -77,69 +104,130 @@ def _process_seconds(path: str | None) -> float:
     return time.perf_counter() - start
 
 
-def speed_table(baseline: str, ns=(50, 400), *, repeats: int = 3, ida: bool = True) -> dict:
+def _phases() -> list:
+    out = subprocess.run([sys.executable, "-c", _PHASES], env=_env(None), capture_output=True,
+                         text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _best(variants: dict, repeats: int) -> dict:
+    best: dict[str, dict] = {}
+    for _ in range(repeats):
+        for name, func in variants.items():  # interleaved
+            result = func()
+            if name not in best or result["seconds"] < best[name]["seconds"]:
+                best[name] = result
+    return best
+
+
+def speed_table(baseline: str | None = None, ns=(50, 400), *, repeats: int = 3,
+                exponent_ns=(25, 50, 100, 200, 400), ida: bool = False) -> dict:
     """Measure and return the rows of the speed table (see the module docstring).
 
     Parameters
     ----------
-    baseline : path of a checkout of the previous implementation.
-    ns : grid sizes of the Fig. 6 runs.
+    baseline : path of a checkout of the previous implementation, or ``None``.
+    ns : grid sizes of the Fig. 6 runs of every variant.
     repeats : repetitions of every measurement (the minimum is reported).
+    exponent_ns : grid sizes of the compiled runs whose cost per step is fitted to ``N^p``.
     ida : include ``method="IDA"`` (needs scikit-sundae).
     """
-    baseline = str(Path(baseline).resolve())
+    baseline = None if baseline is None else str(Path(baseline).resolve())
     _run(min(ns), kernels="numba")  # load the compiled kernels from the disk cache
     rows = []
     for n in ns:
-        variants = {"baseline": lambda: _baseline_run(baseline, n),
-                    "numpy": lambda: _run(n, kernels="numpy"),
+        variants = {"numpy": lambda: _run(n, kernels="numpy"),
                     "numba": lambda: _run(n, kernels="numba")}
+        if baseline is not None:
+            variants = {"baseline": lambda: _baseline_run(baseline, n), **variants}
         if ida:
             variants["IDA"] = lambda: _run(n, method="IDA", kernels="numba")
-        best: dict[str, dict] = {}
-        for _ in range(repeats):
-            for name, func in variants.items():  # interleaved
-                result = func()
-                if name not in best or result["seconds"] < best[name]["seconds"]:
-                    best[name] = result
-        base = best["baseline"]
+        best = _best(variants, repeats)
+        ref = best["baseline" if baseline is not None else "numpy"]
         for name, result in best.items():
-            rows.append({"n": n, "variant": name, **result,
-                         "speedup": base["seconds"] / result["seconds"],
-                         "dV": abs(result["volume_ratio"] / base["volume_ratio"] - 1.0),
-                         "dhoop": abs(result["hoop_stress_edge"] / base["hoop_stress_edge"] - 1)})
-    process = {"baseline": [], "new": []}
-    for _ in range(repeats):
-        process["baseline"].append(_process_seconds(baseline))
-        process["new"].append(_process_seconds(None))
-    whole = {name: min(times) for name, times in process.items()}
-    whole["speedup"] = whole["baseline"] / whole["new"]
-    steps = [(r["n"], r["seconds"] / r["steps"]) for r in rows if r["variant"] == "numba"]
+            row = {"n": n, "variant": name, **result,
+                   "speedup_vs_numpy": best["numpy"]["seconds"] / result["seconds"],
+                   "dV": abs(result["volume_ratio"] / ref["volume_ratio"] - 1.0),
+                   "dhoop": abs(result["hoop_stress_edge"] / ref["hoop_stress_edge"] - 1.0)}
+            if baseline is not None:
+                row["speedup_vs_baseline"] = best["baseline"]["seconds"] / result["seconds"]
+            rows.append(row)
+    compiled = _best({n: (lambda n=n: _run(n, kernels="numba")) for n in exponent_ns}, repeats)
+    per_step = [(n, compiled[n]["seconds"] / compiled[n]["steps"]) for n in exponent_ns]
     exponent = float("nan")
-    if len(steps) >= 2:
-        exponent = float(np.polyfit(np.log([s[0] for s in steps]), np.log([s[1] for s in steps]),
-                                    1)[0])
-    return {"rows": rows, "process": whole, "cost_per_step_exponent": exponent}
+    if len(per_step) >= 2:
+        exponent = float(np.polyfit(np.log([s[0] for s in per_step]),
+                                    np.log([s[1] for s in per_step]), 1)[0])
+    process = {"new": []} if baseline is None else {"baseline": [], "new": []}
+    for _ in range(repeats):
+        for name in process:
+            process[name].append(_process_seconds(baseline if name == "baseline" else None))
+    whole = {name: min(times) for name, times in process.items()}
+    if baseline is not None:
+        whole["speedup"] = whole["baseline"] / whole["new"]
+    return {"rows": rows, "baseline": baseline, "repeats": repeats, "process": whole,
+            "per_step": per_step, "cost_per_step_exponent": exponent, "phases": _phases()}
 
 
-def markdown(table: dict, command: str) -> str:
-    """The measured table as markdown."""
-    lines = ["| N | variant | seconds | steps | speed-up vs baseline | V/V0 rel. diff | "
-             "edge hoop rel. diff |", "|---|---|---|---|---|---|---|"]
+def _speedup(row, key):
+    return f"{row[key]:.1f}x" if key in row else "-"
+
+
+def markdown(table: dict) -> str:
+    """The measured tables of :func:`speed_table` as markdown."""
+    lines = ["| N | variant | seconds | steps | speed-up vs numpy | speed-up vs baseline | "
+             "V/V0 rel. diff | edge hoop rel. diff |", "|---|---|---|---|---|---|---|---|"]
     for r in table["rows"]:
         lines.append(f"| {r['n']} | {r['variant']} | {r['seconds']:.4f} | {r['steps']} | "
-                     f"{r['speedup']:.1f}x | {r['dV']:.1e} | {r['dhoop']:.1e} |")
+                     f"{_speedup(r, 'speedup_vs_numpy')} | {_speedup(r, 'speedup_vs_baseline')} | "
+                     f"{r['dV']:.1e} | {r['dhoop']:.1e} |")
+    lines += ["", "Cost per step of the compiled BDF-DAE:", "", "| N | ms per step |",
+              "|---|---|"]
+    lines += [f"| {n} | {1e3 * s:.4f} |" for n, s in table["per_step"]]
+    lines += ["", f"Fitted exponent: cost per step ~ N^{table['cost_per_step_exponent']:.2f}."]
     p = table["process"]
-    lines += ["", "Whole process `sizecontrol simulate --n 50 --json` (compiled kernels cached): "
-              f"baseline {p['baseline']:.2f} s, new {p['new']:.2f} s, {p['speedup']:.2f}x.", "",
-              "Cost per step of the compiled BDF-DAE grows like N^"
-              f"{table['cost_per_step_exponent']:.2f} (fit over the N above).", "",
-              f"Regenerate: `{command}`"]
+    text = f"Whole process `sizecontrol simulate --n 50 --json`: new {p['new']:.2f} s"
+    if "baseline" in p:
+        text += f", baseline {p['baseline']:.2f} s, {p['speedup']:.2f}x"
+    lines += ["", text + ".", "", "Where such a process spends its time (one fresh interpreter, "
+              "cumulative imports):", "", "| phase | seconds |", "|---|---|"]
+    lines += [f"| {name} | {seconds:.3f} |" for name, seconds in table["phases"]]
     return "\n".join(lines) + "\n"
 
 
+def _goals(table: dict) -> list[str]:
+    out = []
+    row = next((r for r in table["rows"] if r["n"] == 400 and r["variant"] == "numba"), None)
+    key = "speedup_vs_baseline" if table["baseline"] else "speedup_vs_numpy"
+    if row is not None:
+        met = "reached" if row[key] >= GOALS["n400"] else "not reached"
+        out.append(f"* Fig. 6 at N = 400, >= {GOALS['n400']:g}x: {met}, {row[key]:.1f}x "
+                   f"({key.replace('_', ' ')}).")
+    if "speedup" in table["process"]:
+        s = table["process"]["speedup"]
+        met = "reached" if s >= GOALS["process"] else "not reached"
+        out.append(f"* Whole N = 50 process, >= {GOALS['process']:g}x: {met}, {s:.2f}x.")
+    return out
+
+
+def document(table: dict, command: str) -> str:
+    """The whole of ``docs/speed.md`` from a :func:`speed_table` result."""
+    base = (f"a checkout of an earlier commit ({table['baseline']}), run in a subprocess and "
+            "timed around `simulate`, " if table["baseline"] else "")
+    head = ["# Speed of the spheroid solver", "",
+            "Generated by `spheroid.benchmarks` (do not edit by hand). One run interleaves "
+            f"{base}the numpy reference path of this checkout (`kernels=\"numpy\"`, the "
+            "\"before\") and the compiled kernels (`kernels=\"numba\"`, loaded from the disk "
+            "cache). Workload: the Fig. 6 scenario, `simulate(SpheroidParameters(), n=N, "
+            f"t_end=500)`. Each time is the best of {table['repeats']} runs. The differences are "
+            "relative to the baseline's (else the numpy path's) final `V/V0` and edge hoop "
+            "stress.", ""]
+    tail = ["", "## Goals", ""] + _goals(table) + ["", f"Regenerate: `{command}`"]
+    return "\n".join(head) + markdown(table) + "\n".join(tail) + "\n"
+
+
 if __name__ == "__main__":
-    base = sys.argv[1]
+    base = sys.argv[1] if len(sys.argv) > 1 else None
     result = speed_table(base)
     print(json.dumps(result, indent=1))
-    print(markdown(result, f"python -m spheroid.benchmarks {base}"))
+    print(document(result, "python -m spheroid.benchmarks" + (f" {base}" if base else "")))

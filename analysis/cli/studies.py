@@ -10,16 +10,28 @@ from ._common import add_json, emit, save_figure, stderr_line
 __all__ = ["register"]
 
 #: the benchmarks of ``sizecontrol bench``, by name: the function of :mod:`analysis.studies.bench`
-BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation")
+BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "speed")
 
 
 def _bench(args) -> None:
     from analysis.studies import bench
 
+    from symbolic.errors import ParameterError
+
     runner = getattr(bench, f"bench_{args.which}")
-    result = runner() if args.repeat is None else runner(repeat=args.repeat)
+    kwargs = {} if args.repeat is None else {"repeat": args.repeat}
+    speed = {"baseline": args.baseline, "out": args.out, "ida": args.ida or None}
+    if args.which == "speed":
+        kwargs.update({k: v for k, v in speed.items() if v is not None})
+    else:
+        given = [f"--{k}" for k, v in speed.items() if v is not None]
+        if given:
+            raise ParameterError(f"`{given[0][2:]}` applies to `bench speed` only")
+    result = runner(**kwargs)
 
     def table(p):
+        if p.get("benchmark") == "speed":
+            return p["markdown"]
         lines = []
         for key, value in p.items():
             if key == "rows":
@@ -82,9 +94,14 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (medians of repeated runs)")
     p.add_argument("which", choices=BENCHMARKS,
                    help="what to benchmark (boundary: the full Fig. 7B sweep, the longest; "
-                   "presets and continuation: minutes)")
+                   "presets and continuation: minutes; speed: before/after the compiled "
+                   "kernels, minutes)")
     p.add_argument("--repeat", type=int, default=None, help="repetitions (default: 7 reduced, 3 "
-                   "simulate and presets, 1 boundary and continuation)")
+                   "simulate, presets and speed, 1 boundary and continuation)")
+    p.add_argument("--baseline", default=None, help="speed: also time this checkout of an "
+                   "earlier commit (a directory)")
+    p.add_argument("--out", default=None, help="speed: write the generated docs/speed.md here")
+    p.add_argument("--ida", action="store_true", help="speed: include method IDA")
     add_json(p)
     p.set_defaults(handler=_bench)
 

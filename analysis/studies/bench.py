@@ -17,7 +17,7 @@ import numpy as np
 from symbolic.errors import ParameterError
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
-           "bench_continuation", "console_command"]
+           "bench_continuation", "bench_speed", "console_command"]
 
 
 def console_command() -> list[str]:
@@ -246,3 +246,26 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
                          "speedup": t_bis / max(t_cont, 1e-9)})
     return {"benchmark": "continuation", "repeat": repeat, "sigma": 0.0, "n": n, "rows": rows,
             "goals": {"speedup": 20.0}}
+
+
+def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None = None,
+                ida: bool = False) -> dict:
+    """Before and after the compiled kernels (:func:`spheroid.benchmarks.speed_table`): the
+    Fig. 6 scenario at N = 50 and 400 on the numpy reference path and the compiled kernels
+    (and on a ``baseline`` checkout when given), the cost per step against ``N``, and the whole
+    ``sizecontrol simulate --n 50`` process; ``out`` receives the generated ``docs/speed.md``."""
+    from spheroid import benchmarks
+
+    if baseline is not None and not Path(baseline).is_dir():
+        raise ParameterError(f"`baseline` must be a checkout directory, got {baseline!r}")
+    table = benchmarks.speed_table(baseline, repeats=repeat, ida=ida)
+    command = "sizecontrol bench speed" + (f" --baseline {baseline}" if baseline else "") + \
+        (" --ida" if ida else "") + (f" --out {out}" if out else "")
+    text = benchmarks.document(table, command)
+    if out is not None:
+        try:
+            Path(out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+    return {"benchmark": "speed", "repeat": repeat, **table, "markdown": text, "out": out,
+            "goals": benchmarks.GOALS}

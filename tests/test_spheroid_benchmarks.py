@@ -1,0 +1,26 @@
+"""The speed benchmark runs and writes its document (tiny sizes; nothing is timed as a test)."""
+
+import pytest
+
+from analysis.cli import main
+
+pytest.importorskip("numba")
+
+
+def test_speed_table_document():
+    from spheroid import benchmarks
+
+    table = benchmarks.speed_table(None, ns=(8,), repeats=1, exponent_ns=(8, 10))
+    variants = {r["variant"] for r in table["rows"]}
+    assert variants == {"numpy", "numba"}
+    assert all(r["dV"] < 1e-8 for r in table["rows"])
+    text = benchmarks.document(table, "cmd")
+    assert text.startswith("# Speed of the spheroid solver") and "Regenerate: `cmd`" in text
+    assert [name for name, _ in table["phases"]][0] == "import numpy"
+
+
+def test_bench_speed_options_are_checked(capsys):
+    assert main(["bench", "reduced", "--baseline", "."]) == 2
+    assert "`baseline` applies to `bench speed` only" in capsys.readouterr().err
+    assert main(["bench", "speed", "--baseline", "/nonexistent/checkout"]) == 2
+    assert "`baseline` must be a checkout directory" in capsys.readouterr().err
