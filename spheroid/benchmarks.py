@@ -223,7 +223,7 @@ def document(table: dict, command: str) -> str:
             "relative to the baseline's (else the numpy path's) final `V/V0` and edge hoop "
             "stress.", ""]
     tail = ["", "## Goals", ""] + _goals(table) + ["", f"Regenerate: `{command}`"]
-    return "\n".join(head) + markdown(table) + "\n".join(tail) + "\n"
+    return "\n".join(head) + "\n" + markdown(table) + "\n".join(tail) + "\n"
 
 
 if __name__ == "__main__":
