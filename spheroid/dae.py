@@ -390,6 +390,10 @@ class BDFDAE(Stepper):
                 self.h *= 0.5
                 _change_step(self.differences, order, 0.5)
                 self._lu = None
+                # the algebraic rows of the iteration matrix do not tend to I as h -> 0 (unlike
+                # an ODE's): a Jacobian taken at the failed step's prediction must be taken again
+                # at the halved step's
+                self._jac_current = False
                 continue
             scale = self.atol + self.rtol * np.abs(x_new)
             error = _ERROR_CONST[order] * d

@@ -191,6 +191,9 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             fs[_H] = h * 0.5
             _change_step(dd, order, 0.5)
             ist[_LU_VALID] = 0
+            # the algebraic rows of the iteration matrix do not tend to I as h -> 0: a Jacobian
+            # taken at the failed step's prediction must be taken again at the halved step's
+            ist[_JAC_CURRENT] = 0
             continue
         for i in range(size):
             scale[i] = atol + rtol * abs(x_new[i])

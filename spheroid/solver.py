@@ -97,7 +97,7 @@ class GrowthSystem:
 
 
 class _BandedJacobian:
-    """``dF/dy`` of the nested formulation kept implicit, as the banded ``dPhi/dx`` of the
+    r"""``dF/dy`` of the nested formulation kept implicit, as the banded ``dPhi/dx`` of the
     combined system at ``(y, z(y))`` (:func:`spheroid.compiled.dae_jacobian`).
 
     scipy's BDF only forms ``I - c J``, factorises it and solves with it. ``c J`` and

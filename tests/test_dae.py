@@ -215,26 +215,17 @@ def test_order_rises_above_one_on_a_smooth_problem(rotation_runs):
 
 
 # ---------------------------------------------------------------------- failure at a fold
-def test_fold_raises_solver_error_and_keeps_the_last_state():
+def test_fold_is_followed_up_to_the_fold_then_raises_and_keeps_the_last_state():
+    """After a Newton failure the Jacobian is taken again at each halved step: the algebraic rows
+    of the iteration matrix do not tend to I as h -> 0, so a Jacobian kept from the failed step
+    stopped this problem at t = 0.22, far from its fold at t = 1. The stepper then stops with a
+    SolverError at the fold and keeps the last accepted state, on the constraint to atol."""
     stepper = BDFDAE(Fold(), 0.0, np.array([1.0]), np.array([1.0]), 2.0, rtol=1e-6, atol=1e-9)
     with pytest.raises(SolverError, match="step size fell below"):
         while stepper.status == "running":
             stepper.step()
-    assert stepper.t < 1.0
-    assert stepper.z[0] == pytest.approx(math.sqrt(1.0 - stepper.t), rel=1e-5)
-
-
-@pytest.mark.xfail(strict=True, reason=(
-    "after a Newton failure the Jacobian is refreshed at the prediction of the failed step and "
-    "kept, marked current, while the step is halved; the algebraic rows of the iteration matrix "
-    "do not tend to I as h -> 0, so the stale dg/dz keeps Newton from converging and the step "
-    "size collapses at t = 0.22, far from the fold (refreshing after halving reaches t = 1)"))
-def test_fold_is_followed_up_to_the_fold():
-    stepper = BDFDAE(Fold(), 0.0, np.array([1.0]), np.array([1.0]), 2.0, rtol=1e-6, atol=1e-9)
-    with pytest.raises(SolverError):
-        while stepper.status == "running":
-            stepper.step()
-    assert stepper.t > 0.999
+    assert 0.999 < stepper.t < 1.0
+    assert stepper.z[0] == pytest.approx(math.sqrt(1.0 - stepper.t), abs=1e-9)
 
 
 # ---------------------------------------------------------------------- the contract

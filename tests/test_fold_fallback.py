@@ -14,6 +14,7 @@ from spheroid.discretization import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import SolverError
 
+
 def _kernels(name):
     if name == "numba":
         pytest.importorskip("numba")
@@ -27,13 +28,14 @@ def stiff_nested():
 
 
 @pytest.mark.parametrize("kernels", ["numpy", "numba"])
-def test_stiff_body_falls_back_and_agrees_with_nested_bdf(kernels, stiff_nested):
-    """At ``kappa = 100`` BDF-DAE's step size collapses at ``t = 8.1`` (with the Jacobian
-    refreshed after a step halving it would not: see ``test_dae.py``); ``simulate`` steps on
-    with the nested BDF, returns, and ends at the nested run's final volume to the tolerance
-    (measured ``4e-10`` relative)."""
+def test_stiff_body_needs_no_detour_and_agrees_with_nested_bdf(kernels, stiff_nested):
+    """At ``kappa = 100`` BDF-DAE's step size used to collapse at ``t = 8.1`` and send the run on
+    a detour: after a failed Newton iteration the Jacobian was refreshed at the failed step's
+    prediction and kept while the step was halved (``test_dae.py`` shows the mechanism on a toy
+    problem). Refreshed after each halving, BDF-DAE steps through on its own and ends at the
+    nested run's final volume to the tolerance."""
     run = simulate(SpheroidParameters(kappa=100), n=25, t_end=50.0, kernels=_kernels(kernels))
-    assert run.stats.fallback_at == pytest.approx(8.109, abs=0.01)
+    assert run.stats.fallback_at is None
     assert run.outcome == stiff_nested.outcome == "size_control"
     assert run.t_final < 50.0
     assert run.volume_ratio[-1] == pytest.approx(stiff_nested.volume_ratio[-1], rel=run.rtol)
