@@ -75,7 +75,7 @@ import numpy as np
 
 from symbolic import _generated as gen
 
-from symbolic.errors import check_int, check_real
+from symbolic.errors import KAPPA_MAX_FULL, MAGNITUDE_MAX, N_MAX, check_int, check_real
 
 __all__ = ["SpheroidParameters", "Grid", "Discretization", "Linearization", "LOG3"]
 
@@ -108,12 +108,13 @@ class SpheroidParameters:
     core_radius: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "mu", check_real("mu", self.mu))
-        object.__setattr__(self, "chi", check_real("chi", self.chi, lower=0.0))
-        object.__setattr__(self, "sigma", check_real("sigma", self.sigma))
+        big = MAGNITUDE_MAX  # valid ranges: symbolic.errors.VALID_RANGES
+        object.__setattr__(self, "mu", check_real("mu", self.mu, lower=-big, upper=big))
+        object.__setattr__(self, "chi", check_real("chi", self.chi, lower=0.0, upper=big))
+        object.__setattr__(self, "sigma", check_real("sigma", self.sigma, lower=-big, upper=big))
         object.__setattr__(self, "kappa", check_real("kappa", self.kappa, lower=0.0,
-                                                     lower_open=True))
-        object.__setattr__(self, "load", check_real("load", self.load))
+                                                     upper=KAPPA_MAX_FULL))
+        object.__setattr__(self, "load", check_real("load", self.load, lower=-big, upper=big))
         object.__setattr__(self, "core_radius",
                            check_real("core_radius", self.core_radius, lower=0.0, upper=1.0))
 
@@ -137,7 +138,7 @@ class Grid:
     MIN_CELLS = 8
 
     def __post_init__(self):
-        n = check_int("n", self.n, lower=self.MIN_CELLS)
+        n = check_int("n", self.n, lower=self.MIN_CELLS, upper=N_MAX)
         object.__setattr__(self, "n", n)
         nodes = np.arange(n + 1, dtype=float) / n
         cubes = nodes**3

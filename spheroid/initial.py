@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .discretization import Grid
-from symbolic.errors import ParameterError, check_real
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_real, check_seed
 
 __all__ = ["NOISE_MODES", "smooth_noise", "initial_growth"]
 
@@ -45,7 +45,8 @@ def initial_growth(grid: Grid, g0: float = 1.0, noise: float = 0.0,
     noise : amplitude ``A`` of the smooth noise in ``log gamma`` (0 for a uniform start).
     seed : seed of the noise; required when ``noise > 0`` so that runs are reproducible.
     """
-    g0 = check_real("g0", g0, lower=0.0, lower_open=True)
+    g0 = check_real("g0", g0, lower=0.0, lower_open=True, upper=MAGNITUDE_MAX)
+    seed = check_seed("seed", seed)
     noise = check_real("noise", noise, lower=0.0, upper=1.0)
     base = np.full(grid.n, np.log(g0) / 3.0)
     if noise == 0.0:

@@ -1,6 +1,6 @@
 """Long-time outcome of a spheroid run, decided by terminal conditions checked after every step.
 
-* ``collapse``: every cell is resorbed (``|G| < resorbed_size`` and shrinking), or, if
+* ``collapse``: every cell is resorbed (``|G| < resorbed_size`` and not growing), or, if
   ``collapse_volume > 0``, the volume fell below ``collapse_volume`` times the initial volume.
   A volume threshold is off by default because it cannot separate collapse from a *partial*
   collapse: with ``sigma* = -0.4`` a front runs inwards from the edge and a living core of a few
@@ -77,7 +77,9 @@ def classify_state(volume_ratio: float, rates: np.ndarray, log_g: np.ndarray,
     log_g : ``log|G|`` per cell.
     asymptotic_rates : rates with ``chi h(|G|)`` replaced by ``chi h(inf)``, shape ``(2, n)``.
     """
-    shrinking = np.max(rates, axis=0) < 0
+    # "not growing" includes a zero rate: below the floor of spheroid.discretization a shrinking
+    # cell's rates are damped to exactly 0 (a start below the floor, g0 = 1e-9, is such a cell)
+    shrinking = np.max(rates, axis=0) <= 0
     resorbed = (log_g < np.log(options.resorbed_size)) & shrinking
     living = ~resorbed
     if options.collapse_volume > 0 and volume_ratio < options.collapse_volume:

@@ -29,7 +29,8 @@ from scipy.linalg import solve_banded
 from .dae import BDFDAE
 from .discretization import Discretization, Grid, SpheroidParameters
 from .elastic import Equilibrium, EquilibriumSolver
-from symbolic.errors import ParameterError, SolverError, check_int, check_real
+from symbolic.errors import (ATOL_MIN, ParameterError, SolverError, check_instance, check_int,
+                             check_real, check_seed)
 from .initial import initial_growth
 from .outcome import OutcomeOptions, classify_state
 from .limits import check_homogeneous_load
@@ -199,23 +200,31 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     grid = Grid(n)
     t_end = check_real("t_end", t_end, lower=0.0, lower_open=True)
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
-    atol = check_real("atol", atol, lower=0.0, lower_open=True)
+    atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
     max_records = check_int("max_records", max_records, lower=2)
+    check_seed("seed", seed)
     if method not in METHODS:
         raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
     outcome = OutcomeOptions(steady_rate=settings.steady_rate) if outcome is None else outcome
+    check_instance("outcome", outcome, OutcomeOptions)
     if y0 is None:
         y0 = initial_growth(grid, g0, noise, seed)
     else:
-        y0 = np.array(y0, dtype=float)
+        try:
+            y0 = np.array(y0, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"`y0` must be {2 * n} finite log-growth values") from None
         if y0.shape != (2 * n,) or not np.all(np.isfinite(y0)):
             raise ParameterError(f"`y0` must be {2 * n} finite log-growth values")
 
     disc = Discretization(grid, params)
     system = GrowthSystem(disc)
     if z0 is not None:
-        z0 = np.array(z0, dtype=float)
+        try:
+            z0 = np.array(z0, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"`z0` must be {2 * n} finite values") from None
         if z0.shape != (2 * n,) or not np.all(np.isfinite(z0)):
             raise ParameterError(f"`z0` must be {2 * n} finite values")
         system._z, system._y = z0, y0.copy()

@@ -3,6 +3,35 @@
 They live in the lowest numerical layer so that :mod:`spheroid` and :mod:`analysis` raise the same
 types. Every message names the offending argument in backticks, as the command-line interface
 prints it unchanged (its flags carry the same names).
+
+Valid ranges
+------------
+Every parameter has a range inside which the code computes correctly; outside it the input is
+refused with a :class:`ParameterError` before any work (the command line exits with status 2).
+:data:`VALID_RANGES` holds the table; the bounds that are not physical are measured:
+
+============================  ===========================  =========================================
+argument                      valid range                  why the bound
+============================  ===========================  =========================================
+``n`` (grid cells)            ``8 <= n <= N_MAX = 20000``  a grid of ``N_MAX`` cells already takes
+                                                           hours; a larger one would only allocate
+``kappa`` (full model)        ``0 <= kappa <= 1e4``        ``kappa = 1e5`` and above: the elastic
+                                                           solve fails (measured, N = 16)
+``kappa`` (reduced models)    ``0 <= kappa <= 1e6``        ``c_hat`` loses ``kappa * 1e-17``
+                                                           (cancellation): 1.2e-11 at ``1e6``,
+                                                           1.5e-8 at ``1e8`` (measured, load -1)
+``mu, sigma, load``           ``|x| <= MAGNITUDE_MAX=1e6``  beyond it the equilibria overflow
+``chi``                       ``0 <= chi <= 1e6``          as above
+``g0`` (initial ``|G|``)      ``0 < g0 <= 1e6``            a start at or below the resorption
+                                                           threshold collapses at once
+``seed``                      ``0 <= seed < 2**63``        :func:`numpy.random.default_rng`
+``rtol``                      ``1e-13 <= rtol <= 0.1``     round-off of the log-growth state
+``atol``                      ``1e-20 <= atol <= 1``       smaller is below the round-off of every
+                                                           state and overflows the error norm
+``tol`` (boundary bracket)    ``tol >= 1e-12 (1+|mu|)``    the float resolution of ``mu*``; the
+                                                           bisection also stops when the bracket's
+                                                           midpoint equals one of its ends
+============================  ===========================  =========================================
 """
 
 from __future__ import annotations
@@ -17,7 +46,48 @@ __all__ = [
     "SolverError",
     "check_real",
     "check_int",
+    "check_seed",
+    "check_instance",
+    "VALID_RANGES",
+    "N_MAX",
+    "KAPPA_MAX_FULL",
+    "KAPPA_MAX_REDUCED",
+    "MAGNITUDE_MAX",
+    "ATOL_MIN",
+    "TOL_RELATIVE_FLOOR",
+    "SEED_MAX",
 ]
+
+#: largest grid accepted (cells); checked before anything is allocated
+N_MAX = 20_000
+#: largest bulk/shear modulus of the full model (the elastic solve fails from 1e5 on, measured)
+KAPPA_MAX_FULL = 1e4
+#: largest bulk/shear modulus of the reduced models (c_hat keeps 1e-11 absolute, measured)
+KAPPA_MAX_REDUCED = 1e6
+#: largest magnitude of mu*, sigma*, chi and the loads
+MAGNITUDE_MAX = 1e6
+#: smallest absolute integrator tolerance
+ATOL_MIN = 1e-20
+#: smallest bracket width of a boundary bisection, relative to ``1 + |mu*|``
+TOL_RELATIVE_FLOOR = 1e-12
+#: seeds are non-negative integers below this bound
+SEED_MAX = 2**63
+
+#: argument name -> (lower, upper) of its valid range (None: unbounded); see the module docstring
+VALID_RANGES = {
+    "n": (8, N_MAX),
+    "kappa": (0.0, KAPPA_MAX_FULL),
+    "kappa (reduced models)": (0.0, KAPPA_MAX_REDUCED),
+    "mu": (-MAGNITUDE_MAX, MAGNITUDE_MAX),
+    "sigma": (-MAGNITUDE_MAX, MAGNITUDE_MAX),
+    "load": (-MAGNITUDE_MAX, MAGNITUDE_MAX),
+    "chi": (0.0, MAGNITUDE_MAX),
+    "g0": (0.0, MAGNITUDE_MAX),
+    "seed": (0, SEED_MAX - 1),
+    "rtol": (1e-13, 0.1),
+    "atol": (ATOL_MIN, 1.0),
+    "tol": (TOL_RELATIVE_FLOOR, None),
+}
 
 
 class SizeControlError(Exception):
@@ -47,8 +117,12 @@ def check_real(name: str, value, *, lower: float | None = None, upper: float | N
         ``[lower, upper]`` (or the open interval, as requested).
     """
     if isinstance(value, bool) or not isinstance(value, Real):
-        raise ParameterError(f"`{name}` must be a real number, got {value!r}")
-    value = float(value)
+        raise ParameterError(f"`{name}` must be a real number, got {_short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # an int beyond the float range
+        raise ParameterError(f"`{name}` must be finite, got an integer of "
+                             f"{len(str(abs(value)))} digits") from None
     if not math.isfinite(value):
         raise ParameterError(f"`{name}` must be finite, got {value!r}")
     if lower is not None and (value < lower or (lower_open and value == lower)):
@@ -63,10 +137,34 @@ def check_real(name: str, value, *, lower: float | None = None, upper: float | N
 def check_int(name: str, value, *, lower: int | None = None, upper: int | None = None) -> int:
     """Return ``value`` as an int after checking that it is an integer in ``[lower, upper]``."""
     if isinstance(value, bool) or not isinstance(value, Integral):
-        raise ParameterError(f"`{name}` must be an integer, got {value!r}")
+        raise ParameterError(f"`{name}` must be an integer, got {_short(value)}")
     value = int(value)
     if lower is not None and value < lower:
-        raise ParameterError(f"`{name}` must be >= {lower}, got {value}")
+        raise ParameterError(f"`{name}` must be >= {lower}, got {_short(value)}")
     if upper is not None and value > upper:
-        raise ParameterError(f"`{name}` must be <= {upper}, got {value}")
+        raise ParameterError(f"`{name}` must be <= {upper}, got {_short(value)}")
     return value
+
+
+def check_seed(name: str, value) -> int | None:
+    """A seed of :func:`numpy.random.default_rng`: ``None`` or an integer in ``[0, 2**63)``."""
+    if value is None:
+        return None
+    return check_int(name, value, lower=0, upper=SEED_MAX - 1)
+
+
+def check_instance(name: str, value, kind, *, allow_none: bool = False):
+    """Return ``value`` after checking that it is an instance of ``kind`` (or None if allowed)."""
+    if value is None and allow_none:
+        return value
+    if not isinstance(value, kind):
+        names = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+        raise ParameterError(f"`{name}` must be of type {names}{' or None' if allow_none else ''}, "
+                             f"got {_short(value)}")
+    return value
+
+
+def _short(value) -> str:
+    """``repr(value)``, cut to 60 characters (an error message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

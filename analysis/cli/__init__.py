@@ -12,18 +12,32 @@ flags are spelled the same everywhere (``--mu --chi --sigma --kappa --load --n -
 --seed``); they carry the names of the Python arguments, so an error message that names an argument
 in backticks names the flag. Bad input exits with status 2 and one line on stderr; a numerical
 failure exits with status 1 and one line; neither prints a traceback (set ``SIZECONTROL_DEBUG=1``
-to see one). Heavy modules are imported inside the handler that needs them, so that the analytic
+to see one). With ``--json`` an error also prints one JSON object ``{"error": ..., "argument":
+...}`` on stdout (``argument`` the name of the argument at fault, or null). A warning is one line
+``warning: ...`` on stderr. Ctrl-C (SIGINT) stops every command at once: worker processes are
+killed (they ignore SIGINT themselves, so that they print nothing), one line is printed and the
+exit status is 130; the result cache keeps only complete entries, so it stays valid. Heavy modules are imported inside the handler that needs them, so that the analytic
 commands start fast. The command line is the package's top: it may import every layer, including
 :mod:`paper_figs` (for ``figures``).
 """
 
 from __future__ import annotations
 
+import json
+import multiprocessing
 import os
+import signal
 import sys
+import threading
+import warnings
 
 from . import figures, phase, reduced, simulate, studies
-from ._common import CommandLineError, Parser
+from ._common import CommandLineError, Parser, error_argument
+
+if multiprocessing.parent_process() is not None:
+    # a worker process started by a command (it imports the console script, hence this module):
+    # Ctrl-C is the parent's to handle, which then ends the workers
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 __all__ = ["main", "build_parser"]
 
@@ -40,30 +54,62 @@ def build_parser() -> Parser:
     return parser
 
 
+def _fail(message: str, status: int, as_json: bool) -> int:
+    """Print the error line on stderr (and its JSON object on stdout with ``--json``)."""
+    message = " ".join(str(message).split())  # one line, whatever the exception carried
+    if as_json:
+        print(json.dumps({"error": message, "argument": error_argument(message)}), flush=True)
+    print(f"error: {message}", file=sys.stderr, flush=True)
+    return status
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one line on stderr, without the source line."""
+    text = " ".join(str(message).split())
+    print(f"warning: {text}", file=sys.stderr, flush=True)
+
+
+def _interrupt(signum, frame):
+    """SIGINT in the command's process: end its worker processes now (a process pool would
+    otherwise wait for the running tasks), then stop the command."""
+    # the pool's manager thread may trip over futures cancelled under it: nothing to report
+    threading.excepthook = lambda hook_args: None
+    for child in multiprocessing.active_children():
+        try:
+            os.kill(child.pid, signal.SIGKILL)
+        except OSError:
+            pass
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
     """Entry point of the ``sizecontrol`` console script; returns the exit status."""
     from symbolic.errors import ParameterError, SizeControlError
 
     debug = bool(os.environ.get("SIZECONTROL_DEBUG"))
+    argv = sys.argv[1:] if argv is None else list(argv)
+    as_json = "--json" in argv
+    previous = signal.getsignal(signal.SIGINT)
+    if (previous is signal.default_int_handler  # leave a handler installed by the caller alone
+            and threading.current_thread() is threading.main_thread()):
+        signal.signal(signal.SIGINT, _interrupt)
     try:
-        args = build_parser().parse_args(argv)
-        args.handler(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            args = build_parser().parse_args(argv)
+            args.handler(args)
     except CommandLineError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc), 2, as_json)
     except ParameterError as exc:
         if debug:
             raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(str(exc), 2, as_json)
     except SizeControlError as exc:
         if debug:
             raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return _fail(str(exc), 1, as_json)
     except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+        return _fail("interrupted", 130, as_json)
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): not an error of ours; silence the flush
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -71,7 +117,9 @@ def main(argv=None) -> int:
     except Exception as exc:  # a bug: still one line, with the type, unless debugging
         if debug:
             raise
-        print(f"error: internal error ({type(exc).__name__}: {exc}); "
-              "rerun with SIZECONTROL_DEBUG=1 for a traceback", file=sys.stderr)
-        return 1
+        return _fail(f"internal error ({type(exc).__name__}: {exc}); rerun with "
+                     "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json)
+    finally:
+        if signal.getsignal(signal.SIGINT) is _interrupt:
+            signal.signal(signal.SIGINT, previous)
     return 0

@@ -3,29 +3,156 @@
 Every subcommand accepts ``--json`` and then prints exactly one JSON object on stdout; its table
 form is for a person. Parameter flags carry the names of the Python arguments, so an error that
 names an argument in backticks names the flag.
+
+Arguments are checked before any work: every token that reads as a number is a value, never a
+flag (``--mu -1e-3``, ``--chi -inf``), counts have their range (:func:`count`), and output paths
+(:func:`output_file`, :func:`output_folder`) must have a supported extension and a folder this
+process can write in.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import sys
+import tempfile
 
 from spheroid.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
-           "add_cache", "save_figure"]
+           "add_cache", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
+           "error_argument"]
+
+#: file extensions of ``--plot`` (formats of matplotlib's Agg, PDF, SVG and PS backends)
+FIGURE_EXTENSIONS = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
 
 
 class CommandLineError(Exception):
     """Bad usage detected by the parser; carries one line."""
 
 
+class _NumberMatcher:
+    """Stands in for argparse's negative-number pattern: any token that ``float()`` reads
+    (``-1e-3``, ``-inf``, ``-.5``) is a value. argparse's own pattern knows only ``-1`` and
+    ``-1.5`` and takes ``-1e-3`` for an unknown flag."""
+
+    @staticmethod
+    def match(token: str) -> bool:
+        try:
+            float(token)
+        except ValueError:
+            return False
+        return True
+
+
 class Parser(argparse.ArgumentParser):
-    """An :class:`argparse.ArgumentParser` whose errors are one line (no usage block)."""
+    """An :class:`argparse.ArgumentParser` whose errors are one line (no usage block) and that
+    reads every number, negative ones in any notation included, as a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NumberMatcher()
 
     def error(self, message):
         raise CommandLineError(f"{self.prog}: {message}")
+
+
+def error_argument(message: str) -> str | None:
+    """The argument an error line names: the first ```name``` in backticks, or the flag of an
+    argparse message (``argument --mu: ...``), without dashes; None if it names none."""
+    found = re.search(r"`([A-Za-z_][A-Za-z0-9_]*)`", message)
+    if found:
+        return found.group(1)
+    found = re.search(r"argument (--?[A-Za-z][-A-Za-z0-9_]*)", message)
+    if found:
+        return found.group(1).lstrip("-").replace("-", "_")
+    found = re.search(r"arguments are required: (--?[A-Za-z][-A-Za-z0-9_]*)", message)
+    if found:
+        return found.group(1).lstrip("-").replace("-", "_")
+    return None
+
+
+def count(lower: int, upper: int | None = None):
+    """An argparse ``type``: an integer in ``[lower, upper]``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < lower or (upper is not None and value > upper):
+            bound = f">= {lower}" if upper is None else f"in [{lower}, {upper}]"
+            raise argparse.ArgumentTypeError(f"must be {bound}, got {text}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def positive(text: str) -> float:
+    """An argparse ``type``: a finite number ``> 0``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (0 < value < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _probe_writable(folder: str) -> str | None:
+    """None if a file can be created in ``folder``, else why not."""
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".sizecontrol-probe-"):
+            pass
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
+
+
+def output_file(*extensions: str):
+    """An argparse ``type``: a file to write, with one of ``extensions``, in an existing folder
+    that this process can write in (checked by creating and removing a probe file there)."""
+
+    def parse(text: str) -> str:
+        if not text:
+            raise argparse.ArgumentTypeError("must be a file name, got ''")
+        if os.path.isdir(text):
+            raise argparse.ArgumentTypeError(f"{text} is a folder; give a file name")
+        if extensions and os.path.splitext(text)[1].lower() not in extensions:
+            raise argparse.ArgumentTypeError(f"{text}: the extension must be one of "
+                                             f"{', '.join(extensions)}")
+        folder = os.path.dirname(os.path.abspath(text))
+        if not os.path.isdir(folder):
+            raise argparse.ArgumentTypeError(f"{text}: the folder {folder} does not exist")
+        why = _probe_writable(folder)
+        if why is not None or (os.path.exists(text) and not os.access(text, os.W_OK)):
+            raise argparse.ArgumentTypeError(f"cannot write {text} ({why or 'read-only file'})")
+        return text
+
+    parse.__name__ = "file"
+    return parse
+
+
+def output_folder(text: str) -> str:
+    """An argparse ``type``: a folder to write files into; it may not exist yet, but its nearest
+    existing ancestor must be a folder this process can write in."""
+    if not text:
+        raise argparse.ArgumentTypeError("must be a folder, got ''")
+    path = os.path.abspath(text)
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
+    existing = path
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing):
+        raise argparse.ArgumentTypeError(f"{text}: {existing} is a file, not a folder")
+    why = _probe_writable(existing)
+    if why is not None:
+        raise argparse.ArgumentTypeError(f"cannot write in {existing} ({why})")
+    return text
 
 
 def emit(payload: dict, as_json: bool, table) -> None:

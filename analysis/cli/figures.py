@@ -6,7 +6,7 @@ package's top and may import every layer (``tests/test_imports.py`` spells this 
 
 from __future__ import annotations
 
-from ._common import add_json, emit, stderr_line
+from ._common import add_json, emit, output_folder, stderr_line
 
 __all__ = ["register"]
 
@@ -27,7 +27,8 @@ def register(sub) -> None:
     from paper_figs._common import QUALITIES
 
     p = sub.add_parser("figures", help="reproduce the paper's figures (PNG and PDF) and Table 1")
-    p.add_argument("--out", default="figures", help="output folder (default: figures)")
+    p.add_argument("--out", type=output_folder, default="figures",
+                   help="output folder (default: figures)")
     p.add_argument("--quality", choices=QUALITIES, default=QUALITIES[0],
                    help=f"{QUALITIES[0]} (default; coarse grids, a minute or two) or "
                    f"{QUALITIES[1]} (finer grids and tolerances; build times in docs/figures.md); "

@@ -6,7 +6,10 @@ from __future__ import annotations
 from spheroid.presets import PRESETS
 from spheroid.scenarios import FIG6
 
-from ._common import add_accuracy, add_cache, add_json, emit, fmt, save_figure
+from symbolic.errors import N_MAX
+
+from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_cache, add_json, count,
+                      emit, fmt, output_file, save_figure)
 
 __all__ = ["register"]
 
@@ -17,6 +20,12 @@ def _boundary(args) -> None:
     from spheroid.outcome import OutcomeOptions
     from spheroid.presets import preset
 
+    if args.method == "continuation":
+        ignored = [flag for flag, value in (("--survival", args.survival), ("--plot", args.plot),
+                                            ("--tol", args.tol)) if value]
+        if ignored:
+            raise CommandLineError(f"sizecontrol boundary: argument {ignored[0]}: not used by --method "
+                                   "continuation (only by bisection)")
     settings = preset(args.accuracy)
     args.n = settings.n if args.n is None else args.n
     args.tol = settings.boundary_tol if args.tol is None else args.tol
@@ -97,19 +106,21 @@ def register(sub) -> None:
                    help=f"bulk/shear modulus (default {fig6.kappa:g})")
     p.add_argument("--load", type=float, default=fig6.load,
                    help=f"external pressure p_ext (default {fig6.load:g})")
-    p.add_argument("--n", type=int, default=None, help="grid cells (default from --accuracy)")
+    p.add_argument("--n", type=count(8, N_MAX), default=None,
+                   help=f"grid cells (8 to {N_MAX}; default from --accuracy)")
     p.add_argument("--tol", type=float, default=None, help="bracket width in mu* (default from "
                    "--accuracy: " + " / ".join(f"{s.boundary_tol:g}" for s in PRESETS.values())
                    + ")")
     add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=count(1), default=1, help="worker processes (default 1)")
     p.add_argument("--method", choices=("bisection", "continuation"), default="bisection",
                    help="bisection on long-time outcomes (default), or steady-state continuation")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
     add_cache(p)
-    p.add_argument("--plot", default=None, help="also draw the region diagram into this PNG")
+    p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
+                   help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")
     add_json(p)
     p.set_defaults(handler=_boundary)
 
@@ -117,10 +128,11 @@ def register(sub) -> None:
                        "and check that every run ends classified and finite")
     p.add_argument("--full", action="store_true", help="the full map (N up to 400, more cells; "
                    "long) instead of the quick one")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--jobs", type=count(1), default=1, help="worker processes (default 1)")
     add_accuracy(p, "tolerance preset of every cell (rtol, atol, steady-state threshold; "
                  "each cell keeps its own N)")
     add_cache(p)
-    p.add_argument("--out", default=None, help="also write the Markdown report to this file")
+    p.add_argument("--out", type=output_file(".md", ".markdown", ".txt"), default=None,
+                   help="also write the Markdown report to this file (.md)")
     add_json(p)
     p.set_defaults(handler=_stability_map)

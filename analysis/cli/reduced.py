@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_json, emit, fmt
+from ._common import add_json, emit, fmt, output_folder
 
 __all__ = ["register"]
 
@@ -88,6 +88,7 @@ def register(sub) -> None:
     p.set_defaults(handler=_fixed_points)
 
     p = sub.add_parser("diagrams", help="draw the analytic diagrams of the three reduced models")
-    p.add_argument("--out", default="figures", help="output folder (default: figures)")
+    p.add_argument("--out", type=output_folder, default="figures",
+                   help="output folder (default: figures)")
     add_json(p)
     p.set_defaults(handler=_diagrams)

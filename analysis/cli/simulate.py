@@ -6,7 +6,9 @@ from spheroid.presets import PRESETS
 from spheroid.scenarios import FIG6
 from spheroid.methods import METHODS
 
-from ._common import add_accuracy, add_json, emit, save_figure
+from symbolic.errors import N_MAX
+
+from ._common import FIGURE_EXTENSIONS, add_accuracy, add_json, count, emit, output_file, save_figure
 
 __all__ = ["register"]
 
@@ -61,7 +63,8 @@ def register(sub) -> None:
                    help=f"bulk/shear modulus (default {fig6.kappa:g})")
     p.add_argument("--load", type=float, default=fig6.load, help="external pressure p_ext, < 0 "
                    f"compresses (default {fig6.load:g})")
-    p.add_argument("--n", type=int, default=None, help="grid cells (>= 8; default from "
+    p.add_argument("--n", type=count(8, N_MAX), default=None, help=f"grid cells (8 to {N_MAX}; "
+                   "default from "
                    "--accuracy: " + " / ".join(str(s.n) for s in PRESETS.values()) + ")")
     add_accuracy(p, "preset of grid and tolerances (default: default)")
     p.add_argument("--t-end", type=float, default=FIG6.t_end, help="end time (default "
@@ -81,6 +84,7 @@ def register(sub) -> None:
     p.add_argument("--core-radius", type=float, default=fig6.core_radius,
                    help="regularisation: switch sigma* off inside this initial radius "
                    f"(default {fig6.core_radius:g}, the paper's model)")
-    p.add_argument("--plot", default=None, help="also draw the four panels into this PNG file")
+    p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
+                   help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
     add_json(p)
     p.set_defaults(handler=_simulate)

@@ -61,14 +61,15 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
-from symbolic.errors import ParameterError, check_int, check_real
+from symbolic.errors import (ATOL_MIN, N_MAX, TOL_RELATIVE_FLOOR, ParameterError, check_instance,
+                             check_int, check_real)
 from spheroid.outcome import OutcomeOptions
 from spheroid.solver import METHODS, simulate
 
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.reduced.model import ReducedModel
-from analysis.reduced.regions import REGIME_COLORS, regions
+from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
 from analysis.runtime.parallel import parallel_map
 
 __all__ = ["SIDES", "ALL_SIDES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem", "RunRecord",
@@ -112,11 +113,11 @@ class BoundaryProblem:
     outcome: OutcomeOptions = field(default_factory=OutcomeOptions)
 
     def __post_init__(self):
-        check_real("chi", self.chi, lower=0.0)
-        check_real("sigma", self.sigma)
-        check_real("kappa", self.kappa, lower=0.0, lower_open=True)
-        check_real("load", self.load)
-        check_int("n", self.n, lower=8)
+        self.params(0.0)  # chi, sigma, kappa, load, core_radius in their valid ranges
+        check_int("n", self.n, lower=8, upper=N_MAX)
+        check_real("rtol", self.rtol, lower=1e-13, upper=0.1)
+        check_real("atol", self.atol, lower=ATOL_MIN, upper=1.0)
+        check_instance("outcome", self.outcome, OutcomeOptions)
         check_real("g0", self.g0, lower=0.0, lower_open=True)
         check_real("t_end", self.t_end, lower=0.0, lower_open=True)
         check_real("max_t_end", self.max_t_end, lower=self.t_end)
@@ -252,9 +253,12 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     check : optional callable ``check(lo_record, hi_record)`` called after every step (tests use
         it to verify the bisection invariant).
     """
+    check_instance("problem", problem, BoundaryProblem)
     if side not in ALL_SIDES:
         raise ParameterError(f"`side` must be one of {', '.join(ALL_SIDES)}, got {side!r}")
-    tol = check_real("tol", tol, lower=0.0, lower_open=True)
+    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    check_instance("cache", cache, ResultCache, allow_none=True)
+    check_int("max_bracket_steps", max_bracket_steps, lower=1)
     if side != "unbounded" and tol < 2.0 * problem.outcome.steady_rate:
         warnings.warn(f"`tol` = {tol:g} is finer than the resolution of a collapse boundary, "
                       f"about the steady-state threshold steady_rate = "
@@ -321,7 +325,7 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
                       f"of the step from mu = {guess:.6g}")
     if check is not None:
         check(lo, hi)
-    while hi.mu - lo.mu > tol:
+    while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution
         middle = run(0.5 * (lo.mu + hi.mu))
         if middle.outcome == "undecided":
             # a midpoint on (or extremely near) the boundary itself: move off it once
@@ -432,9 +436,12 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     ``jobs = 1``, on a process pool for ``jobs > 1``, or on any ``concurrent.futures.Executor``
     (a ``dask.distributed`` client's, say). Results are identical whatever runs them.
     """
-    chis = tuple(float(c) for c in np.atleast_1d(np.asarray(chi, dtype=float)))
-    for c in chis:
-        check_real("chi", c, lower=0.0)
+    check_instance("problem", problem, BoundaryProblem)
+    chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
+    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    check_instance("cache", cache, ResultCache, allow_none=True)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise ParameterError(f"`executor` must be a concurrent.futures.Executor, got {executor!r}")
     cache = ResultCache(enabled=False) if cache is None else cache
     sides = ALL_SIDES if survival else SIDES
     tasks = [(replace(problem, chi=c), side, float(tol), str(cache.root), cache.enabled)

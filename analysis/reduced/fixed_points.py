@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError, check_real
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance, check_real
 
 from analysis.reduced.model import ReducedModel, log_slope, rate
 from analysis.reduced.regions import REGIMES, as_chi_array, classify
@@ -142,8 +142,9 @@ def fixed_points(model: ReducedModel, chi: float, mu: float) -> FixedPoints:
         for negative or non-finite ``chi``, non-finite ``mu``, or the degenerate point
         ``chi = 0, mu = -c_hat`` where every size is neutral.
     """
-    chi = check_real("chi", chi, lower=0.0)
-    mu = check_real("mu", mu)
+    check_instance("model", model, ReducedModel)
+    chi = check_real("chi", chi, lower=0.0, upper=MAGNITUDE_MAX)
+    mu = check_real("mu", mu, lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
     curve = size_curve(model, chi, mu)
     regime = REGIMES[int(curve.regime)]
     points = [FixedPoint(0.0, regime != "unbounded")]

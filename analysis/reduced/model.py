@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbolic.errors import ParameterError, check_real
+from symbolic.errors import KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_real
 from symbolic import _generated as gen
 
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
@@ -66,9 +66,10 @@ class ReducedModel:
     Parameters
     ----------
     model : ``"none"``, ``"bar"`` or ``"sphere"``.
-    kappa : bulk over shear modulus (``>= 0``); not allowed for ``"none"``. Default 1.
-    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses); not allowed for
-        ``"none"``. Default 0.
+    kappa : bulk over shear modulus, ``0 <= kappa <= 1e6``
+        (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default 1.
+    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses), ``|load| <=
+        1e6``; not allowed for ``"none"``. Default 0.
 
     Attributes
     ----------
@@ -101,8 +102,12 @@ class ReducedModel:
             object.__setattr__(self, "c_hat", 0.0)
             object.__setattr__(self, "state", None)
             return
-        kappa = check_real("kappa", 1.0 if self.kappa is None else self.kappa, lower=0.0)
-        load = check_real("load", 0.0 if self.load is None else self.load)
+        # valid ranges (symbolic.errors.VALID_RANGES): c_hat is a difference of terms of size
+        # kappa that cancel to O(load); beyond KAPPA_MAX_REDUCED it keeps fewer than 11 digits
+        kappa = check_real("kappa", 1.0 if self.kappa is None else self.kappa, lower=0.0,
+                           upper=KAPPA_MAX_REDUCED)
+        load = check_real("load", 0.0 if self.load is None else self.load, lower=-MAGNITUDE_MAX,
+                          upper=MAGNITUDE_MAX)
         object.__setattr__(self, "kappa", kappa)
         object.__setattr__(self, "load", load)
         if self.model == "bar":

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance
 from symbolic import _generated as gen
 
 from analysis.reduced.model import ReducedModel
@@ -31,18 +31,27 @@ REGIMES = ("collapse", "size_control", "unbounded")
 REGIME_COLORS = {"collapse": "#e8a0a0", "size_control": "#9ec5e8", "unbounded": "#f3e29a"}
 
 
-def as_chi_array(chi, name: str = "chi") -> np.ndarray:
-    """``chi`` as a float array, checked finite and non-negative (error names ``name``)."""
+def as_chi_array(chi, name: str = "chi", *, max_ndim: int | None = None) -> np.ndarray:
+    """``chi`` as a float array, checked finite, in ``[0, 1e6]`` and with at most ``max_ndim``
+    dimensions (error names ``name``)."""
+    if chi is None or isinstance(chi, (str, bytes)):
+        raise ParameterError(f"`{name}` must be real numbers, got {chi!r}")
     try:
         values = np.asarray(chi, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ParameterError(f"`{name}` must be real numbers, got {chi!r}") from None
+    if max_ndim is not None and values.ndim > max_ndim:
+        raise ParameterError(f"`{name}` must be a number or a 1-D sequence, got shape "
+                             f"{values.shape}")
     if values.size == 0:
         raise ParameterError(f"`{name}` must not be empty")
     if not np.all(np.isfinite(values)):
         raise ParameterError(f"`{name}` must be finite, got {float(values[~np.isfinite(values)][0])!r}")
     if np.any(values < 0):
         raise ParameterError(f"`{name}` must be >= 0, got {float(values[values < 0][0]):g}")
+    if np.any(values > MAGNITUDE_MAX):
+        raise ParameterError(f"`{name}` must be <= {MAGNITUDE_MAX:g}, got "
+                             f"{float(values[values > MAGNITUDE_MAX][0]):g}")
     return values
 
 
@@ -144,6 +153,7 @@ def regions(model: ReducedModel, chi) -> RegionDiagram:
     >>> round(d.mu_collapse[0], 12), d.mu_unbounded[0]
     (-0.092592592593, 0.5)
     """
-    chi = as_chi_array(chi)
+    check_instance("model", model, ReducedModel)
+    chi = as_chi_array(chi, max_ndim=1)
     mu_collapse, mu_unbounded = _boundaries(model, chi)
     return RegionDiagram(model, chi, mu_collapse, mu_unbounded)

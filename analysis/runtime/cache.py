@@ -356,9 +356,15 @@ class ResultCache:
         return removed
 
     def _warn(self, message: str) -> None:
-        if not self._warned:
+        # once per process and cache directory: a sweep opens one ResultCache per task
+        if not self._warned and str(self.root) not in _WARNED_ROOTS:
             self._warned = True
+            _WARNED_ROOTS.add(str(self.root))
             warnings.warn(message, CacheWarning, stacklevel=4)
+
+
+#: cache directories that have warned in this process
+_WARNED_ROOTS: set[str] = set()
 
 
 def _subdirs(directory: Path, *, files: bool = False) -> list[Path]:
