@@ -139,7 +139,7 @@ def test_bad_input_names_the_argument(kwargs, name):
         simulate(FIG6, **kwargs)
 
 
-@pytest.mark.parametrize("field, value", [("kappa", -1.0), ("kappa", 0.0), ("mu", float("nan")),
+@pytest.mark.parametrize("field, value", [("kappa", -1.0), ("kappa", 1e5), ("mu", float("nan")),
                                           ("chi", -0.1), ("sigma", float("inf"))])
 def test_bad_parameters_name_the_field(field, value):
     with pytest.raises(ParameterError, match=f"`{field}`"):
