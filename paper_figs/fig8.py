@@ -24,9 +24,9 @@ Panels:
   ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) with the necrotic radius
   that appears after the window.
 
-Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A (12.7 s in all);
-paper ``n = 200`` for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000``
-(82.8 s). Both measured in ``sizecontrol figures`` builds from an empty cache on this machine.
+Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A; paper ``n = 200``
+for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000`` (build times in
+docs/figures.md).
 
 What matches the caption (A measured at n = 25, 50, 100, 200; the numbers converge):
 
@@ -46,7 +46,7 @@ What matches the caption (A measured at n = 25, 50, 100, 200; the numbers conver
 What differs, and why:
 
 * A does not come to rest at ``t ~ 8.5``. From ``t ~ 6.5`` the central cells are crushed and
-  resorbed one after another (DESIGN.md points 5 and 6: a collapse front running outward from
+  resorbed one after another (docs/design.md points 5 and 6: a collapse front running outward from
   the singular centre) while the rest of the body keeps shrinking slowly. The front position
   converges with the grid at early and moderate times (initial radius 0.38-0.40 at ``t = 100``
   for n = 25-200; 0.50 at ``t = 200`` for n = 50, 100, 200; 0.66 at ``t = 500`` for n = 100
@@ -85,9 +85,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
+from spheroid.presets import preset
 from spheroid.scenarios import FIG8A, FIG8B
 from spheroid.solver import simulate
 
+from . import QUALITY_PRESETS
 from ._common import check_quality, new_figure, save
 
 __all__ = ["CHI", "KAPPA", "LOAD", "MU_A", "MU_B", "SIGMA_A", "SIGMA_B", "WINDOW_A", "WINDOW_B",
@@ -110,7 +112,7 @@ T_END_B = FIG8B.t_end  # B runs on after the window until its outcome is decided
 T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
 #: grid of the A and B runs; grids of the long A runs
-_N = {"draft": 50, "paper": 200}
+_N = {quality: preset(name).n for quality, name in QUALITY_PRESETS.items()}
 _LONG = {"draft": ((25, T_LONG), (50, T_LONG)),
          "paper": ((25, T_LONG), (50, T_LONG), (100, T_LONG), (200, T_LONG))}
 _LONG_SAMPLES = {"draft": 600, "paper": 1500}

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .discretization import Grid
 from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_real, check_seed
+
+from .discretization import Grid
 
 __all__ = ["NOISE_MODES", "smooth_noise", "initial_growth"]
 

@@ -10,7 +10,7 @@ exactly two:
 
 ``g = 0`` attracts whenever ``f(0) = mu + c_hat - chi/2 < 0``, i.e. outside unbounded growth.
 So "the same final size whatever the initial condition" holds for initial sizes above
-``g_minus``; below it the body collapses (DESIGN.md, point 2).
+``g_minus``; below it the body collapses (docs/design.md, point 2).
 
 Both roots are found in ``u = log g`` by a safeguarded Newton iteration on the monotone pieces,
 with brackets that follow from ``0 <= h + 1/2 = 4 g/(g+1)^3 <= min(4 g, 4/g^2)``:
@@ -24,11 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance, check_real
-
 from analysis.reduced.model import ReducedModel, log_slope, rate
 from analysis.reduced.regions import REGIMES, as_chi_array, classify
 from analysis.reduced.roots import bracketed_newton
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance, check_real
 
 __all__ = ["FixedPoint", "FixedPoints", "SizeCurve", "fixed_points", "size_curve"]
 

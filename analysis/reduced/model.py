@@ -8,7 +8,7 @@ tensor growth law to
 with ``g = |G|``, ``h`` of ``eq:h-definition`` and ``c_hat`` of ``eq:c-bar-definition`` /
 ``eq:c-definition``. ``n`` is the number of growing directions (3 for isotropic growth, 1 for the
 bar): this package keeps the time of the tensor law, whereas the paper's printed scalar equations
-drop the factor 3 (DESIGN.md, point 3; :mod:`symbolic.reductions`).
+drop the factor 3 (docs/design.md, point 3; :mod:`symbolic.reductions`).
 
 ``f`` is evaluated through the logistic variables ``s = g/(1+g)``, ``sc = 1/(1+g)`` from
 ``u = log g``, in which ``h = -1/2 + 4 s sc^2`` has neither overflow nor cancellation for any
@@ -21,10 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbolic.errors import KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_real
-from symbolic import _generated as gen
-
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
+from symbolic import _generated as gen
+from symbolic.errors import KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_real
 
 __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 
