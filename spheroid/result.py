@@ -164,6 +164,19 @@ class SpheroidRun:
     stats: object
 
     # ------------------------------------------------------------------ basics
+    def save(self, path) -> str:
+        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`); returns it."""
+        from .io import save_run
+
+        return save_run(self, path)
+
+    @classmethod
+    def load(cls, path) -> "SpheroidRun":
+        """The run saved at ``path`` by :meth:`save`."""
+        from .io import load_run
+
+        return load_run(path)
+
     @property
     def success(self) -> bool:
         return self.outcome != "undecided"

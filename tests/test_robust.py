@@ -382,3 +382,41 @@ def test_json_errors_are_one_object(capsys, argv, status, argument):
     payload = json.loads(out)
     assert set(payload) == {"error", "argument"} and payload["argument"] == argument
     assert err == f"error: {payload['error']}\n"
+
+
+# -- results out: save and load ---------------------------------------------------------------------
+
+def test_a_saved_run_loads_back_identical(tmp_path, capsys):
+    from spheroid.result import SpheroidRun
+
+    path = tmp_path / "run.npz"
+    status, out, err, _ = run_cli(capsys, "simulate", "--n", "12", "--t-end", "2",
+                                  "--noise", "0.1", "--seed", "3", "--save", str(path), "--json")
+    assert status == 0, err
+    assert json.loads(out)["save"] == str(path)
+    run = simulate(n=12, t_end=2.0, noise=0.1, seed=3)
+    loaded = SpheroidRun.load(path)
+    for name in ("t", "y", "z"):
+        np.testing.assert_array_equal(getattr(loaded, name), getattr(run, name))
+    assert (loaded.params, loaded.grid.n, loaded.outcome, loaded.reason) == \
+        (run.params, run.grid.n, run.outcome, run.reason)
+    assert loaded.volume0 == run.volume0 and loaded.outcome_options == run.outcome_options
+    assert loaded.stats.steps == run.stats.steps  # the CLI's run: same work, other seconds
+    again = SpheroidRun.load(run.save(tmp_path / "again.npz"))
+    assert again.stats == run.stats
+
+
+def test_load_refuses_what_is_not_a_run(tmp_path):
+    from spheroid.result import SpheroidRun
+
+    path = tmp_path / "x.npz"
+    np.savez(path, t=np.zeros(2))
+    with pytest.raises(ParameterError, match="`path`"):
+        SpheroidRun.load(path)
+    with pytest.raises(ParameterError, match="`path`"):
+        SpheroidRun.load(tmp_path / "x.txt")
+
+
+def test_simulate_save_path_is_checked_first(capsys):
+    refused(capsys, "simulate", "--save", "/proc/run.npz", name="--save")
+    refused(capsys, "simulate", "--save", "run.txt", name="--save")

@@ -26,6 +26,8 @@ def _simulate(args) -> None:
     if args.plot:
         save_figure(run.plot()[0].figure, args.plot)
         payload["plot"] = args.plot
+    if args.save:
+        payload["save"] = run.save(args.save)
 
     def table(p):
         lines = [f"spheroid: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
@@ -43,6 +45,8 @@ def _simulate(args) -> None:
                  f"wall time: {p['seconds']:.3g} s"]
         if "plot" in p:
             lines.append(f"plot: {p['plot']}")
+        if "save" in p:
+            lines.append(f"saved: {p['save']}")
         return "\n".join(lines)
 
     emit(payload, args.json, table)
@@ -86,5 +90,7 @@ def register(sub) -> None:
                    f"(default {fig6.core_radius:g}, the paper's model)")
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
+    p.add_argument("--save", type=output_file(".npz"), default=None,
+                   help="also save the run to this .npz file (format: spheroid.io)")
     add_json(p)
     p.set_defaults(handler=_simulate)
