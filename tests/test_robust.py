@@ -158,10 +158,19 @@ def test_sigint_stops_a_parallel_sweep_at_once(tmp_path, to_group):
     cache = tmp_path / "cache"
     process = subprocess.Popen(
         [sys.executable, "-m", "analysis.cli", "boundary", "--sigma", "0.15", "--chi", "2", "4",
-         "--n", "16", "--jobs", "2", "--cache-dir", str(cache), "--json"],
+         "6", "8", "--n", "1000", "--accuracy", "accurate", "--jobs", "2", "--cache-dir",
+         str(cache), "--json"],  # minutes of work
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
         start_new_session=True)
-    time.sleep(4.0)  # the workers are started and busy
+    deadline = time.perf_counter() + 20.0
+    while time.perf_counter() < deadline:  # until both workers are started
+        listing = subprocess.run(["ps", "-ww", "-o", "args=", "-g", str(process.pid)],
+                                 capture_output=True, text=True).stdout
+        if listing.count("spawn_main") >= 2:
+            break
+        time.sleep(0.2)
+    time.sleep(1.0)  # and busy
+    assert process.poll() is None
     start = time.perf_counter()
     if to_group:
         os.killpg(process.pid, signal.SIGINT)
@@ -178,7 +187,7 @@ def test_sigint_stops_a_parallel_sweep_at_once(tmp_path, to_group):
     assert lines == ["error: interrupted"], err
     assert json.loads(out) == {"error": "interrupted", "argument": None}
     time.sleep(0.3)
-    listing = subprocess.run(["ps", "-o", "stat=,args=", "-g", str(process.pid)],
+    listing = subprocess.run(["ps", "-ww", "-o", "stat=,args=", "-g", str(process.pid)],
                              capture_output=True, text=True).stdout.splitlines()
     workers = [line for line in listing if "spawn_main" in line and not line.startswith("Z")]
     assert workers == []  # no worker left running

@@ -11,16 +11,28 @@ from ._common import (FIGURE_EXTENSIONS, add_json, count, emit, output_file, pos
 __all__ = ["register"]
 
 #: the benchmarks of ``sizecontrol bench``, by name: the function of :mod:`analysis.studies.bench`
-BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation")
+BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "speed")
 
 
 def _bench(args) -> None:
     from analysis.studies import bench
 
+    from symbolic.errors import ParameterError
+
     runner = getattr(bench, f"bench_{args.which}")
-    result = runner() if args.repeat is None else runner(repeat=args.repeat)
+    kwargs = {} if args.repeat is None else {"repeat": args.repeat}
+    speed = {"baseline": args.baseline, "out": args.out, "ida": args.ida or None}
+    if args.which == "speed":
+        kwargs.update({k: v for k, v in speed.items() if v is not None})
+    else:
+        given = [f"--{k}" for k, v in speed.items() if v is not None]
+        if given:
+            raise ParameterError(f"`{given[0][2:]}` applies to `bench speed` only")
+    result = runner(**kwargs)
 
     def table(p):
+        if p.get("benchmark") == "speed":
+            return p["markdown"]
         lines = []
         for key, value in p.items():
             if key == "rows":
@@ -44,68 +56,54 @@ def _write(path, text, flag):
         raise ParameterError(f"`{flag}`: cannot write {path} ({exc})") from None
 
 
-#: the fields of a row of a trade-off checkpoint, and of a saved payload, that are read back
-_ROW_FIELDS = ("workload", "side", "n", "method", "rtol", "status")
-_PAYLOAD_FIELDS = ("grid", "rows", "references", "fronts", "notes", "presets", "timing", "memory")
-
-
 def _no_constants(name):
     raise ValueError(f"{name} is not a number of strict JSON")
 
 
-def _read_rows(path: str, flag: str) -> list[dict]:
-    """The rows of a JSON-lines checkpoint, each checked to be an object with the fields of a
-    row (no NaN or infinity); a missing file has none."""
+#: what a file that is not the expected JSON raises while it is read back
+_NOT_OURS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError)
+
+
+def _check_checkpoint(path: str) -> None:
+    """Refuse, before any work, a checkpoint whose lines are not rows of the trade-off."""
+    from analysis.studies.tradeoff.records import Measurement
     from symbolic.errors import ParameterError
 
     if not os.path.exists(path):
-        return []
-    rows = []
+        return
     try:
         with open(path, encoding="utf-8") as handle:
             for number, line in enumerate(handle, 1):
-                if not line.strip():
-                    continue
-                row = json.loads(line, parse_constant=_no_constants)
-                missing = ([f for f in _ROW_FIELDS if f not in row] if isinstance(row, dict)
-                           else ["an object"])
-                if missing:
-                    raise ValueError(f"line {number} is not a trade-off row (needs "
-                                     f"{', '.join(missing)})")
-                rows.append(row)
-    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError included
-        raise ParameterError(f"`{flag}`: cannot read {path} ({exc})") from None
-    return rows
+                if line.strip():
+                    try:
+                        Measurement.from_dict(json.loads(line, parse_constant=_no_constants))
+                    except _NOT_OURS as exc:
+                        raise ValueError(f"line {number}: {type(exc).__name__}: {exc}") from None
+    except _NOT_OURS as exc:
+        raise ParameterError(f"`checkpoint`: {path} is not a trade-off checkpoint ({exc})") \
+            from None
 
 
-def _read_payload(path: str, grid: str) -> dict:
+def _read_payload(path: str, grid: str):
     """A saved payload (.json) or a checkpoint's rows (.jsonl), checked before rendering."""
     from analysis.studies import tradeoff
     from symbolic.errors import ParameterError
 
-    if path.endswith(".jsonl"):
-        rows = _read_rows(path, "from_json")
-        if not os.path.exists(path):
-            raise ParameterError(f"`from_json`: {path} does not exist")
-        try:
-            return tradeoff.from_rows(rows, grid)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ParameterError(f"`from_json`: {path} holds rows that are not trade-off rows "
-                                 f"({type(exc).__name__}: {exc})") from None
     try:
         with open(path, encoding="utf-8") as handle:
-            payload = json.loads(handle.read(), parse_constant=_no_constants)
-    except (OSError, ValueError) as exc:
-        raise ParameterError(f"`from_json`: cannot read {path} ({exc})") from None
-    missing = ([f for f in _PAYLOAD_FIELDS if f not in payload] if isinstance(payload, dict)
-               else ["a JSON object"])
-    if missing:
-        raise ParameterError(f"`from_json`: {path} is not a trade-off payload (needs "
-                             f"{', '.join(missing)})")
-    try:
+            text = handle.read()
+        if path.endswith(".jsonl"):
+            rows = [json.loads(line, parse_constant=_no_constants)
+                    for line in text.splitlines() if line.strip()]
+            payload = tradeoff.from_rows(rows, grid)
+        else:
+            data = json.loads(text, parse_constant=_no_constants)
+            if not isinstance(data, dict):
+                raise TypeError(f"a JSON object is needed, not {type(data).__name__}")
+            payload = tradeoff.Payload.from_dict(data)
         tradeoff.to_markdown(payload)  # the fields inside must render, too
-    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-        raise ParameterError(f"`from_json`: {path} is not a trade-off payload "
+    except _NOT_OURS as exc:
+        raise ParameterError(f"`from_json`: cannot read a trade-off payload from {path} "
                              f"({type(exc).__name__}: {exc})") from None
     return payload
 
@@ -115,7 +113,7 @@ def _tradeoff(args) -> None:
 
     grid = "quick" if args.quick else "full"
     if args.checkpoint:
-        _read_rows(args.checkpoint, "checkpoint")  # a garbage checkpoint is refused before work
+        _check_checkpoint(args.checkpoint)  # a garbage checkpoint is refused before work
     if args.from_json:  # re-render a saved payload (.json) or a checkpoint's rows (.jsonl)
         payload = _read_payload(args.from_json, grid)
     else:
@@ -123,15 +121,16 @@ def _tradeoff(args) -> None:
                                     timeout=args.timeout, workloads=args.workloads,
                                     checkpoint=args.checkpoint,
                                     progress=None if args.json else stderr_line)
+    data = payload.to_dict()  # the JSON form, with the files written
     if args.out:
         _write(args.out, tradeoff.to_markdown(payload), "out")
-        payload["out"] = args.out
+        data["out"] = args.out
     if args.plot:
         save_figure(tradeoff.plot(payload)[0].figure, args.plot)
-        payload["plot"] = args.plot
+        data["plot"] = args.plot
     if args.save:
-        _write(args.save, json.dumps(payload, allow_nan=False), "save")
-    emit(payload, args.json, tradeoff.to_markdown)
+        _write(args.save, json.dumps(data, allow_nan=False), "save")
+    emit(data, args.json, lambda _: tradeoff.to_markdown(payload))
 
 
 def register(sub) -> None:
@@ -141,9 +140,15 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (medians of repeated runs)")
     p.add_argument("which", choices=BENCHMARKS,
                    help="what to benchmark (boundary: the full Fig. 7B sweep, the longest; "
-                   "presets and continuation: minutes)")
+                   "presets and continuation: minutes; speed: before/after the compiled "
+                   "kernels, minutes)")
     p.add_argument("--repeat", type=count(1), default=None, help="repetitions (default: 7 reduced, 3 "
-                   "simulate and presets, 1 boundary and continuation)")
+                   "simulate, presets and speed, 1 boundary and continuation)")
+    p.add_argument("--baseline", default=None, help="speed: also time this checkout of an "
+                   "earlier commit (a directory)")
+    p.add_argument("--out", type=output_file(".md"), default=None,
+                   help="speed: write the generated docs/speed.md here")
+    p.add_argument("--ida", action="store_true", help="speed: include method IDA")
     add_json(p)
     p.set_defaults(handler=_bench)
 
