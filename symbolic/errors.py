@@ -28,9 +28,10 @@ argument                      valid range                  why the bound
 ``rtol``                      ``1e-13 <= rtol <= 0.1``     round-off of the log-growth state
 ``atol``                      ``1e-20 <= atol <= 1``       smaller is below the round-off of every
                                                            state and overflows the error norm
-``tol`` (boundary bracket)    ``tol >= 1e-12 (1+|mu|)``    the float resolution of ``mu*``; the
-                                                           bisection also stops when the bracket's
-                                                           midpoint equals one of its ends
+``tol`` (boundary bracket)    ``tol >= 1e-12``             about the float resolution of ``mu*``
+                                                           near 1e4; the bisection also stops when
+                                                           the bracket's midpoint equals one of its
+                                                           ends (larger ``|mu*|``)
 ============================  ===========================  =========================================
 """
 
@@ -68,7 +69,8 @@ KAPPA_MAX_REDUCED = 1e6
 MAGNITUDE_MAX = 1e6
 #: smallest absolute integrator tolerance
 ATOL_MIN = 1e-20
-#: smallest bracket width of a boundary bisection, relative to ``1 + |mu*|``
+#: smallest bracket width of a boundary bisection (for larger ``|mu*|`` the bisection stops at two
+#: neighbouring floats)
 TOL_RELATIVE_FLOOR = 1e-12
 #: seeds are non-negative integers below this bound
 SEED_MAX = 2**63
