@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import os
 
-from ._common import add_json, emit, save_figure, stderr_line
+from ._common import (FIGURE_EXTENSIONS, add_json, count, emit, output_file, positive, save_figure,
+                      stderr_line)
 
 __all__ = ["register"]
 
@@ -55,22 +56,66 @@ def _write(path, text, flag):
         raise ParameterError(f"`{flag}`: cannot write {path} ({exc})") from None
 
 
-def _tradeoff(args) -> None:
+def _no_constants(name):
+    raise ValueError(f"{name} is not a number of strict JSON")
+
+
+#: what a file that is not the expected JSON raises while it is read back
+_NOT_OURS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError)
+
+
+def _check_checkpoint(path: str) -> None:
+    """Refuse, before any work, a checkpoint whose lines are not rows of the trade-off."""
+    from analysis.studies.tradeoff.records import Measurement
+    from symbolic.errors import ParameterError
+
+    if not os.path.exists(path):
+        return
+    try:
+        with open(path, encoding="utf-8") as handle:
+            for number, line in enumerate(handle, 1):
+                if line.strip():
+                    try:
+                        Measurement.from_dict(json.loads(line, parse_constant=_no_constants))
+                    except _NOT_OURS as exc:
+                        raise ValueError(f"line {number}: {type(exc).__name__}: {exc}") from None
+    except _NOT_OURS as exc:
+        raise ParameterError(f"`checkpoint`: {path} is not a trade-off checkpoint ({exc})") \
+            from None
+
+
+def _read_payload(path: str, grid: str):
+    """A saved payload (.json) or a checkpoint's rows (.jsonl), checked before rendering."""
     from analysis.studies import tradeoff
     from symbolic.errors import ParameterError
 
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+        if path.endswith(".jsonl"):
+            rows = [json.loads(line, parse_constant=_no_constants)
+                    for line in text.splitlines() if line.strip()]
+            payload = tradeoff.from_rows(rows, grid)
+        else:
+            data = json.loads(text, parse_constant=_no_constants)
+            if not isinstance(data, dict):
+                raise TypeError(f"a JSON object is needed, not {type(data).__name__}")
+            payload = tradeoff.Payload.from_dict(data)
+        tradeoff.to_markdown(payload)  # the fields inside must render, too
+    except _NOT_OURS as exc:
+        raise ParameterError(f"`from_json`: cannot read a trade-off payload from {path} "
+                             f"({type(exc).__name__}: {exc})") from None
+    return payload
+
+
+def _tradeoff(args) -> None:
+    from analysis.studies import tradeoff
+
     grid = "quick" if args.quick else "full"
+    if args.checkpoint:
+        _check_checkpoint(args.checkpoint)  # a garbage checkpoint is refused before work
     if args.from_json:  # re-render a saved payload (.json) or a checkpoint's rows (.jsonl)
-        try:
-            with open(args.from_json, encoding="utf-8") as handle:
-                text = handle.read()
-            if args.from_json.endswith(".jsonl"):
-                rows = [json.loads(line) for line in text.splitlines() if line.strip()]
-                payload = tradeoff.from_rows(rows, grid)
-            else:
-                payload = tradeoff.Payload.from_dict(json.loads(text))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ParameterError(f"`from_json`: cannot read {args.from_json} ({exc})") from None
+        payload = _read_payload(args.from_json, grid)
     else:
         payload = tradeoff.tradeoff(grid, jobs=args.jobs, repeat=args.repeat,
                                     timeout=args.timeout, workloads=args.workloads,
@@ -97,11 +142,12 @@ def register(sub) -> None:
                    help="what to benchmark (boundary: the full Fig. 7B sweep, the longest; "
                    "presets and continuation: minutes; speed: before/after the compiled "
                    "kernels, minutes)")
-    p.add_argument("--repeat", type=int, default=None, help="repetitions (default: 7 reduced, 3 "
+    p.add_argument("--repeat", type=count(1), default=None, help="repetitions (default: 7 reduced, 3 "
                    "simulate, presets and speed, 1 boundary and continuation)")
     p.add_argument("--baseline", default=None, help="speed: also time this checkout of an "
                    "earlier commit (a directory)")
-    p.add_argument("--out", default=None, help="speed: write the generated docs/speed.md here")
+    p.add_argument("--out", type=output_file(".md"), default=None,
+                   help="speed: write the generated docs/speed.md here")
     p.add_argument("--ida", action="store_true", help="speed: include method IDA")
     add_json(p)
     p.set_defaults(handler=_bench)
@@ -112,21 +158,24 @@ def register(sub) -> None:
     size.add_argument("--quick", action="store_true", help="the small grid (minutes with 2 jobs)")
     size.add_argument("--full", action="store_true", help="the full grid, the default (N "
                       "12-400, rtol 1e-3-1e-10, every integrator: hours; use --checkpoint)")
-    p.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1),
+    p.add_argument("--jobs", type=count(1), default=min(2, os.cpu_count() or 1),
                    help="worker processes (default: 2, or 1 on one CPU)")
-    p.add_argument("--repeat", type=int, default=None, help="timed runs of a cheap setting "
+    p.add_argument("--repeat", type=count(1), default=None, help="timed runs of a cheap setting "
                    "(default: 3 quick, 5 full; fewer for expensive settings)")
-    p.add_argument("--timeout", type=float, default=None, help="time limit per setting in "
+    p.add_argument("--timeout", type=positive, default=None, help="time limit per setting in "
                    "seconds (default: per workload, see analysis.studies.tradeoff.GRIDS)")
     p.add_argument("--workloads", nargs="+", default=None, choices=WORKLOADS,
                    help="only these workloads")
-    p.add_argument("--checkpoint", default=None, help="JSON-lines file: finished settings are "
+    p.add_argument("--checkpoint", type=output_file(".jsonl"), default=None,
+                   help="JSON-lines file (.jsonl): finished settings are "
                    "appended, and reused when the command is run again")
     p.add_argument("--from-json", default=None, help="render a saved payload (.json, from "
                    "--save or --json) or a checkpoint (.jsonl) instead of running")
-    p.add_argument("--out", default=None, help="write the Markdown table to this file")
-    p.add_argument("--plot", default=None, help="draw error against time with the Pareto "
-                   "front into this PNG")
-    p.add_argument("--save", default=None, help="also write the JSON payload to this file")
+    p.add_argument("--out", type=output_file(".md", ".markdown", ".txt"), default=None,
+                   help="write the Markdown table to this file (.md)")
+    p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
+                   help="draw error against time with the Pareto front into this file (PNG, ...)")
+    p.add_argument("--save", type=output_file(".json"), default=None,
+                   help="also write the JSON payload to this file (.json)")
     add_json(p)
     p.set_defaults(handler=_tradeoff)

@@ -27,7 +27,7 @@ import numpy as np
 from analysis.reduced.model import ReducedModel, log_slope, rate
 from analysis.reduced.regions import REGIMES, as_chi_array, classify
 from analysis.reduced.roots import bracketed_newton
-from symbolic.errors import ParameterError, check_real
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance, check_real
 
 __all__ = ["FixedPoint", "FixedPoints", "SizeCurve", "fixed_points", "size_curve"]
 
@@ -141,8 +141,9 @@ def fixed_points(model: ReducedModel, chi: float, mu: float) -> FixedPoints:
         for negative or non-finite ``chi``, non-finite ``mu``, or the degenerate point
         ``chi = 0, mu = -c_hat`` where every size is neutral.
     """
-    chi = check_real("chi", chi, lower=0.0)
-    mu = check_real("mu", mu)
+    check_instance("model", model, ReducedModel)
+    chi = check_real("chi", chi, lower=0.0, upper=MAGNITUDE_MAX)
+    mu = check_real("mu", mu, lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
     curve = size_curve(model, chi, mu)
     regime = REGIMES[int(curve.regime)]
     points = [FixedPoint(0.0, regime != "unbounded")]
