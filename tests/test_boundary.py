@@ -1,4 +1,4 @@
-"""Phase boundaries of the spheroid by bisection on long-time outcomes."""
+"""Phase boundaries of the spheroid from verified brackets of long-time outcomes."""
 
 import json
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import analysis.phase.boundary as boundary
-from analysis.phase.boundary import SIDES, BoundaryProblem, boundary_sweep, classify, find_boundary
+from analysis.phase.boundary import (SIDES, STRATEGIES, BoundaryProblem, boundary_sweep, classify,
+                                     find_boundary)
 from analysis.runtime.cache import ResultCache
 
 
@@ -40,12 +41,55 @@ def _check_invariant(side):
 
 @settings(max_examples=5)
 @given(chi=st.floats(0.5, 10.0), load=st.floats(-2.0, 0.0), sigma=st.floats(-0.05, 0.05),
-       side=st.sampled_from(SIDES))
-def test_bisection_invariant(chi, load, sigma, side):
-    """At every step the lower end has the lower outcome and the upper end the upper one."""
+       side=st.sampled_from(SIDES), strategy=st.sampled_from(STRATEGIES),
+       start=st.one_of(st.none(), st.floats(-0.05, 0.05)))
+def test_bracket_invariant(chi, load, sigma, side, strategy, start):
+    """At every step the lower end has the lower outcome and the upper end the upper one, for
+    both strategies, cold or warm-started (``start`` is an offset from the analytic line)."""
     problem = BoundaryProblem(chi=chi, sigma=sigma, load=load, n=8)
-    point = find_boundary(problem, side, tol=2e-2, check=_check_invariant(side))
+    if start is not None:
+        start += problem.analytic()[side == "unbounded"]
+    point = find_boundary(problem, side, tol=2e-2, check=_check_invariant(side),
+                          strategy=strategy, start=start)
     assert point.status == "converged", point.reason
+    lo, hi = point.bracket
+    assert 0 < hi - lo <= 2e-2
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_secant_matches_bisection_in_fewer_runs(side):
+    """The secant strategy brackets the same boundary as bisection (the two brackets overlap,
+    both of width <= tol) and, at sigma* = 0 where the indicators follow their laws, in fewer
+    runs."""
+    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    points = {s: find_boundary(problem, side, tol=1e-3, strategy=s) for s in STRATEGIES}
+    (a, b), (c, d) = points["secant"].bracket, points["bisection"].bracket
+    assert max(a, c) <= min(b, d)
+    assert points["secant"].runs <= points["bisection"].runs
+
+
+def test_warm_started_sweep_agrees_with_cold_starts():
+    """Chains of warm starts give the same boundaries within tol as independent cold starts,
+    in fewer runs, and the analytic sigma* = 0 values lie in every bracket."""
+    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
+    chi = [1.0, 2.0, 3.0, 4.0]
+    warm = boundary_sweep(problem, chi, tol=1e-3, chain=4)
+    cold = boundary_sweep(problem, chi, tol=1e-3, chain=1, strategy="bisection")
+    for key, point in warm.points.items():
+        assert point.status == "converged", point.reason
+        assert abs(point.mu - cold.points[key].mu) <= 1e-3
+        exact = BoundaryProblem(chi=key[0], sigma=0.0, n=8).analytic()[key[1] == "unbounded"]
+        assert point.bracket[0] <= exact <= point.bracket[1]
+    runs = lambda sweep: sum(p.runs for p in sweep.points.values())  # noqa: E731
+    assert runs(warm) < runs(cold)
+
+
+def test_bad_strategy_and_chain_are_refused():
+    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    with pytest.raises(ValueError, match="`strategy`"):
+        find_boundary(problem, "collapse", strategy="newton")
+    with pytest.raises(ValueError, match="`chain`"):
+        boundary_sweep(problem, [2.0], chain=0)
 
 
 def test_cache_hits_misses_and_rejects(tmp_path, monkeypatch):

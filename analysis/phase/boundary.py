@@ -71,13 +71,16 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.parallel import parallel_map
 
-__all__ = ["SIDES", "ALL_SIDES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem", "RunRecord",
+__all__ = ["SIDES", "ALL_SIDES", "STRATEGIES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem",
+           "RunRecord",
            "BoundaryPoint", "BoundarySweep",
            "classify", "find_boundary", "boundary_sweep", "interval_width"]
 
 #: the boundaries: complete collapse, survival of at least half the body, unbounded growth
 SIDES = ("collapse", "unbounded")
 ALL_SIDES = ("collapse", "survival", "unbounded")
+#: ways of refining a bracket (module docstring, Strategies)
+STRATEGIES = ("secant", "bisection")
 #: largest resorbed fraction (of the initial volume) of a body that "survives"
 SURVIVAL_RESORBED_FRACTION = 0.5
 
@@ -239,8 +242,9 @@ class BoundaryPoint:
 
 def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
                   cache: ResultCache | None = None, max_bracket_steps: int = 12,
-                  check=None) -> BoundaryPoint:
-    """Bisection on the long-time outcome for one boundary.
+                  check=None, strategy: str = "secant", start: float | None = None,
+                  start_step: float | None = None) -> BoundaryPoint:
+    """One boundary as a verified bracket of width at most ``tol``.
 
     Parameters
     ----------
@@ -248,10 +252,20 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     side : ``"collapse"``, ``"survival"`` or ``"unbounded"``.
     tol : width of the final bracket in ``mu*``.
     cache : result cache (None: no caching).
-    max_bracket_steps : doublings allowed while searching for the bracket.
+    max_bracket_steps : steps allowed while searching for the bracket.
     check : optional callable ``check(lo_record, hi_record)`` called after every step (tests use
-        it to verify the bisection invariant).
+        it to verify the bracket invariant).
+    strategy : ``"secant"`` (default) or ``"bisection"``, see :data:`STRATEGIES` and the module
+        docstring (Strategies). Both return a bracket with the same guarantee.
+    start : first ``mu*`` to run (None: the analytic ``sigma* = 0`` line). A sweep passes the
+        value predicted from its neighbouring ``chi`` (warm start).
+    start_step : first step of the bracket search from ``start`` (None: a twentieth of the
+        analytic size-control interval, at least 0.1, the cold default; with ``start`` given
+        it is at least ``0.9 tol``).
     """
+    if strategy not in STRATEGIES:
+        raise ParameterError(f"`strategy` must be one of {', '.join(STRATEGIES)}, got "
+                             f"{strategy!r}")
     if side not in ALL_SIDES:
         raise ParameterError(f"`side` must be one of {', '.join(ALL_SIDES)}, got {side!r}")
     tol = check_real("tol", tol, lower=0.0, lower_open=True)
@@ -262,11 +276,17 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
                       "steady_rate in the problem's outcome options", RuntimeWarning,
                       stacklevel=2)
     cache = ResultCache(enabled=False) if cache is None else cache
-    start = time.perf_counter()
+    clock = time.perf_counter()
     analytic = problem.analytic()
     guess = analytic[1] if side == "unbounded" else analytic[0]
     width = max(analytic[1] - analytic[0], 0.0)
     step = max(0.05 * width, 0.1)
+    if start is not None:
+        guess = check_real("start", start)
+        step = max(0.9 * tol, step if start_step is None else
+                   check_real("start_step", start_step, lower=0.0, lower_open=True))
+    elif start_step is not None:
+        step = check_real("start_step", start_step, lower=0.0, lower_open=True)
     history, records = [], []
 
     def run(mu):
@@ -280,7 +300,7 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
         bracket = (None, None) if lo is None else (lo.mu, hi.mu)
         cached = sum(r.cached for r in records)
         return BoundaryPoint(problem.chi, side, mu, bracket, status, reason, len(records), cached,
-                             time.perf_counter() - start, tol, tuple(history),
+                             time.perf_counter() - clock, tol, tuple(history),
                              0.0 if upper is None else upper.resorbed_fraction,
                              "none" if upper is None else upper.resorbed_region)
 
@@ -295,6 +315,8 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
                 break
         else:
             return finish("undecided", f"mu = {guess:.6g}: {first.reason}")
+    if strategy == "secant":
+        return _secant(problem, side, tol, first, step, run, finish, check, max_bracket_steps)
     if _is_upper(side, first):
         hi, lo = first, None
         for _ in range(max_bracket_steps):
@@ -337,15 +359,186 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     return finish("converged", f"bracket width {hi.mu - lo.mu:.3g} <= tol {tol:g}", lo, hi, hi)
 
 
-def _boundary_task(args) -> dict:
-    """Module-level worker for :func:`parallel_map`: one cached boundary point, as plain data."""
-    problem, side, tol, cache_root, use_cache = args
+def _indicator(side: str, record: RunRecord) -> float | None:
+    """A positive number that vanishes linearly in ``mu*`` as the run's ``mu*`` approaches the
+    boundary ``side`` from the run's own side, or None where no such number is known.
+
+    * ``collapse``: ``1 / t_final^2``, on both sides. Near a fold of the steady branch a run
+      passes the fold's ghost (below) or creeps onto the steady state (above) in a time
+      ``~ |mu - mu_c|^(-1/2)``.
+    * ``unbounded``, runs that stay bounded: ``1 / (V/V0)^2``; the final size diverges like
+      ``|mu - mu_u|^(-1/2)`` (module docstring, Undecided runs). Unbounded runs: None.
+    * ``survival``: None.
+
+    Where the law does not hold (a discontinuous transition, a jump between branches of
+    partially collapsed states) the extrapolations that use it are rejected by
+    :func:`_estimate` or caught by the bisection safeguard of :func:`_secant`; the bracket
+    guarantee never depends on it.
+    """
+    if side == "collapse" and record.outcome in ("collapse", "size_control"):
+        return 1.0 / max(record.t_final, 1e-300) ** 2
+    if side == "unbounded" and record.outcome == "size_control":
+        return 1.0 / max(record.volume_ratio, 1e-300) ** 2
+    return None
+
+
+#: largest reach of an extrapolation, in units of the spacing of the two runs it uses
+MAX_REACH = 2.0
+
+
+def _extrapolate(side: str, runs) -> tuple[float, float] | None:
+    """``(root, reach)``: the zero of the indicator extrapolated linearly from the first two of
+    ``runs`` (nearest to the boundary first), or None if the indicator is unknown, does not
+    decrease towards the boundary, or the reach beyond the first run exceeds
+    :data:`MAX_REACH` times the spacing of the two."""
+    values = [(r.mu, y) for r in runs
+              if (y := _indicator(side, r)) is not None and np.isfinite(y) and y > 0]
+    if len(values) < 2:
+        return None
+    (m1, y1), (m2, y2) = values[0], values[1]
+    if not y2 > y1 or m1 == m2:
+        return None
+    root = m1 + (m1 - m2) * y1 / (y2 - y1)
+    reach = abs(root - m1)
+    return (root, reach) if reach <= MAX_REACH * abs(m1 - m2) else None
+
+
+def _estimate(side: str, lowers, uppers, lo: RunRecord, hi: RunRecord) -> float | None:
+    """The boundary inside the bracket ``(lo, hi)`` by :func:`_extrapolate` from the lower runs
+    at or below ``lo`` and from the upper runs at or above ``hi``; of two accepted estimates the
+    one with the shorter reach, or None."""
+    best = None
+    for runs in (sorted((r for r in lowers if r.mu <= lo.mu), key=lambda r: -r.mu),
+                 sorted((r for r in uppers if r.mu >= hi.mu), key=lambda r: r.mu)):
+        found = _extrapolate(side, runs)
+        if found is not None and lo.mu < found[0] < hi.mu:
+            if best is None or found[1] < best[1]:
+                best = found
+    return None if best is None else best[0]
+
+
+def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_steps):
+    """The ``"secant"`` strategy of :func:`find_boundary` from its first run (see the module
+    docstring, Strategies): bracket search and refinement guided by :func:`_estimate`,
+    straddling each estimate with two runs ``0.45 tol`` either side of it, with bisection
+    whenever two steps did not halve the bracket or no estimate is accepted."""
+    delta = 0.45 * tol
+    lowers, uppers = [], []
+
+    def classified(record):
+        (uppers if _is_upper(side, record) else lowers).append(record)
+        return record
+
+    classified(first)
+    current = first
+    lo = hi = None
+    for _ in range(max_bracket_steps):
+        upward = not _is_upper(side, current)
+        direction = 1.0 if upward else -1.0
+        same = lowers if upward else uppers
+        x = None
+        # the nearest runs first: the search moves away from the first run
+        found = _extrapolate(side, sorted(same, key=lambda r: -direction * r.mu))
+        if found is not None and direction * (found[0] - current.mu) > 0:
+            # overshoot by delta, so that a right estimate closes the bracket at once; never
+            # further than the next step of the geometric search
+            x = found[0] + direction * delta
+            if abs(x - current.mu) > step:
+                x = None
+        if x is None:
+            x = current.mu + direction * step
+            step *= 2.0
+        candidate = classified(run(x))
+        if candidate.outcome == "undecided":
+            return finish("undecided", f"mu = {candidate.mu:.6g}: {candidate.reason}")
+        if _is_upper(side, candidate) == _is_upper(side, current):
+            current = candidate
+            continue
+        lo, hi = (current, candidate) if upward else (candidate, current)
+        break
+    if lo is None or hi is None:
+        return finish("undecided", f"no change of outcome within {max_bracket_steps} steps "
+                      f"from mu = {first.mu:.6g}")
+    if check is not None:
+        check(lo, hi)
+    widths = [hi.mu - lo.mu]
+    bisect = False
+    while hi.mu - lo.mu > tol:
+        est = None if bisect else _estimate(side, lowers, uppers, lo, hi)
+        margin = 0.05 * tol
+        if est is None:
+            x = 0.5 * (lo.mu + hi.mu)
+        else:
+            below, above = est - delta, est + delta
+            if below <= lo.mu + margin:
+                x = min(above, hi.mu - margin)
+            elif above >= hi.mu - margin:
+                x = max(below, lo.mu + margin)
+            else:  # the probe that shrinks the bracket more if the estimate is right
+                x = below if below - lo.mu >= hi.mu - above else above
+        middle = run(x)
+        if middle.outcome == "undecided":
+            middle = run(x + tol / 7.0 if x + tol / 7.0 < hi.mu else x - tol / 7.0)
+        if middle.outcome == "undecided":
+            return finish("undecided", f"mu = {middle.mu:.6g}: {middle.reason}", lo, hi, hi)
+        classified(middle)
+        if _is_upper(side, middle):
+            hi = middle
+        else:
+            lo = middle
+        if check is not None:
+            check(lo, hi)
+        widths.append(hi.mu - lo.mu)
+        # safeguard: two steps that did not halve the bracket are followed by a bisection
+        bisect = est is not None and len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
+    return finish("converged", f"bracket width {hi.mu - lo.mu:.3g} <= tol {tol:g}", lo, hi, hi)
+
+
+def _warm_start(problem: BoundaryProblem, side: str, tol: float,
+                done: list[BoundaryPoint]) -> tuple[float | None, float | None]:
+    """``(start, start_step)`` for the point ``problem.chi`` of a chain from the points ``done``
+    before it: the offset from the analytic ``sigma* = 0`` line, extrapolated linearly in
+    ``chi`` from the last two converged points (held constant from one). The first step is
+    the error the same rule made at the last point (half the last offset if it had no
+    prediction), at least ``0.9 tol``. ``(None, None)`` (a cold start) without a converged
+    point before."""
+    def line(chi):
+        analytic = replace(problem, chi=chi).analytic()
+        return analytic[1] if side == "unbounded" else analytic[0]
+
+    known = [p for p in done if p.status == "converged"]
+    if not known:
+        return None, None
+    last = known[-1]
+    offsets = [p.mu - line(p.chi) for p in known[-2:]]
+    if len(known) == 1:
+        predicted = offsets[-1]
+    else:
+        slope = (offsets[1] - offsets[0]) / (known[-1].chi - known[-2].chi)
+        predicted = offsets[1] + slope * (problem.chi - last.chi)
+    before, _ = _warm_start(replace(problem, chi=last.chi), side, tol, known[:-1])
+    missed = 0.5 * abs(offsets[-1]) if before is None else abs(last.mu - before)
+    return line(problem.chi) + predicted, max(0.9 * tol, missed)
+
+
+def _boundary_task(args) -> list[dict]:
+    """Module-level worker for :func:`parallel_map`: a chain of cached boundary points at
+    consecutive ``chi`` on one side, each warm-started from those before it, as plain data."""
+    problem, chis, side, tol, strategy, cache_root, use_cache = args
     cache = ResultCache(cache_root, enabled=use_cache)
-    key = {"problem": problem.key(), "side": side, "tol": tol}
-    value = cache.get_or_compute("boundary", key,
-                                 lambda: find_boundary(problem, side, tol=tol,
-                                                       cache=cache).as_dict())
-    return value
+    done, out = [], []
+    for chi in chis:
+        here = replace(problem, chi=chi)
+        start, step = _warm_start(here, side, tol, done)
+        key = {"problem": here.key(), "side": side, "tol": tol, "strategy": strategy,
+               "start": start, "start_step": step}
+        value = cache.get_or_compute(
+            "boundary", key, lambda: find_boundary(here, side, tol=tol, cache=cache,
+                                                   strategy=strategy, start=start,
+                                                   start_step=step).as_dict())
+        done.append(BoundaryPoint.from_dict(value))
+        out.append(value)
+    return out
 
 
 @dataclass(frozen=True)
@@ -424,25 +617,42 @@ class BoundarySweep:
 
 def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
                    cache: ResultCache | None = None, jobs: int = 1, executor=None,
-                   progress: bool = False, survival: bool = False) -> BoundarySweep:
+                   progress: bool = False, survival: bool = False,
+                   strategy: str = "secant", chain: int = 6) -> BoundarySweep:
     """The boundaries for every ``chi`` (``problem.chi`` is replaced), in parallel: collapse and
     unbounded, and survival too if ``survival``.
 
-    The tasks ``(chi, side)`` go through :func:`analysis.runtime.parallel.parallel_map`: serially for
-    ``jobs = 1``, on a process pool for ``jobs > 1``, or on any ``concurrent.futures.Executor``
-    (a ``dask.distributed`` client's, say). Results are identical whatever runs them.
+    Each side's ``chi`` values, in the order given, are cut into chains of ``chain``
+    consecutive values; along a chain each point is warm-started from the points before it
+    (:func:`find_boundary` with ``start`` and ``start_step``; ``chain = 1``: every point
+    starts cold from the analytic line). The chains ``(side, chi...)`` are the tasks of
+    :func:`analysis.runtime.parallel.parallel_map`: serially for ``jobs = 1``, on a process
+    pool for ``jobs > 1``, or on any ``concurrent.futures.Executor`` (a ``dask.distributed``
+    client's, say). The chains do not depend on who runs them, so the results are identical
+    whatever runs them; more chains (a smaller ``chain``) give more parallel tasks and more
+    cold starts.
+
+    Parameters
+    ----------
+    strategy : passed to :func:`find_boundary`.
+    chain : points per chain, an integer >= 1.
     """
+    if strategy not in STRATEGIES:
+        raise ParameterError(f"`strategy` must be one of {', '.join(STRATEGIES)}, got "
+                             f"{strategy!r}")
+    chain = check_int("chain", chain, lower=1)
     chis = tuple(float(c) for c in np.atleast_1d(np.asarray(chi, dtype=float)))
     for c in chis:
         check_real("chi", c, lower=0.0)
     cache = ResultCache(enabled=False) if cache is None else cache
     sides = ALL_SIDES if survival else SIDES
-    tasks = [(replace(problem, chi=c), side, float(tol), str(cache.root), cache.enabled)
-             for c in chis for side in sides]
+    tasks = [(problem, chis[i:i + chain], side, float(tol), strategy, str(cache.root),
+              cache.enabled) for side in sides for i in range(0, len(chis), chain)]
     start = time.perf_counter()
     results = parallel_map(_boundary_task, tasks, jobs=jobs, executor=executor,
                            progress=progress, label=f"boundaries sigma*={problem.sigma:g}")
-    points = {(task[0].chi, task[1]): BoundaryPoint.from_dict(r) for task, r in zip(tasks, results)}
+    points = {(chi, task[2]): BoundaryPoint.from_dict(r)
+              for task, values in zip(tasks, results) for chi, r in zip(task[1], values)}
     return BoundarySweep(problem, chis, points, time.perf_counter() - start)
 
 
