@@ -1,7 +1,9 @@
 """Phase boundaries of the full spheroid (:mod:`spheroid`), where the reduced models do not apply.
 
-* :mod:`analysis.phase.boundary` -- :class:`~analysis.phase.boundary.BoundaryProblem`, bisection
-  on long-time outcomes with verified brackets, sweeps over ``chi``;
+* :mod:`analysis.phase.boundary` -- :class:`~analysis.phase.boundary.BoundaryProblem`, verified
+  brackets of long-time outcomes (secant on a per-run indicator, or bisection), sweeps over
+  ``chi`` with warm starts;
+* :mod:`analysis.phase.bench_boundary` -- runs per boundary point of those strategies;
 * :mod:`analysis.phase.fold` -- the collapse fold of the steady branch in ``mu*``, found by
   continuation and confirmed or bypassed by time integration;
 * :mod:`analysis.phase.continuation` -- boundaries from that fold, as rows like a bisection's;

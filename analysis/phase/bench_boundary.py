@@ -66,7 +66,7 @@ def bench_boundary_runs(sigmas=(0.15, 0.0), chi=(0.0, 2.0, 4.0, 6.5, 8.0, 10.0),
             row = {"sigma": float(sigma), "method": label, "n": n, "tol": tol,
                    "runs_per_point": float(np.mean([p.runs for p in points])),
                    "runs": [p.runs for p in points], "seconds": seconds,
-                   "converged": sum(p.status == "converged" for p in points),
+                   "converged": int(sum(p.status == "converged" for p in points)),
                    "points": len(points), "mu": mus.tolist(),
                    "max_diff_from_bisection": None}
             if label == "bisection":
@@ -77,9 +77,9 @@ def bench_boundary_runs(sigmas=(0.15, 0.0), chi=(0.0, 2.0, 4.0, 6.5, 8.0, 10.0),
                 exact = np.array([replace(problem, chi=c).analytic()[i]
                                   for c in chi for i in range(len(SIDES))])
                 row["max_error_analytic"] = float(np.nanmax(np.abs(mus - exact)))
-                row["analytic_in_bracket"] = sum(
-                    p.bracket[0] is not None and p.bracket[0] <= e <= p.bracket[1]
-                    for p, e in zip(points, exact))
+                row["analytic_in_bracket"] = int(sum(
+                    p.bracket[0] is not None and bool(p.bracket[0] <= e <= p.bracket[1])
+                    for p, e in zip(points, exact)))
             rows.append(row)
     return {"chi": list(chi), "n": n, "tol": tol, "rows": rows}
 
@@ -106,10 +106,12 @@ def main(argv=None) -> None:
     parser.add_argument("--chi", type=float, nargs="+", default=[0.0, 2.0, 4.0, 6.5, 8.0, 10.0])
     parser.add_argument("--n", type=int, default=16)
     parser.add_argument("--tol", type=float, default=1e-3)
-    parser.add_argument("--json", action="store_true", help="print the full result as JSON")
+    parser.add_argument("--json", action="store_true", help="also print the full result as JSON")
     args = parser.parse_args(argv)
     result = bench_boundary_runs(args.sigma, args.chi, n=args.n, tol=args.tol)
-    print(json.dumps(result, indent=1) if args.json else markdown_table(result))
+    print(markdown_table(result))
+    if args.json:
+        print(json.dumps(result, indent=1))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Phase boundaries of the full spheroid by bisection on long-time outcomes.
+"""Phase boundaries of the full spheroid from verified brackets of long-time outcomes.
 
 For given ``(chi, sigma*, kappa, p_ext)``, a grid and an initial condition, the boundaries are
 transitions of the long-time outcome of :func:`spheroid.solver.simulate` as ``mu*`` grows:
@@ -17,11 +17,41 @@ resorbed core, or a living core inside a resorbed shell. Between ``mu_collapse``
 ``sigma* = -0.4``, just above ``mu_collapse = -0.18`` a single central cell survives, 99.99 % of
 the body is resorbed). Which of the two lines is "the" collapse boundary of the paper's Fig. 7 is a
 definition; this module reports both. Where the size-control interval is empty (``chi = 0``) the
-transitions coincide. Each boundary is found by
-bisection on a bracket ``[lo, hi]`` whose ends are *verified* to have the lower and the upper
-outcome at every step (the invariant is tested). The bracket search starts at the analytic
-``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.reduced.regions`) and doubles its step until
-the outcome changes.
+transitions coincide. Each boundary is found on a bracket ``[lo, hi]`` whose ends are
+*verified* to have the lower and the upper outcome at every step (the invariant is tested),
+and is reported once ``hi - lo <= tol``. The bracket search starts at the analytic
+``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.reduced.regions`), or at a value
+predicted from the neighbouring ``chi`` in a sweep, and grows its step until the outcome changes.
+
+Strategies
+----------
+Every run costs the same, so the measure of a strategy is runs per boundary point; both give
+the same guarantee, a verified bracket of width ``<= tol`` (``docs/boundaries.md`` has the
+measured comparison and the command that repeats it).
+
+* ``"bisection"``: the midpoint of the bracket, every step.
+* ``"secant"`` (default): each run also yields an *indicator*, a positive number that
+  vanishes linearly at the boundary when it is approached from the run's side
+  (:func:`_indicator`): near a fold, ``1 / t_final^2`` (the passage past the fold's ghost, or
+  the creep onto the steady state, takes a time ``~ |mu - mu_c|^(-1/2)``); below
+  ``mu_unbounded``, ``1 / (V/V0)^2`` (the final size diverges like ``|mu - mu_u|^(-1/2)``). The
+  two runs nearest the bracket on one side extrapolate it linearly to zero (accepted only if
+  it decreases towards the bracket, lands inside it, and reaches at most twice the two runs'
+  spacing). The estimate is straddled: the next run goes ``0.45 tol`` below or above it, so a
+  right estimate closes the bracket in two runs. When no estimate is accepted, or two steps
+  did not halve the bracket, the step is a bisection. The same extrapolation, overshot by
+  ``0.45 tol``, replaces a step of the bracket search.
+* *Warm starts* (:func:`boundary_sweep`, ``chain``): along a chain of consecutive ``chi`` the
+  search starts at the offset from the analytic line extrapolated from the previous points,
+  with a first step equal to the error that prediction made at the previous point. Where the
+  offset varies smoothly (the unbounded line at ``sigma* = 0.15``, both lines at
+  ``sigma* = 0``) two runs make a point.
+
+The indicator laws hold at folds; a transition that is discontinuous in the final state (at
+``sigma* = 0.15`` the collapse line is where the last living shell of a partially collapsed
+body is resorbed, and ``1 / t_final^2`` does not vanish there; the final size below
+``mu_unbounded`` jumps where a core is resorbed) makes extrapolations fail their checks or the
+safeguard bisect. The guarantee never rests on the indicator, only the number of runs does.
 
 Undecided runs
 --------------
