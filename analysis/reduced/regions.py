@@ -18,10 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError
-from symbolic import _generated as gen
-
 from analysis.reduced.model import ReducedModel
+from symbolic import _generated as gen
+from symbolic.errors import ParameterError
 
 __all__ = ["REGIMES", "REGIME_COLORS", "RegionDiagram", "regions", "classify", "as_chi_array"]
 
@@ -141,7 +140,7 @@ def regions(model: ReducedModel, chi) -> RegionDiagram:
     Examples
     --------
     >>> d = regions(ReducedModel("none"), [1.0])
-    >>> round(d.mu_collapse[0], 12), d.mu_unbounded[0]
+    >>> float(round(d.mu_collapse[0], 12)), float(d.mu_unbounded[0])
     (-0.092592592593, 0.5)
     """
     chi = as_chi_array(chi)

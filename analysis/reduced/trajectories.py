@@ -18,9 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import ParameterError, SolverError, check_real
-
 from analysis.reduced.model import ReducedModel, log_slope, rate
+from symbolic.errors import ParameterError, SolverError, check_real
 
 __all__ = ["Trajectory", "Trajectories", "trajectories"]
 
@@ -69,7 +68,7 @@ class Trajectories:
 
 
 def _one(model, chi, mu, g0, t_end, g_min, g_max, steady_tol, rtol, atol) -> Trajectory:
-    from scipy.integrate import solve_ivp  # deferred: scipy.integrate costs 0.5 s to import
+    from scipy.integrate import solve_ivp  # deferred: scipy.integrate is slow to import
 
     n = model.directions
     shifted = mu + model.c_hat

@@ -17,7 +17,7 @@ import numpy as np
 from symbolic.errors import ParameterError
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
-           "bench_continuation", "console_command"]
+           "bench_continuation", "bench_speed", "console_command"]
 
 
 def console_command() -> list[str]:
@@ -40,7 +40,7 @@ def _median_seconds(fn, repeat: int) -> float:
 
 def bench_reduced(repeat: int = 7) -> dict:
     """Whole-process time of ``sizecontrol regions ... --json`` and in-Python ``regions`` for
-    10^6 values of chi (issue 2's performance goals: under 1.5 s and under 0.5 s)."""
+    10^6 values of chi (the goals: under 1.5 s and under 0.5 s)."""
     from analysis.reduced.model import ReducedModel
     from analysis.reduced.regions import regions
 
@@ -67,8 +67,8 @@ def bench_simulate(repeat: int = 3, sizes=(25, 50, 100, 200),
     """The Fig. 6 scenario (uniform start) at several grid sizes, for each integrator in
     ``methods``, in one run: wall time, right-hand-side evaluations, steps and Newton
     iterations, the speed ratio of the first method over the others, and the whole
-    ``sizecontrol simulate`` process at ``N = 50`` (issue 3's goals: under 1 s, and growth no
-    faster than linear in ``N``)."""
+    ``sizecontrol simulate`` process at ``N = 50`` (the goals: under 1 s, and growth no faster
+    than linear in ``N``)."""
     from spheroid.discretization import SpheroidParameters
     from spheroid.solver import simulate
 
@@ -104,8 +104,8 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
                    tol: float = 1e-3, workers=(1, 2)) -> dict:
     """The Fig. 7B sweep (``chi_count`` values of chi in [0, 10], both boundaries) by bisection
     with 1 and 2 worker processes, each on a fresh cache (nothing reused), and the same collapse
-    boundaries by steady-state continuation (issue 4's goals: the sweep in under 3 minutes with
-    2 workers; continuation at least 20 times faster than bisection at equal accuracy).
+    boundaries by steady-state continuation (the goals: the sweep in under 3 minutes with 2
+    workers; continuation at least 20 times faster than bisection at equal accuracy).
 
     Continuation is also timed at ``sigma* = 0``, where its fold is exact, against bisection at
     the same points: there the ratio compares a 1e-11-accurate fold with a ``tol`` bracket
@@ -187,7 +187,7 @@ def bench_presets(repeat: int = 3) -> dict:
                   for n in ladder]
         ref = richardson(ladder, values, order=2.0)
         references[label] = {"quantity": quantity, "n": list(ladder), "values": values,
-                             "value": ref["value"], "error_estimate": ref["error_estimate"]}
+                             "value": ref.value, "error_estimate": ref.error_estimate}
     rows = []
     for name, preset in PRESETS.items():
         row = {"preset": name, "n": preset.n, "rtol": preset.rtol, "atol": preset.atol,
@@ -211,8 +211,8 @@ def bench_presets(repeat: int = 3) -> dict:
 def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: int = 50,
                        tols=(1e-3, 1e-6)) -> dict:
     """The collapse boundary at ``sigma* = 0`` by continuation against bisection at equal
-    tolerance, with both errors against the analytic line (issue 4's goal: continuation at
-    least 20 times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
+    tolerance, with both errors against the analytic line (the goal: continuation at least 20
+    times faster at equal accuracy). Bisection below ``tol = 2 steady_rate`` is
     resolution-limited (:mod:`analysis.phase.boundary`, Resolution): its warning is recorded, not
     shown."""
     import warnings
@@ -246,3 +246,26 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
                          "speedup": t_bis / max(t_cont, 1e-9)})
     return {"benchmark": "continuation", "repeat": repeat, "sigma": 0.0, "n": n, "rows": rows,
             "goals": {"speedup": 20.0}}
+
+
+def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None = None,
+                ida: bool = False) -> dict:
+    """Before and after the compiled kernels (:func:`spheroid.benchmarks.speed_table`): the
+    Fig. 6 scenario at N = 50 and 400 on the numpy reference path and the compiled kernels
+    (and on a ``baseline`` checkout when given), the cost per step against ``N``, and the whole
+    ``sizecontrol simulate --n 50`` process; ``out`` receives the generated ``docs/speed.md``."""
+    from spheroid import benchmarks
+
+    if baseline is not None and not Path(baseline).is_dir():
+        raise ParameterError(f"`baseline` must be a checkout directory, got {baseline!r}")
+    table = benchmarks.speed_table(baseline, repeats=repeat, ida=ida)
+    command = "sizecontrol bench speed" + (f" --baseline {baseline}" if baseline else "") + \
+        (" --ida" if ida else "") + (f" --out {out}" if out else "")
+    text = benchmarks.document(table, command)
+    if out is not None:
+        try:
+            Path(out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+    return {"benchmark": "speed", "repeat": repeat, **table, "markdown": text, "out": out,
+            "goals": benchmarks.GOALS}
