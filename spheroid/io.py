@@ -1,4 +1,4 @@
-"""Saving and loading a :class:`spheroid.result.SpheroidRun` as a NumPy ``.npz`` archive.
+"""The file format of a saved :class:`spheroid.result.SpheroidRun`: a NumPy ``.npz`` archive.
 
 The format is open and self-describing: any NumPy (``numpy.load``) reads it, no pickle involved
 (``allow_pickle=False`` on both sides). The archive holds
@@ -24,13 +24,12 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict, fields
 
 import numpy as np
 
 from symbolic.errors import ParameterError
 
-__all__ = ["FORMAT", "VERSION", "save_run", "load_run"]
+__all__ = ["FORMAT", "VERSION", "write_archive", "read_archive"]
 
 FORMAT = "sizecontrol-run"
 VERSION = 1
@@ -49,52 +48,33 @@ def _path(path, *, writing: bool) -> str:
     return path
 
 
-def save_run(run, path) -> str:
-    """Write ``run`` to ``path`` (``.npz``) in the format of the module docstring; returns it."""
-    from .result import SpheroidRun
-
-    if not isinstance(run, SpheroidRun):
-        raise ParameterError(f"`run` must be a SpheroidRun, got {type(run).__name__}")
+def write_archive(path, arrays: dict, metadata: dict) -> str:
+    """Write the arrays ``t``, ``y``, ``z`` and the JSON ``metadata`` (with ``format`` and
+    ``version`` added) to ``path`` (``.npz``); returns the path."""
     path = _path(path, writing=True)
-    metadata = {"format": FORMAT, "version": VERSION, "params": asdict(run.params),
-                "n": run.grid.n, "method": run.method, "rtol": run.rtol, "atol": run.atol,
-                "outcome_options": asdict(run.outcome_options), "volume0": run.volume0,
-                "outcome": run.outcome, "reason": run.reason, "stats": asdict(run.stats)}
+    metadata = {"format": FORMAT, "version": VERSION, **metadata}
     with open(path, "wb") as handle:
-        np.savez(handle, t=np.asarray(run.t), y=np.asarray(run.y), z=np.asarray(run.z),
+        np.savez(handle, **{name: np.asarray(arrays[name]) for name in ("t", "y", "z")},
                  metadata=np.array(json.dumps(metadata, allow_nan=False)))
     return path
 
 
-def load_run(path):
-    """Read a run written by :func:`save_run`.
+def read_archive(path) -> tuple[dict, dict]:
+    """The arrays and the metadata of an archive written by :func:`write_archive`.
 
     Raises
     ------
     ParameterError
-        naming ``path`` if the file cannot be read or is not a run of this format.
+        naming ``path`` if the file cannot be read or is not an archive of this format.
     """
-    from .discretization import Grid, SpheroidParameters
-    from .outcome import OutcomeOptions
-    from .result import SpheroidRun
-    from .solver import SolverStats
-
     path = _path(path, writing=False)
     try:
         with np.load(path, allow_pickle=False) as archive:
-            t, y, z = (np.array(archive[name]) for name in ("t", "y", "z"))
+            arrays = {name: np.array(archive[name]) for name in ("t", "y", "z")}
             metadata = json.loads(str(archive["metadata"]))
-        if metadata.get("format") != FORMAT or metadata.get("version") != VERSION:
-            raise ValueError(f"not a {FORMAT} archive of version {VERSION}")
-        stats_fields = {f.name for f in fields(SolverStats)}
-        stats = SolverStats(**{k: v for k, v in metadata["stats"].items() if k in stats_fields})
-        return SpheroidRun(params=SpheroidParameters(**metadata["params"]),
-                           grid=Grid(metadata["n"]), method=metadata["method"],
-                           rtol=metadata["rtol"], atol=metadata["atol"],
-                           outcome_options=OutcomeOptions(**metadata["outcome_options"]),
-                           t=t, y=y, z=z, volume0=metadata["volume0"],
-                           outcome=metadata["outcome"], reason=metadata["reason"], stats=stats)
-    except ParameterError:
-        raise
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ParameterError(f"`path`: cannot load a run from {path} ({exc})") from None
+    if metadata.get("format") != FORMAT or metadata.get("version") != VERSION:
+        raise ParameterError(f"`path`: cannot load a run from {path} (not a {FORMAT} archive of "
+                             f"version {VERSION})")
+    return arrays, metadata

@@ -17,15 +17,39 @@ tolerance keeps round-off near a steady state from counting).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
+
+from symbolic.errors import ParameterError
 
 from .discretization import LOG3, Discretization, Grid, SpheroidParameters
 from .elastic import EquilibriumSolver
 from .outcome import OutcomeOptions
 
 __all__ = ["Profiles", "MaterialPoints", "SpheroidRun"]
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """Work done by a run."""
+
+    steps: int
+    nfev: int
+    njev: int
+    newton_iterations: int
+    elastic_solves: int
+    seconds: float
+    lu_factorizations: int = 0
+    fallback_at: float | None = None
+
+    @property
+    def newton_per_solve(self) -> float:
+        return self.newton_iterations / max(self.elastic_solves, 1)
+
+    @property
+    def newton_per_step(self) -> float:
+        return self.newton_iterations / max(self.steps, 1)
 
 
 @dataclass(frozen=True)
@@ -146,7 +170,7 @@ class SpheroidRun:
     outcome : ``collapse``, ``size_control``, ``unbounded`` or ``undecided``.
     reason : why the run ended (always set).
     volume0 : initial current volume (over ``4 pi``).
-    stats : :class:`spheroid.solver.SolverStats`.
+    stats : :class:`SolverStats`.
     """
 
     params: SpheroidParameters
@@ -166,16 +190,32 @@ class SpheroidRun:
     # ------------------------------------------------------------------ basics
     def save(self, path) -> str:
         """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`); returns it."""
-        from .io import save_run
+        from .io import write_archive
 
-        return save_run(self, path)
+        metadata = {"params": asdict(self.params), "n": self.grid.n, "method": self.method,
+                    "rtol": self.rtol, "atol": self.atol,
+                    "outcome_options": asdict(self.outcome_options), "volume0": self.volume0,
+                    "outcome": self.outcome, "reason": self.reason, "stats": asdict(self.stats)}
+        return write_archive(path, {"t": self.t, "y": self.y, "z": self.z}, metadata)
 
     @classmethod
     def load(cls, path) -> "SpheroidRun":
-        """The run saved at ``path`` by :meth:`save`."""
-        from .io import load_run
+        """The run saved at ``path`` by :meth:`save` (arrays bit for bit)."""
+        from .io import read_archive
 
-        return load_run(path)
+        arrays, meta = read_archive(path)
+        try:
+            known = {f.name for f in fields(SolverStats)}
+            stats = SolverStats(**{k: v for k, v in meta["stats"].items() if k in known})
+            return cls(params=SpheroidParameters(**meta["params"]), grid=Grid(meta["n"]),
+                       method=meta["method"], rtol=meta["rtol"], atol=meta["atol"],
+                       outcome_options=OutcomeOptions(**meta["outcome_options"]),
+                       volume0=meta["volume0"], outcome=meta["outcome"], reason=meta["reason"],
+                       stats=stats, **arrays)
+        except ParameterError:
+            raise
+        except (ValueError, KeyError, TypeError) as exc:
+            raise ParameterError(f"`path`: cannot load a run from {path} ({exc})") from None
 
     @property
     def success(self) -> bool:

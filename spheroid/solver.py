@@ -22,26 +22,33 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_banded
 
-from symbolic.errors import (ATOL_MIN, ParameterError, SolverError, check_instance, check_int,
-                             check_real, check_seed)
+from symbolic.errors import (
+    ATOL_MIN,
+    ParameterError,
+    SolverError,
+    check_instance,
+    check_int,
+    check_real,
+    check_seed,
+)
 
 from .dae import BDFDAE
 from .discretization import Discretization, Grid, SpheroidParameters
 from .elastic import Equilibrium, EquilibriumSolver
 from .initial import initial_growth
-from .outcome import OutcomeOptions, classify_state
 from .limits import check_homogeneous_load
 from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
+from .outcome import OutcomeOptions, classify_state
 from .presets import preset
+from .result import SolverStats
 from .stepping import Stepper
 
-__all__ = ["METHODS", "KERNELS", "GrowthSystem", "SolverStats", "simulate"]
+__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
 
 #: model kernels: compiled (numba) if installed, or the numpy reference
 KERNELS = ("auto", "numba", "numpy")
@@ -212,28 +219,6 @@ class _NestedStepper(Stepper):
     t = property(lambda self: self.solver.t)
     y = property(lambda self: self.solver.y)
     status = property(lambda self: self.solver.status)
-
-
-@dataclass(frozen=True)
-class SolverStats:
-    """Work done by a run."""
-
-    steps: int
-    nfev: int
-    njev: int
-    newton_iterations: int
-    elastic_solves: int
-    seconds: float
-    lu_factorizations: int = 0
-    fallback_at: float | None = None
-
-    @property
-    def newton_per_solve(self) -> float:
-        return self.newton_iterations / max(self.elastic_solves, 1)
-
-    @property
-    def newton_per_step(self) -> float:
-        return self.newton_iterations / max(self.steps, 1)
 
 
 def _progress_bar(t: float, t_end: float, start: float) -> None:

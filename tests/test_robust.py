@@ -108,7 +108,8 @@ def test_tol_below_the_float_resolution_is_refused(capsys):
             name="`tol`")
 
 
-def test_bisection_stops_when_the_midpoint_is_an_end(monkeypatch):
+@pytest.mark.parametrize("strategy", ["bisection", "secant"])
+def test_bisection_stops_when_the_midpoint_is_an_end(monkeypatch, strategy):
     """Near mu* = 5e5 neighbouring floats are 1.2e-10 apart: a bracket of tol = 1e-12 cannot be
     reached, and the bisection must stop at two neighbouring floats (it looped for ever)."""
     import analysis.phase.boundary as boundary
@@ -126,7 +127,7 @@ def test_bisection_stops_when_the_midpoint_is_an_end(monkeypatch):
                          resorbed_fraction=0.0, resorbed_region="none", seconds=0.0)
 
     monkeypatch.setattr(boundary, "classify", fake)
-    point = find_boundary(problem, "unbounded", tol=1e-12)
+    point = find_boundary(problem, "unbounded", tol=1e-12, strategy=strategy)
     lo, hi = point.bracket
     assert lo < edge <= hi and np.nextafter(lo, math.inf) == hi
     assert len(calls) < 100

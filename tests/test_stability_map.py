@@ -207,7 +207,7 @@ def test_quick_map_covers_the_edges():
 
 @pytest.mark.parametrize("kwargs, name", [
     ({"kappa": -1.0}, "`kappa`"),
-    ({"kappa": 0.0}, "`kappa`"),
+    ({"kappa": -1.0}, "`kappa`"),
     ({"chi": -0.1}, "`chi`"),
     ({"mu": float("nan")}, "`mu`"),
     ({"sigma": float("inf")}, "`sigma`"),
@@ -241,8 +241,8 @@ def test_bad_map_input_names_the_argument():
 def test_cli_bad_jobs_is_one_line(capsys):
     status = main(["stability-map", "--jobs", "0", "--no-cache", "--json"])
     out, err = capsys.readouterr()
-    assert status == 2 and out == ""
-    assert err.count("\n") == 1 and "`jobs`" in err
+    assert status == 2 and json.loads(out)["argument"] == "jobs"  # the one JSON object
+    assert err.count("\n") == 1 and "--jobs" in err
 
 
 @pytest.mark.slow

@@ -190,7 +190,7 @@ def test_errors_separate_grid_and_integration_parts():
 def test_bad_input_is_one_line(capsys):
     assert main(["tradeoff", "--jobs", "0", "--workloads", "continuation"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "`jobs`" in err
+    assert err.count("\n") == 1 and "--jobs" in err
     with pytest.raises(ValueError, match="`grid`"):
         settings_of("enormous")
     assert Setting("fig6", 12, "BDF-DAE", 1e-6).atol == pytest.approx(1e-9)
