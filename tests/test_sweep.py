@@ -132,14 +132,47 @@ def test_no_output_without_progress(mode, capsys, process_pool):
     assert capsys.readouterr() == ("", "")
 
 
-def test_dask_executor():
+@pytest.fixture(scope="module")
+def dask_client():
+    """A LocalCluster of 2 worker processes, one thread each (the ``dask`` extra, in ``test``)."""
     distributed = pytest.importorskip("distributed")
-    with distributed.Client(processes=False, n_workers=2, threads_per_worker=1,
-                            dashboard_address=None) as client:
-        executor = client.get_executor()
-        assert parallel_map(scrambled_square, ITEMS, executor=executor) == EXPECTED
-        with pytest.raises(ValueError, match="bad item 3"):
-            parallel_map(fail_on_three, ITEMS, executor=executor)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        yield client
+
+
+def test_dask_client_is_taken_as_executor_or_jobs(dask_client):
+    """A Client itself, not only ``client.get_executor()``: same results, same order, and the
+    first exception of ``fn`` arrives."""
+    assert parallel_map(scrambled_square, ITEMS, executor=dask_client) == EXPECTED
+    assert parallel_map(scrambled_square, ITEMS, jobs=dask_client) == EXPECTED
+    assert parallel_map(scrambled_square, ITEMS,
+                        executor=dask_client.get_executor()) == EXPECTED
+    with pytest.raises(ValueError, match="bad item 3"):
+        parallel_map(fail_on_three, ITEMS, executor=dask_client)
+    with pytest.raises(ParameterError, match="`jobs` must be 1"):
+        parallel_map(abs, [1], executor=dask_client, jobs=2)
+
+
+def test_boundary_sweep_on_a_local_cluster_equals_the_serial_run(dask_client):
+    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+
+    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
+    serial = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1)
+    remote = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1, executor=dask_client)
+
+    def strip(rows):  # wall times differ; everything else is identical
+        return [{k: v for k, v in row.items() if k != "seconds"} for row in rows]
+
+    assert strip(remote.rows()) == strip(serial.rows())
+
+
+def test_executor_without_submit_is_refused():
+    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+
+    with pytest.raises(ParameterError, match="`executor` must be"):
+        boundary_sweep(BoundaryProblem(chi=1.0, sigma=0.0, n=8), [1.0], executor="x")
 
 
 def test_an_unguarded_script_gets_one_clear_error(tmp_path):
@@ -211,3 +244,29 @@ def test_time_limited_tasks_are_read_lazily_and_may_be_skipped():
     assert run_with_time_limits(timed_task, []) == []
     with pytest.raises(ParameterError, match="`jobs`"):
         run_with_time_limits(timed_task, [("sleep", 0.0)], jobs=0)
+
+
+def test_cli_scheduler_runs_the_sweep_on_the_cluster(dask_client, capsys):
+    import json
+
+    from analysis.cli import main
+
+    argv = ["boundary", "--sigma", "0", "--chi", "2", "--n", "8", "--tol", "1e-2", "--no-cache",
+            "--json"]
+    assert main(argv) == 0
+    local = json.loads(capsys.readouterr().out)
+    assert main(argv + ["--scheduler", dask_client.scheduler.address]) == 0
+    remote = json.loads(capsys.readouterr().out)
+    for row in local["rows"] + remote["rows"]:
+        row.pop("seconds")
+    assert remote == local
+
+
+@pytest.mark.parametrize("extra", [["--scheduler", "nonsense://x"],
+                                   ["--scheduler", "tcp://127.0.0.1:8786", "--jobs", "2"]])
+def test_cli_scheduler_errors_name_the_argument(extra, capsys):
+    from analysis.cli import main
+
+    assert main(["boundary", "--sigma", "0", "--chi", "2", "--n", "8", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "scheduler" in err[0]

@@ -22,7 +22,7 @@ import tempfile
 from spheroid.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
-           "add_cache", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
+           "add_cache", "add_workers", "workers", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
            "error_argument"]
 
 #: file extensions of ``--plot`` (formats of matplotlib's Agg, PDF, SVG and PS backends)
@@ -186,6 +186,39 @@ def add_json(p: argparse.ArgumentParser) -> None:
 def add_accuracy(p: argparse.ArgumentParser, help_text: str) -> None:
     """``--accuracy``, its choices the presets of :mod:`spheroid.presets`."""
     p.add_argument("--accuracy", choices=tuple(PRESETS), default=None, help=help_text)
+
+
+def add_workers(p: argparse.ArgumentParser) -> None:
+    """``--jobs N`` and ``--scheduler ADDRESS`` of the sweeps (one or the other)."""
+    p.add_argument("--jobs", type=count(1), default=1, help="worker processes (default 1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the dask.distributed scheduler at ADDRESS "
+                   "(tcp://host:8786; needs the dask extra) instead of local processes")
+
+
+class workers:
+    """``with workers(args) as (jobs, executor):`` what ``--jobs``/``--scheduler`` ask for; a
+    ``--scheduler`` client is closed at the end."""
+
+    def __init__(self, args):
+        self.args = args
+        self.client = None
+
+    def __enter__(self):
+        if self.args.scheduler is None:
+            return self.args.jobs, None
+        if self.args.jobs != 1:
+            raise CommandLineError("argument --scheduler: not allowed with --jobs (the "
+                                   "scheduler's workers do the work)")
+        from analysis.runtime.parallel import connect_scheduler
+
+        self.client = connect_scheduler(self.args.scheduler)
+        return 1, self.client
+
+    def __exit__(self, *exc):
+        if self.client is not None:
+            self.client.close()
+        return False
 
 
 def add_cache(p: argparse.ArgumentParser) -> None:

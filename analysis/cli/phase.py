@@ -8,8 +8,8 @@ from spheroid.scenarios import FIG6
 
 from symbolic.errors import N_MAX
 
-from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_cache, add_json, count,
-                      emit, fmt, output_file, save_figure)
+from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_cache, add_json,
+                      add_workers, count, emit, fmt, output_file, save_figure, workers)
 
 __all__ = ["register"]
 
@@ -34,15 +34,17 @@ def _boundary(args) -> None:
                               rtol=settings.rtol, atol=settings.atol,
                               outcome=OutcomeOptions(steady_rate=settings.steady_rate))
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
-    if args.method == "continuation":
-        from analysis.phase.continuation import continuation_rows
+    with workers(args) as (jobs, executor):
+        if args.method == "continuation":
+            from analysis.phase.continuation import continuation_rows
 
-        rows = continuation_rows(problem, args.chi, cache=cache, jobs=args.jobs,
-                                 progress=not args.json)
-    else:
-        sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=args.jobs,
-                               progress=not args.json, survival=args.survival)
-        rows = sweep.rows()
+            rows = continuation_rows(problem, args.chi, cache=cache, jobs=jobs,
+                                     executor=executor, progress=not args.json)
+        else:
+            sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=jobs,
+                                   executor=executor, progress=not args.json,
+                                   survival=args.survival)
+            rows = sweep.rows()
         if args.plot:
             save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
@@ -78,7 +80,9 @@ def _stability_map(args) -> None:
     cells = full_map() if args.full else quick_map()
     if args.accuracy is not None:
         cells = [replace(cell, accuracy=args.accuracy) for cell in cells]
-    result = stability_map(cells, jobs=args.jobs, cache=cache, progress=not args.json)
+    with workers(args) as (jobs, executor):
+        result = stability_map(cells, jobs=jobs, executor=executor, cache=cache,
+                               progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
     if args.out:
         try:
@@ -112,7 +116,7 @@ def register(sub) -> None:
                    "--accuracy: " + " / ".join(f"{s.boundary_tol:g}" for s in PRESETS.values())
                    + ")")
     add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
-    p.add_argument("--jobs", type=count(1), default=1, help="worker processes (default 1)")
+    add_workers(p)
     p.add_argument("--method", choices=("bisection", "continuation"), default="bisection",
                    help="bisection on long-time outcomes (default), or steady-state continuation")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
@@ -128,7 +132,7 @@ def register(sub) -> None:
                        "and check that every run ends classified and finite")
     p.add_argument("--full", action="store_true", help="the full map (N up to 400, more cells; "
                    "long) instead of the quick one")
-    p.add_argument("--jobs", type=count(1), default=1, help="worker processes (default 1)")
+    add_workers(p)
     add_accuracy(p, "tolerance preset of every cell (rtol, atol, steady-state threshold; "
                  "each cell keeps its own N)")
     add_cache(p)

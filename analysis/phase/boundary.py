@@ -99,7 +99,7 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
-from analysis.runtime.parallel import parallel_map
+from analysis.runtime.parallel import parallel_map, resolve_workers
 
 __all__ = ["SIDES", "ALL_SIDES", "STRATEGIES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem",
            "RunRecord",
@@ -668,8 +668,8 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     (:func:`find_boundary` with ``start`` and ``start_step``; ``chain = 1``: every point
     starts cold from the analytic line). The chains ``(side, chi...)`` are the tasks of
     :func:`analysis.runtime.parallel.parallel_map`: serially for ``jobs = 1``, on a process
-    pool for ``jobs > 1``, or on any ``concurrent.futures.Executor`` (a ``dask.distributed``
-    client's, say). The chains do not depend on who runs them, so the results are identical
+    pool for ``jobs > 1``, or on any ``concurrent.futures.Executor`` or ``dask.distributed``
+    ``Client`` (given as ``executor`` or as ``jobs``). The chains do not depend on who runs them, so the results are identical
     whatever runs them; more chains (a smaller ``chain``) give more parallel tasks and more
     cold starts.
 
@@ -686,8 +686,7 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
     tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
     check_instance("cache", cache, ResultCache, allow_none=True)
-    if executor is not None and not callable(getattr(executor, "submit", None)):
-        raise ParameterError(f"`executor` must be a concurrent.futures.Executor, got {executor!r}")
+    jobs, executor = resolve_workers(jobs, executor)
     cache = ResultCache(enabled=False) if cache is None else cache
     sides = ALL_SIDES if survival else SIDES
     tasks = [(problem, chis[i:i + chain], side, float(tol), strategy, str(cache.root),

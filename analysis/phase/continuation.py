@@ -59,7 +59,11 @@ def _task(args) -> dict:
 def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | None = None,
                       jobs: int = 1, executor=None, progress: bool = False,
                       follow_front: bool = False) -> list[dict]:
-    """:func:`continuation_point` for every ``chi`` (``problem.chi`` replaced), in input order."""
+    """:func:`continuation_point` for every ``chi`` (``problem.chi`` replaced), in input order.
+
+    ``jobs`` and ``executor`` are those of :func:`analysis.runtime.parallel.parallel_map`: worker
+    processes, or a :class:`concurrent.futures.Executor` or ``dask.distributed`` ``Client``.
+    """
     cache = ResultCache(enabled=False) if cache is None else cache
     chis = [float(c) for c in np.atleast_1d(np.asarray(chi, dtype=float))]
     tasks = [(replace(problem, chi=c), follow_front, str(cache.root), cache.enabled) for c in chis]

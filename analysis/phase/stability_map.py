@@ -61,7 +61,7 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
-from analysis.runtime.parallel import parallel_map
+from analysis.runtime.parallel import parallel_map, resolve_workers
 from spheroid.discretization import Grid, SpheroidParameters
 from spheroid.outcome import OUTCOMES
 from spheroid.presets import preset
@@ -546,8 +546,8 @@ def stability_map(cells=None, *, jobs: int = 1, cache: ResultCache | None = None
     """Run every cell (default :func:`quick_map`) and collect the results in order.
 
     Cells found in ``cache`` are not run again; the others go through
-    :func:`analysis.runtime.parallel.parallel_map` (``jobs`` worker processes, or ``executor``) and are
-    stored.
+    :func:`analysis.runtime.parallel.parallel_map` (``jobs`` worker processes, or ``executor``:
+    a :class:`concurrent.futures.Executor` or a ``dask.distributed`` ``Client``) and are stored.
 
     Raises
     ------
@@ -560,7 +560,7 @@ def stability_map(cells=None, *, jobs: int = 1, cache: ResultCache | None = None
         if not isinstance(cell, MapCell):
             raise ParameterError(f"`cells` must hold MapCell objects, got "
                                  f"{type(cell).__name__}")
-    jobs = check_int("jobs", jobs, lower=1)
+    jobs, executor = resolve_workers(jobs, executor)
     cache = ResultCache(enabled=False) if cache is None else cache
     start = time.perf_counter()
     values: list[tuple[dict, bool] | None] = []

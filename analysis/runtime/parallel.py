@@ -2,9 +2,9 @@
 
 :func:`parallel_map`
     ``[fn(item) for item in items]`` serially or in parallel, results in input order. It accepts
-    any :class:`concurrent.futures.Executor` (a thread or process pool, or the executor of a
-    ``dask.distributed`` client, ``client.get_executor()``), or creates a process pool itself
-    for ``jobs > 1``, so a sweep gives the same list serially and in parallel. The sweeps of the
+    any :class:`concurrent.futures.Executor` (a thread or process pool), a ``dask.distributed``
+    ``Client`` (as ``executor`` or as ``jobs``), or creates a process pool itself for
+    ``jobs > 1``, so a sweep gives the same list serially and in parallel. The sweeps of the
     analysis (boundaries, stability maps, continuation) use it.
 :func:`run_with_time_limits`
     tasks in fresh worker processes, each warmed up before it is timed, with single-threaded
@@ -30,7 +30,8 @@ from typing import Any, TypeVar
 
 from symbolic.errors import ParameterError, SolverError, check_int
 
-__all__ = ["TaskOutcome", "parallel_map", "run_with_time_limits"]
+__all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
+           "connect_scheduler", "run_with_time_limits"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -39,6 +40,64 @@ R = TypeVar("R")
 BAR_WIDTH = 20
 #: seconds between two redraws of the progress bar (the last one is always drawn)
 REDRAW_INTERVAL = 0.1
+
+
+def is_dask_client(obj) -> bool:
+    """Whether ``obj`` is a ``dask.distributed`` ``Client`` (checked without importing dask)."""
+    return any(cls.__module__.split(".")[0] == "distributed" and cls.__name__ == "Client"
+               for cls in type(obj).__mro__)
+
+
+def resolve_workers(jobs, executor) -> tuple[int, Executor | None]:
+    """``(jobs, executor)`` as :func:`parallel_map` uses them.
+
+    A ``dask.distributed`` ``Client`` given as ``jobs`` or as ``executor`` becomes its
+    :class:`concurrent.futures.Executor` (``client.get_executor()``, whose futures
+    :func:`concurrent.futures.wait` understands; the client's own futures it does not), with
+    ``jobs = 1``.
+
+    Raises
+    ------
+    ParameterError
+        if ``jobs`` is neither a client nor an integer >= 1, if ``jobs`` is not 1 while an
+        ``executor`` is given, or if ``executor`` has no ``submit`` method.
+    """
+    if is_dask_client(jobs):
+        if executor is not None:
+            raise ParameterError("`jobs` must be 1 when an `executor` is given (the executor "
+                                 "sets the number of workers), got a dask Client")
+        jobs, executor = 1, jobs
+    jobs = check_int("jobs", jobs, lower=1)
+    if executor is not None and jobs != 1:
+        raise ParameterError(f"`jobs` must be 1 when an `executor` is given (the executor sets "
+                             f"the number of workers), got {jobs}")
+    if is_dask_client(executor):
+        executor = executor.get_executor()
+    elif executor is not None and not callable(getattr(executor, "submit", None)):
+        raise ParameterError(f"`executor` must be a concurrent.futures.Executor or a "
+                             f"dask.distributed Client, got {executor!r}")
+    return jobs, executor
+
+
+def connect_scheduler(address: str):
+    """A ``dask.distributed`` ``Client`` connected to the scheduler at ``address``.
+
+    Raises
+    ------
+    ParameterError
+        naming ``scheduler`` if dask.distributed is not installed (the ``dask`` extra) or the
+        scheduler does not answer within 10 s.
+    """
+    try:
+        import distributed
+    except ImportError:
+        raise ParameterError("`scheduler` needs dask.distributed: pip install "
+                             "'sizecontrol[dask]'") from None
+    try:
+        return distributed.Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise ParameterError(f"`scheduler`: cannot connect to {address!r} "
+                             f"({type(exc).__name__}: {exc})") from None
 
 
 def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor | None = None,
@@ -51,12 +110,13 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
         ``executor``) it and the items must be picklable: a function defined at the top level of
         an importable module, not a lambda or a closure.
     items : iterable of arguments; it is read to the end before any work starts.
-    executor : an executor to submit to; it is used as is and not shut down. ``None`` means
-        serial in this process for ``jobs == 1``, else a new process pool of ``jobs`` workers
-        (started with the "spawn" method, the same on every platform) that is shut down at the
-        end.
+    executor : a :class:`concurrent.futures.Executor` or a ``dask.distributed`` ``Client`` to
+        submit to; it is used as is and not shut down. ``None`` means serial in this process for
+        ``jobs == 1``, else a new process pool of ``jobs`` workers (started with the "spawn"
+        method, the same on every platform) that is shut down at the end.
     jobs : number of worker processes when ``executor`` is None; must be 1 with an executor,
-        which has its own number of workers.
+        which has its own number of workers. A ``dask.distributed`` ``Client`` here is taken as
+        the ``executor``.
     progress : draw a one-line progress bar on stderr,
         ``[#####...............] 12/40 label  3.1 s``, updated as items finish.
     label : text shown in the progress bar.
@@ -82,10 +142,7 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
     >>> parallel_map(abs, [-2, 1, -3])
     [2, 1, 3]
     """
-    jobs = check_int("jobs", jobs, lower=1)
-    if executor is not None and jobs != 1:
-        raise ParameterError(f"`jobs` must be 1 when an `executor` is given (the executor sets "
-                             f"the number of workers), got {jobs}")
+    jobs, executor = resolve_workers(jobs, executor)
     if not callable(fn):
         raise ParameterError(f"`fn` must be callable, got {fn!r}")
     items = list(items)
