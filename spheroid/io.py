@@ -13,7 +13,10 @@ name                shape, type         meaning
 ``metadata``        0-d str             JSON: ``format`` (``"sizecontrol-run"``),
                                         ``version`` (1), ``params``, ``n``, ``method``,
                                         ``rtol``, ``atol``, ``outcome_options``, ``volume0``,
-                                        ``outcome``, ``reason``, ``stats``
+                                        ``outcome``, ``reason``, ``stats``, ``status``
+                                        (:class:`~spheroid.result.RunStatus` as an
+                                        integer), ``t_stop`` (the last two may be absent
+                                        and are then derived)
 ==================  ==================  ====================================================
 
 A loaded run equals the saved one: arrays bit for bit, every other field as written (floats go

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
+from enum import IntEnum
 
 import numpy as np
 
@@ -27,7 +28,41 @@ from .discretization import LOG3, Discretization, Grid, SpheroidParameters
 from .elastic import EquilibriumSolver
 from .outcome import OutcomeOptions
 
-__all__ = ["Profiles", "MaterialPoints", "SpheroidRun"]
+__all__ = ["RunStatus", "Profiles", "MaterialPoints", "SpheroidRun"]
+
+
+class RunStatus(IntEnum):
+    """Why a run stopped, as the ``status`` of scipy's ``solve_ivp`` (negative: the solver
+    stopped it).
+
+    ``SOLVER_FAILURE = -1``
+        the integrator or the elastic solve failed (``outcome`` is ``undecided``; the
+        ``message`` says what failed).
+    ``STEP_LIMIT = -2``
+        ``max_steps`` accepted steps without a decision (``undecided``).
+    ``END_TIME = 0``
+        ``t_end`` reached without a terminal condition (``undecided``: run longer).
+    ``TERMINAL = 1``
+        a terminal condition decided the outcome (``collapse``, ``size_control`` or
+        ``unbounded``): ``success`` is true exactly then.
+    """
+
+    SOLVER_FAILURE = -1
+    STEP_LIMIT = -2
+    END_TIME = 0
+    TERMINAL = 1
+
+    @classmethod
+    def of(cls, outcome: str, reason: str) -> "RunStatus":
+        """The status of a run that ended with ``outcome`` for ``reason`` (the reasons
+        :func:`spheroid.solver.simulate` writes)."""
+        if outcome != "undecided":
+            return cls.TERMINAL
+        if reason.startswith("solver failure"):
+            return cls.SOLVER_FAILURE
+        if reason.startswith("step limit"):
+            return cls.STEP_LIMIT
+        return cls.END_TIME
 
 
 @dataclass(frozen=True)
@@ -168,9 +203,13 @@ class SpheroidRun:
     ----------
     t : recorded times; ``y`` the growth state and ``z`` the elastic state at each.
     outcome : ``collapse``, ``size_control``, ``unbounded`` or ``undecided``.
-    reason : why the run ended (always set).
+    reason : why the run ended (always set); also :attr:`message`.
     volume0 : initial current volume (over ``4 pi``).
     stats : :class:`SolverStats`.
+    status : :class:`RunStatus`, why the run stopped (by default from ``outcome`` and
+        ``reason``); :attr:`success` is ``status == RunStatus.TERMINAL``.
+    t_stop : time at which the integration stopped (by default the last recorded time; with
+        ``t_eval`` the run may stop after it); also :attr:`t_final`.
     """
 
     params: SpheroidParameters
@@ -186,6 +225,14 @@ class SpheroidRun:
     outcome: str
     reason: str
     stats: object
+    status: RunStatus | None = None
+    t_stop: float | None = None
+
+    def __post_init__(self):
+        status = RunStatus.of(self.outcome, self.reason) if self.status is None else self.status
+        object.__setattr__(self, "status", RunStatus(status))
+        if self.t_stop is None and len(self.t):
+            object.__setattr__(self, "t_stop", float(self.t[-1]))
 
     # ------------------------------------------------------------------ basics
     def save(self, path) -> str:
@@ -195,7 +242,8 @@ class SpheroidRun:
         metadata = {"params": asdict(self.params), "n": self.grid.n, "method": self.method,
                     "rtol": self.rtol, "atol": self.atol,
                     "outcome_options": asdict(self.outcome_options), "volume0": self.volume0,
-                    "outcome": self.outcome, "reason": self.reason, "stats": asdict(self.stats)}
+                    "outcome": self.outcome, "reason": self.reason, "stats": asdict(self.stats),
+                    "status": int(self.status), "t_stop": self.t_stop}
         return write_archive(path, {"t": self.t, "y": self.y, "z": self.z}, metadata)
 
     @classmethod
@@ -211,7 +259,8 @@ class SpheroidRun:
                        method=meta["method"], rtol=meta["rtol"], atol=meta["atol"],
                        outcome_options=OutcomeOptions(**meta["outcome_options"]),
                        volume0=meta["volume0"], outcome=meta["outcome"], reason=meta["reason"],
-                       stats=stats, **arrays)
+                       stats=stats, status=meta.get("status"), t_stop=meta.get("t_stop"),
+                       **arrays)
         except ParameterError:
             raise
         except (ValueError, KeyError, TypeError) as exc:
@@ -219,15 +268,18 @@ class SpheroidRun:
 
     @property
     def success(self) -> bool:
+        """Whether a terminal condition decided the outcome (``outcome != "undecided"``)."""
         return self.outcome != "undecided"
 
     @property
     def message(self) -> str:
+        """Why the run ended (``reason``), as scipy's results say it."""
         return self.reason
 
     @property
     def t_final(self) -> float:
-        return float(self.t[-1])
+        """Time at which the integration stopped."""
+        return float(self.t[-1]) if self.t_stop is None else float(self.t_stop)
 
     @property
     def n(self) -> int:
@@ -297,6 +349,84 @@ class SpheroidRun:
                 inside = LOG3 + log_v[k] + np.log(frac)
             radii[i] = np.exp(np.logaddexp(3 * rho_in[k], inside) / 3.0)
         return MaterialPoints(R, self.t.copy(), radii, polar)
+
+    # ------------------------------------------------------------------ export
+    #: fields of :meth:`to_xarray` over ``(t, cell)``: name -> (Profiles attribute, long name,
+    #: units); the model is non-dimensional (shear modulus 1, lengths in the initial radius,
+    #: time of the growth law)
+    FIELDS = {
+        "r": ("r", "current radius of the cell centroid", "initial radius"),
+        "T_R": ("t_r", "radial Cauchy stress", "shear modulus"),
+        "T_theta": ("t_theta", "hoop Cauchy stress", "shear modulus"),
+        "det_G": ("det_g", "growth |G|", "1"),
+        "det_A": ("det_a", "elastic volume change |A|", "1"),
+        "alpha_R": ("alpha_r", "radial elastic stretch", "1"),
+        "alpha_theta": ("alpha_theta", "hoop elastic stretch", "1"),
+        "growth_rate": ("growth_rate", "d log|G| / dt", "1 / time"),
+    }
+
+    def to_xarray(self):
+        """The run as an :class:`xarray.Dataset` of fields over time x cell.
+
+        Dimensions ``t`` (the recorded times) and ``cell`` (0 at the centre); coordinates
+        ``t``, ``cell`` and ``R`` (initial radius of the cell centroids, over ``cell``). Data
+        variables over ``(t, cell)``: the growth state ``log_gamma_R``, ``log_gamma_theta``
+        and the profiles of :data:`FIELDS` (:meth:`profiles` at every recorded time); over
+        ``t``: ``volume_ratio`` and ``radius`` (the current edge radius). Every variable has
+        ``long_name`` and ``units`` attributes (non-dimensional: ``units`` names the scale);
+        the dataset's attributes hold the parameters, ``n``, ``method``, ``rtol``, ``atol``,
+        ``outcome``, ``status``, ``message``, ``t_final`` and ``volume0``.
+
+        Needs xarray (the ``xarray`` extra); ``to_xarray().to_dataframe()`` is the tidy table
+        and ``to_netcdf(path)`` a netCDF file.
+
+        Raises
+        ------
+        ImportError
+            if xarray is not installed (the message says how to install it).
+        """
+        try:
+            import xarray as xr
+        except ImportError:
+            raise ImportError("SpheroidRun.to_xarray needs xarray: pip install "
+                              "'sizecontrol[xarray]'") from None
+        n = self.n
+        disc = self._disc()
+        profiles = [self._profiles(disc, y, z) for y, z in zip(self.y, self.z)]
+
+        def over(attribute):
+            return np.array([getattr(p, attribute) for p in profiles],
+                            dtype=float).reshape(len(profiles), n)
+
+        data = {"log_gamma_R": (("t", "cell"), self.y[:, :n],
+                                {"long_name": "log of the radial growth gamma_R", "units": "1"}),
+                "log_gamma_theta": (("t", "cell"), self.y[:, n:],
+                                    {"long_name": "log of the hoop growth gamma_theta",
+                                     "units": "1"})}
+        for name, (attribute, long_name, units) in self.FIELDS.items():
+            data[name] = (("t", "cell"), over(attribute), {"long_name": long_name,
+                                                           "units": units})
+        data["volume_ratio"] = ("t", np.asarray(self.volume_ratio, dtype=float),
+                                {"long_name": "current volume over initial volume",
+                                 "units": "1"})
+        data["radius"] = ("t", np.array([p.radius for p in profiles], dtype=float),
+                          {"long_name": "current edge radius", "units": "initial radius"})
+        coords = {"t": ("t", np.asarray(self.t, dtype=float),
+                        {"long_name": "time", "units": "time of the growth law"}),
+                  "cell": ("cell", np.arange(n), {"long_name": "cell index from the centre"}),
+                  "R": ("cell", self.grid.centroids.copy(),
+                        {"long_name": "initial radius of the cell centroid",
+                         "units": "initial radius"})}
+        attrs = {**{f"param_{k}": v for k, v in asdict(self.params).items()},
+                 "n": n, "method": self.method, "rtol": self.rtol, "atol": self.atol,
+                 "outcome": self.outcome, "status": int(self.status),
+                 "status_name": self.status.name, "message": self.reason,
+                 "t_final": self.t_final, "volume0": self.volume0,
+                 "model": "growing spheroid with an energetic cost of growth "
+                          "(non-dimensional: shear modulus 1)"}
+        attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in attrs.items()
+                 if v is not None}
+        return xr.Dataset(data, coords=coords, attrs=attrs)
 
     # ------------------------------------------------------------------ summaries
     def as_dict(self) -> dict:

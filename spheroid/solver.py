@@ -20,7 +20,6 @@ follows the homogeneous-sphere ODE ``d log|G|/dt = 3 (mu + chi h + c_hat)`` exac
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import numpy as np
@@ -45,7 +44,8 @@ from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
 from .outcome import OutcomeOptions, classify_state
 from .presets import preset
-from .result import SolverStats
+from .progress import progress_bar
+from .result import RunStatus, SolverStats
 from .stepping import Stepper
 
 __all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
@@ -221,14 +221,6 @@ class _NestedStepper(Stepper):
     status = property(lambda self: self.solver.status)
 
 
-def _progress_bar(t: float, t_end: float, start: float) -> None:
-    width = 30
-    done = int(width * min(t / t_end, 1.0))
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] t = {t:.4g} / {t_end:g}"
-                     f"  {time.perf_counter() - start:.1f} s")
-    sys.stderr.flush()
-
-
 def _use_compiled(kernels: str, method: str) -> bool:
     """Whether the run evaluates the model with the compiled kernels of :mod:`spheroid.compiled`."""
     if kernels not in KERNELS:
@@ -327,13 +319,81 @@ class _Records:
             self.z = [self.z[i] for i in keep]
 
 
+class _OutputTimes:
+    """The states at requested times ``t_eval``, between the integrator's accepted steps.
+
+    Over a step from ``(t0, y0)`` to ``(t1, y1)`` the growth state is the cubic Hermite
+    interpolant of the two states and their rates ``F(y0)``, ``F(y1)`` (fourth order in the
+    step), and the elastic state at the output time is solved from it, so every recorded
+    ``(y, z)`` satisfies ``E(y, z) = 0``. A time that is a step's end is that step's state.
+    The rates and elastic solves run on a system of their own: the integration is the same
+    with or without ``t_eval``.
+    """
+
+    def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0):
+        self.system = GrowthSystem(disc)
+        self.times = t_eval
+        self.next = 0
+        self.t, self.y, self.z = [], [], []
+        self.prev = (t0, y0, z0, None)
+        self._take_exact(t0, y0, z0)
+
+    def _take_exact(self, t, y, z) -> None:
+        while self.next < len(self.times) and self.times[self.next] == t:
+            self._record(t, y, z)
+
+    def _record(self, t, y, z) -> None:
+        self.t.append(float(self.times[self.next]))
+        self.y.append(np.array(y))
+        self.z.append(np.array(z))
+        self.next += 1
+
+    def _rate(self, y, z) -> np.ndarray:
+        self.system.warm_start(y, z)
+        return self.system.rhs(0.0, y)
+
+    def after_step(self, t1: float, y1: np.ndarray, z1: np.ndarray) -> None:
+        t0, y0, z0, f0 = self.prev
+        f1 = None
+        while self.next < len(self.times) and self.times[self.next] < t1:
+            if f0 is None:
+                f0 = self._rate(y0, z0)
+            if f1 is None:
+                f1 = self._rate(y1, z1)
+            h = t1 - t0
+            s = (self.times[self.next] - t0) / h
+            y = ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * h * f0
+                 + (3 * s**2 - 2 * s**3) * y1 + (s**3 - s**2) * h * f1)
+            near = z0 if s < 0.5 else z1
+            self.system.warm_start(y0 if s < 0.5 else y1, near)
+            self._record(self.times[self.next], y, self.system.equilibrium(y).z)
+        self._take_exact(t1, y1, z1)
+        self.prev = (t1, y1, z1, f1)
+
+
+def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
+    if t_eval is None:
+        return None
+    try:
+        times = np.array(t_eval, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"`t_eval` must be increasing times in [0, t_end], got "
+                             f"{t_eval!r}") from None
+    if (times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times))
+            or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end):
+        raise ParameterError(f"`t_eval` must be a non-empty 1-D array of strictly increasing "
+                             f"times in [0, t_end = {t_end:g}], got {t_eval!r}")
+    return times
+
+
 def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
              t_end: float = 100.0, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
              y0: np.ndarray | None = None, z0: np.ndarray | None = None,
              method: str = "BDF-DAE", kernels: str = "auto", rtol: float | None = None,
              atol: float | None = None, accuracy: str | None = None,
              outcome: OutcomeOptions | None = None, max_steps: int = 200_000,
-             max_records: int = 2000, progress: bool = False, raise_on_failure: bool = False):
+             max_records: int = 2000, t_eval=None, progress: bool = False,
+             raise_on_failure: bool = False):
     """Simulate the growing spheroid until a terminal condition or ``t_end``.
 
     Parameters
@@ -361,8 +421,16 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     outcome : thresholds of the terminal conditions (default: :class:`OutcomeOptions` with the
         steady-state threshold of ``accuracy``).
     max_steps : step limit (the run ends ``undecided`` beyond it).
-    max_records : the stored states are thinned to at most this many.
-    progress : draw a progress bar on stderr.
+    max_records : the stored states are thinned to at most this many (without ``t_eval``).
+    t_eval : times at which to store the state (a strictly increasing sequence in
+        ``[0, t_end]``), as scipy's ``solve_ivp`` has it; None (the default): the accepted
+        steps, thinned to ``max_records``. The growth state between two accepted steps is the
+        cubic Hermite interpolant of their states and rates, and the elastic state is solved
+        from it. The run stores only the requested times it reached: a run that ends early by
+        a terminal condition stops short of the last ones, and its
+        :attr:`~spheroid.result.SpheroidRun.t_final` is the time it ended.
+    progress : draw a progress bar on stderr (rate and time left; nothing when stderr is not
+        a terminal).
     raise_on_failure : raise :class:`SolverError` instead of returning an ``undecided`` run
         when the integrator or the elastic solve fails.
 
@@ -387,6 +455,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
     max_records = check_int("max_records", max_records, lower=2)
+    t_eval = _check_t_eval(t_eval, t_end)
     check_seed("seed", seed)
     if method not in METHODS:
         raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
@@ -410,42 +479,55 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     volume0 = float(np.exp(3.0 * first.z[-1]))
     run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
     records = _Records(max_records, 0.0, y0, first.z)
-    verdict_outcome, reason, steps, last_draw = None, "", 0, -1.0
+    output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z)
+    verdict_outcome, reason, status, steps = None, "", None, 0
+    bar = progress_bar(total=t_end, unit="t", enabled=progress)
     while verdict_outcome is None:
         if steps >= max_steps:
             verdict_outcome, reason = "undecided", f"step limit max_steps = {max_steps} reached"
+            status = RunStatus.STEP_LIMIT
             break
         try:
             run.step()
         except SolverError as exc:
             if raise_on_failure:
+                bar.close()
                 raise
             verdict_outcome, reason = "undecided", f"solver failure: {exc}"
+            status = RunStatus.SOLVER_FAILURE
             break
         steps += 1
         stepper = run.stepper
-        records.append(stepper.t, *stepper.state())
+        if output is None:
+            records.append(stepper.t, *stepper.state())
+        else:
+            output.after_step(stepper.t, *stepper.state())
         if stepper.may_be_terminal(volume0, outcome, params.chi):
             rho_edge, rates, log_g = stepper.observed()
             asymptotic = rates - disc.penalty(log_g) - 0.5 * params.chi  # chi h(inf) = -chi/2
             verdict = classify_state(math.exp(3.0 * rho_edge) / volume0, rates, log_g,
                                      asymptotic, outcome)
             verdict_outcome, reason = verdict.outcome, verdict.reason
+            status = None if verdict_outcome is None else RunStatus.TERMINAL
         if verdict_outcome is None and stepper.status == "finished":
             verdict_outcome, reason = "undecided", f"end time t_end = {t_end:g} reached"
-        now = time.perf_counter()
-        if progress and (now - last_draw > 0.5 or verdict_outcome is not None):
-            _progress_bar(stepper.t, t_end, start)
-            last_draw = now
-    if progress:
-        sys.stderr.write("\n")
+            status = RunStatus.END_TIME
+        bar.update_to(min(stepper.t, t_end))
+    bar.close()
+    t_stop = float(run.stepper.t) if steps else 0.0
+    if output is not None:
+        records = output
     nfev, njev, nlu, newton = run.counts()
     stats = SolverStats(steps, nfev, njev, newton, system.solver.solves,
                         time.perf_counter() - start, nlu, run.fallback_at)
+    def states(rows):  # (m, 2n), also for m = 0 (t_eval beyond the end of the run)
+        return np.array(rows, dtype=float).reshape(len(rows), 2 * grid.n)
+
     run = SpheroidRun(params=params, grid=grid, method=method, rtol=rtol, atol=atol,
-                      outcome_options=outcome, t=np.array(records.t), y=np.array(records.y),
-                      z=np.array(records.z), volume0=volume0, outcome=verdict_outcome,
-                      reason=reason, stats=stats)
+                      outcome_options=outcome, t=np.array(records.t, dtype=float),
+                      y=states(records.y), z=states(records.z), volume0=volume0,
+                      outcome=verdict_outcome, reason=reason, stats=stats, status=status,
+                      t_stop=t_stop)
     notify_run(run, call)
     return run
 

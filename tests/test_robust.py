@@ -397,15 +397,19 @@ def test_json_errors_are_one_object(capsys, argv, status, argument):
 # -- results out: save and load ---------------------------------------------------------------------
 
 def test_a_saved_run_loads_back_identical(tmp_path, capsys):
+    """The Fig. 6 scenario (the CLI's default parameters), saved by ``simulate --save``."""
     from spheroid.result import SpheroidRun
+    from spheroid.scenarios import FIG6
 
     path = tmp_path / "run.npz"
     status, out, err, _ = run_cli(capsys, "simulate", "--n", "12", "--t-end", "2",
                                   "--noise", "0.1", "--seed", "3", "--save", str(path), "--json")
     assert status == 0, err
     assert json.loads(out)["save"] == str(path)
-    run = simulate(n=12, t_end=2.0, noise=0.1, seed=3)
+    run = simulate(FIG6.params, n=12, t_end=2.0, noise=0.1, seed=3)
     loaded = SpheroidRun.load(path)
+    assert loaded.params == FIG6.params
+    assert (loaded.status, loaded.t_final) == (run.status, run.t_final)
     for name in ("t", "y", "z"):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(run, name))
     assert (loaded.params, loaded.grid.n, loaded.outcome, loaded.reason) == \

@@ -109,21 +109,46 @@ def test_fn_must_be_callable():
         parallel_map(42, [1])
 
 
+@pytest.fixture
+def terminal(monkeypatch):
+    """stderr taken for a terminal (capsys's is not one)."""
+    import spheroid.progress
+
+    monkeypatch.setattr(spheroid.progress, "_stderr_is_terminal", lambda: True)
+
+
 @pytest.mark.parametrize("mode", ["serial", "threads"])
-def test_progress_bar_goes_to_stderr(mode, capsys, process_pool):
+def test_progress_bar_goes_to_stderr_with_rate_and_eta(mode, capsys, process_pool, terminal):
     assert run_in(mode, abs, [-1, -2, -3], process_pool, progress=True, label="sweep") == [1, 2, 3]
     out, err = capsys.readouterr()
     assert out == ""
-    assert err.startswith("\r[") and err.endswith("\n") and err.count("\n") == 1
+    assert err.endswith("\n") and err.count("\n") == 1
     final = err.rstrip("\n").split("\r")[-1]
-    assert final.startswith("[" + "#" * 20 + "] 3/3 sweep  ") and final.endswith(" s")
+    assert final.startswith("sweep: 100%") and " 3/3 [" in final and "it/s]" in final
+    assert "<" in final  # elapsed<remaining
 
 
-def test_progress_bar_is_closed_after_a_failure(capsys):
+def test_progress_bar_is_closed_after_a_failure(capsys, terminal):
     with pytest.raises(ValueError):
         parallel_map(fail_on_three, ITEMS, progress=True)
     err = capsys.readouterr().err
-    assert err.endswith("\n") and " 3/16  " in err  # items 0, 1, 2 finished
+    assert err.endswith("\n") and " 3/16 [" in err  # items 0, 1, 2 finished
+
+
+def test_progress_is_silent_when_stderr_is_not_a_terminal(capsys):
+    parallel_map(abs, [-1, -2], progress=True, label="sweep")
+    from spheroid.solver import simulate
+
+    simulate(n=8, t_end=0.5, progress=True)
+    assert capsys.readouterr() == ("", "")
+
+
+def test_a_run_draws_its_progress_in_time(capsys, terminal):
+    from spheroid.solver import simulate
+
+    simulate(n=8, t_end=0.5, progress=True)
+    final = capsys.readouterr().err.rstrip("\n").split("\r")[-1]
+    assert final.startswith("100%") and "0.5/0.5" in final and "t/s]" in final
 
 
 @pytest.mark.parametrize("mode", ["serial", "threads"])

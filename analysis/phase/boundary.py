@@ -584,12 +584,49 @@ def _boundary_task(args) -> list[dict]:
 
 @dataclass(frozen=True)
 class BoundarySweep:
-    """Boundary points over ``chi``; ``rows()`` gives the command line's JSON rows."""
+    """Boundary points over ``chi``; ``rows()`` gives the command line's JSON rows,
+    ``to_records()`` / ``table()`` a flat table (one row per point)."""
 
     problem: BoundaryProblem
     chi: tuple[float, ...]
     points: dict[tuple[float, str], BoundaryPoint]
     seconds: float
+
+    #: the columns of :meth:`to_records` and :meth:`table`
+    COLUMNS = ("chi", "side", "mu", "bracket_lo", "bracket_hi", "status", "reason", "runs",
+               "cached_runs", "seconds", "tol", "upper_resorbed_fraction",
+               "upper_resorbed_region", "sigma", "kappa", "load", "n")
+
+    def to_records(self) -> list[dict]:
+        """One flat dict per boundary point (``chi`` in the order given, then the sides
+        ``collapse``, ``survival`` if computed, ``unbounded``), with the keys :data:`COLUMNS`:
+        scalars only (``None`` where undecided), ready for ``pandas.DataFrame(records)`` or a
+        CSV writer. ``mu`` is the boundary (the middle of the final bracket
+        ``[bracket_lo, bracket_hi]``); ``sigma``, ``kappa``, ``load`` and ``n`` are the
+        problem's.
+        """
+        problem = self.problem
+        out = []
+        for chi in self.chi:
+            for side in ("collapse", "survival", "unbounded"):
+                point = self.points.get((chi, side))
+                if point is None:
+                    continue
+                out.append({"chi": chi, "side": side, "mu": point.mu,
+                            "bracket_lo": point.bracket[0], "bracket_hi": point.bracket[1],
+                            "status": point.status, "reason": point.reason,
+                            "runs": point.runs, "cached_runs": point.cached_runs,
+                            "seconds": point.seconds, "tol": point.tol,
+                            "upper_resorbed_fraction": point.upper_resorbed_fraction,
+                            "upper_resorbed_region": point.upper_resorbed_region,
+                            "sigma": problem.sigma, "kappa": problem.kappa,
+                            "load": problem.load, "n": problem.n})
+        return out
+
+    def table(self) -> dict[str, list]:
+        """:meth:`to_records` as a dict of columns (``{"chi": [...], "side": [...], ...}``)."""
+        records = self.to_records()
+        return {name: [r[name] for r in records] for name in self.COLUMNS}
 
     def rows(self) -> list[dict]:
         out = []

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import wait as connection_wait
 from typing import Any, TypeVar
 
+from spheroid.progress import ProgressBar, progress_bar
 from symbolic.errors import ParameterError, SolverError, check_int
 
 __all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
@@ -35,12 +36,6 @@ __all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
 
 T = TypeVar("T")
 R = TypeVar("R")
-
-#: characters of the progress bar between the brackets
-BAR_WIDTH = 20
-#: seconds between two redraws of the progress bar (the last one is always drawn)
-REDRAW_INTERVAL = 0.1
-
 
 def is_dask_client(obj) -> bool:
     """Whether ``obj`` is a ``dask.distributed`` ``Client`` (checked without importing dask)."""
@@ -117,8 +112,8 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
     jobs : number of worker processes when ``executor`` is None; must be 1 with an executor,
         which has its own number of workers. A ``dask.distributed`` ``Client`` here is taken as
         the ``executor``.
-    progress : draw a one-line progress bar on stderr,
-        ``[#####...............] 12/40 label  3.1 s``, updated as items finish.
+    progress : draw a progress bar on stderr (:mod:`spheroid.progress`: items done, rate and
+        time left), updated as items finish; nothing when stderr is not a terminal.
     label : text shown in the progress bar.
 
     Returns
@@ -148,14 +143,13 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
     items = list(items)
     if not items:
         return []
-    bar = _ProgressBar(len(items), label) if progress else None
+    bar = progress_bar(len(items), label=label, enabled=progress)
     try:
         if executor is None and jobs == 1:
             results = []
             for item in items:
                 results.append(fn(item))
-                if bar is not None:
-                    bar.advance()
+                bar.update()
             return results
         if executor is not None:
             return _submit_all(fn, items, executor, bar)
@@ -170,11 +164,10 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
                 "`if __name__ == \"__main__\":`; a worker killed for memory also ends here; "
                 "or run with jobs=1") from exc
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
 
 
-def _submit_all(fn, items: list, executor: Executor, bar: _ProgressBar | None) -> list:
+def _submit_all(fn, items: list, executor: Executor, bar: ProgressBar) -> list:
     futures = [executor.submit(fn, item) for item in items]
     position = {future: i for i, future in enumerate(futures)}
     try:
@@ -185,46 +178,13 @@ def _submit_all(fn, items: list, executor: Executor, bar: _ProgressBar | None) -
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in sorted(done, key=position.__getitem__):
                 future.result()  # raises fn's exception, if any
-                if bar is not None:
-                    bar.advance()
+                bar.update()
         return [future.result() for future in futures]
     except BaseException:
         # also on KeyboardInterrupt: do not leave queued work behind on a shared executor
         for future in futures:
             future.cancel()
         raise
-
-
-class _ProgressBar:
-    """``\\r[#####.....] done/total label  seconds`` on stderr, ended with a newline."""
-
-    def __init__(self, total: int, label: str):
-        self.total = total
-        self.label = f" {label}" if label else ""
-        self.done = 0
-        self.start = time.perf_counter()
-        self.last_draw = -float("inf")
-        self.draw()
-
-    def advance(self) -> None:
-        self.done += 1
-        now = time.perf_counter()
-        if self.done == self.total or now - self.last_draw >= REDRAW_INTERVAL:
-            self.draw(now)
-
-    def draw(self, now: float | None = None) -> None:
-        now = time.perf_counter() if now is None else now
-        self.last_draw = now
-        filled = BAR_WIDTH * self.done // self.total
-        bar = "#" * filled + "." * (BAR_WIDTH - filled)
-        sys.stderr.write(f"\r[{bar}] {self.done}/{self.total}{self.label}  "
-                         f"{now - self.start:.1f} s")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        self.draw()
-        sys.stderr.write("\n")
-        sys.stderr.flush()
 
 
 # ----------------------------------------------------------------------------- time limits
