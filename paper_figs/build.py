@@ -20,12 +20,15 @@ Examples
 from __future__ import annotations
 
 import importlib
+import inspect
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+
+from symbolic.errors import check_instance, check_int
 
 from ._common import ParameterError, check_quality
 
@@ -81,7 +84,8 @@ def _selection(only) -> list[str]:
 
 def build(out: str | Path = "figures", quality: str = "draft",
           only: Sequence[str] | None = None, *,
-          progress: Callable[[str], None] | None = print_to_stderr) -> list[BuildRecord]:
+          progress: Callable[[str], None] | None = print_to_stderr,
+          jobs: int | None = None, cache=None) -> list[BuildRecord]:
     """Compute and draw the selected figures into ``out`` (created if needed).
 
     Parameters
@@ -92,6 +96,11 @@ def build(out: str | Path = "figures", quality: str = "draft",
     only : names from :data:`FIGURES` to build (default: all), built in the paper's order.
     progress : called with one line per figure (``[2/6] fig2 ... 0.4 s -> a.png, a.pdf``);
         ``None`` for silence.
+    jobs : worker processes of the figures that run sweeps (passed to every ``compute`` that
+        takes ``jobs``; default: each figure's own setting).
+    cache : an :class:`analysis.runtime.cache.ResultCache` for the figures that keep results
+        (passed to every ``compute`` that takes ``cache``; default: each figure's default, the
+        cache at :func:`analysis.runtime.cache.default_cache_dir`).
 
     Returns
     -------
@@ -107,6 +116,14 @@ def build(out: str | Path = "figures", quality: str = "draft",
     """
     check_quality(quality)
     names = _selection(only)
+    if jobs is not None:
+        jobs = check_int("jobs", jobs, lower=1)
+    if cache is not None:
+        from analysis.runtime.cache import ResultCache
+
+        check_instance("cache", cache, ResultCache)
+    options = {key: value for key, value in (("jobs", jobs), ("cache", cache))
+               if value is not None}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     records = []
@@ -115,7 +132,9 @@ def build(out: str | Path = "figures", quality: str = "draft",
         module = FIGURES[name]
         start = time.perf_counter()
         reuse = {dep: computed[dep] for dep in getattr(module, "REQUIRES", ()) if dep in computed}
-        data = module.compute(quality, **reuse)
+        accepted = inspect.signature(module.compute).parameters
+        data = module.compute(quality, **reuse,
+                              **{k: v for k, v in options.items() if k in accepted})
         computed[name] = data
         files = tuple(Path(f) for f in module.plot(data, out / name))
         expected = outputs(name, out)

@@ -51,7 +51,6 @@ Choices, where the caption is silent or where the paper's model forces one:
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +63,7 @@ from spheroid.discretization import SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate
+from symbolic.errors import check_int
 
 from ._common import check_quality, new_figure, save
 
@@ -113,12 +113,11 @@ class Fig7Data:
     seconds: float
 
 
-def _panel(sigma: float, settings: dict, cache: ResultCache) -> SigmaPanel:
+def _panel(sigma: float, settings: dict, cache: ResultCache, jobs: int) -> SigmaPanel:
     problem = BoundaryProblem(chi=settings["chi"][0], sigma=sigma, kappa=KAPPA, load=LOAD,
                               n=settings["n"])
     sweep = boundary_sweep(problem, settings["chi"], tol=settings["tol"], cache=cache,
-                           jobs=settings["jobs"], survival=True,
-                           progress=sys.stderr.isatty())  # a bar for a person, none in logs
+                           jobs=jobs, survival=True, progress=True)
     rows = sweep.rows()
     ok = np.array([all(s == "converged" for s in r["status"]) for r in rows])
     values = lambda key: np.array([r[key] if r[key] is not None else 0.0  # noqa: E731
@@ -137,16 +136,25 @@ def _panel(sigma: float, settings: dict, cache: ResultCache) -> SigmaPanel:
                       unloaded.hoop_stress_centre, run.outcome)
 
 
-def compute(quality: str = "draft", *, cache: ResultCache | None = None) -> Fig7Data:
-    """Analytic diagram and, for each ``sigma*`` of the caption, the numeric boundaries."""
+def compute(quality: str = "draft", *, cache: ResultCache | None = None,
+            jobs: int | None = None) -> Fig7Data:
+    """Analytic diagram and, for each ``sigma*`` of the caption, the numeric boundaries.
+
+    Parameters
+    ----------
+    cache : where the boundary runs are kept (default: the default :class:`ResultCache`).
+    jobs : worker processes of the boundary sweeps (default: the ``jobs`` of
+        :data:`SETTINGS`).
+    """
     import time
 
     settings = SETTINGS[check_quality(quality)]
     cache = ResultCache() if cache is None else cache
+    jobs = settings["jobs"] if jobs is None else check_int("jobs", jobs, lower=1)
     start = time.perf_counter()
     model = ReducedModel("sphere", kappa=KAPPA, load=LOAD)
     analytic = regions(model, np.linspace(0.0, 10.0, 101))
-    panels = tuple(_panel(sigma, settings, cache) for sigma in SIGMAS)
+    panels = tuple(_panel(sigma, settings, cache, jobs) for sigma in SIGMAS)
     return Fig7Data(analytic.chi, analytic.mu_collapse, analytic.mu_unbounded, panels,
                     time.perf_counter() - start)
 

@@ -4,7 +4,9 @@ import hashlib
 import json
 import multiprocessing
 import os
+import sys
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -40,6 +42,7 @@ def files_under(root):
 # -- location ---------------------------------------------------------------------------------
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the XDG rules are Linux's")
 def test_default_cache_dir_precedence(monkeypatch, tmp_path):
     monkeypatch.setenv("SIZECONTROL_CACHE", str(tmp_path / "explicit"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
@@ -50,6 +53,17 @@ def test_default_cache_dir_precedence(monkeypatch, tmp_path):
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert default_cache_dir() == tmp_path / "home" / ".cache" / "sizecontrol"
     assert ResultCache().root == tmp_path / "home" / ".cache" / "sizecontrol"
+
+
+def test_default_cache_dir_is_the_platform_one(monkeypatch):
+    """Without ``SIZECONTROL_CACHE``: the per-user cache folder of this platform (macOS's
+    ``~/Library/Caches``, Windows' ``%LOCALAPPDATA%``, XDG elsewhere)."""
+    import platformdirs
+
+    monkeypatch.delenv("SIZECONTROL_CACHE", raising=False)
+    assert default_cache_dir() == Path(platformdirs.user_cache_dir("sizecontrol",
+                                                                   appauthor=False))
+    assert default_cache_dir().name in ("sizecontrol", "Cache")
 
 
 def test_entry_layout_and_contents(cache):

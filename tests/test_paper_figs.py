@@ -187,3 +187,49 @@ def test_build_rejects_unknown_names(tmp_path):
     with pytest.raises(ParameterError, match="`quality`"):
         build(tmp_path, quality="final", progress=None)
     assert not any(tmp_path.iterdir())  # nothing computed or written
+
+
+def test_build_passes_jobs_and_cache_to_the_figures_that_take_them(tmp_path, monkeypatch):
+    """fig7's ``compute`` takes ``jobs`` and ``cache``; fig2's takes neither and is called as
+    before. ``sizecontrol figures --jobs/--no-cache/--cache-dir`` come here."""
+    import types
+
+    import paper_figs.build as build_module
+    from analysis.cli import main
+    from analysis.runtime.cache import ResultCache
+
+    seen = {}
+
+    def compute(quality="draft", *, cache=None, jobs=None):
+        seen.update(quality=quality, cache=cache, jobs=jobs)
+        return None
+
+    def plot(data, stem):
+        files = [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+        for f in files:
+            f.write_bytes(b"x")
+        return files
+
+    fake = types.SimpleNamespace(compute=compute, plot=plot)
+    monkeypatch.setitem(build_module.FIGURES, "fig7", fake)
+    build(tmp_path, only=["fig7", "fig2"], progress=None, jobs=3,
+          cache=ResultCache(tmp_path / "c", enabled=False))
+    assert seen["jobs"] == 3 and seen["cache"].root == tmp_path / "c"
+    assert not seen["cache"].enabled
+    assert main(["figures", "--only", "fig7", "--out", str(tmp_path / "out"), "--jobs", "1",
+                 "--cache-dir", str(tmp_path / "d"), "--json"]) == 0
+    assert seen["jobs"] == 1 and seen["cache"].root == tmp_path / "d" and seen["cache"].enabled
+    assert main(["figures", "--only", "fig7", "--out", str(tmp_path / "out"), "--no-cache",
+                 "--json"]) == 0
+    assert not seen["cache"].enabled
+    with pytest.raises(ParameterError, match="`jobs`"):
+        build(tmp_path, only=["fig7"], progress=None, jobs=0)
+
+
+def test_fig7_jobs_default_to_its_settings():
+    import inspect
+
+    from paper_figs import fig7
+
+    assert inspect.signature(fig7.compute).parameters["jobs"].default is None
+    assert fig7.SETTINGS["draft"]["jobs"] == 2

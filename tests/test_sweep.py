@@ -212,8 +212,11 @@ def test_an_unguarded_script_gets_one_clear_error(tmp_path):
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode != 0
-    last = done.stderr.strip().splitlines()[-1]
-    assert last.startswith("symbolic.errors.SolverError") and "__main__" in last
+    # the error is the traceback's last line; under load the resource tracker may add a warning
+    # about the dead pool's semaphores after it
+    errors = [line for line in done.stderr.splitlines()
+              if line.startswith("symbolic.errors.SolverError")]
+    assert len(errors) == 1 and "__main__" in errors[0]
 
 
 def timed_task(task, report):

@@ -225,7 +225,7 @@ def add_cache(p: argparse.ArgumentParser) -> None:
     """``--no-cache`` and ``--cache-dir`` of the commands that use the result cache."""
     p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")
     p.add_argument("--cache-dir", default=None, help="cache location (default $SIZECONTROL_CACHE "
-                   "or ~/.cache/sizecontrol)")
+                   "or the platform cache folder, e.g. ~/.cache/sizecontrol)")
 
 
 def save_figure(figure, path: str, **savefig) -> None:

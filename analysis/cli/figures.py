@@ -6,16 +6,18 @@ package's top and may import every layer (``tests/test_imports.py`` spells this 
 
 from __future__ import annotations
 
-from ._common import add_json, emit, output_folder, stderr_line
+from ._common import add_cache, add_json, count, emit, output_folder, stderr_line
 
 __all__ = ["register"]
 
 
 def _figures(args) -> None:
+    from analysis.runtime.cache import ResultCache
     from paper_figs.build import build, summary
 
+    cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
     records = build(args.out, args.quality, args.only,
-                    progress=None if args.json else stderr_line)
+                    progress=None if args.json else stderr_line, jobs=args.jobs, cache=cache)
     payload = {"out": str(args.out), "quality": args.quality,
                "figures": [{"name": r.name, "files": [str(f) for f in r.files],
                             "seconds": r.seconds} for r in records]}
@@ -35,5 +37,9 @@ def register(sub) -> None:
                    "a repeated build reads the cache")
     p.add_argument("--only", nargs="+", default=None, metavar="NAME",
                    help="build only these figures (fig1 ... fig9, table1)")
+    p.add_argument("--jobs", type=count(1), default=None,
+                   help="worker processes of the boundary sweeps of fig7 (default: its "
+                   "setting, 2)")
+    add_cache(p)
     add_json(p)
     p.set_defaults(handler=_figures)

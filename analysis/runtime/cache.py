@@ -63,15 +63,16 @@ def package_version() -> str:
 
 
 def default_cache_dir() -> Path:
-    """``$SIZECONTROL_CACHE`` if set, else ``$XDG_CACHE_HOME/sizecontrol``, else
-    ``~/.cache/sizecontrol``. Empty variables count as unset."""
+    """``$SIZECONTROL_CACHE`` if set, else the platform's per-user cache folder
+    (:func:`platformdirs.user_cache_dir`): ``$XDG_CACHE_HOME/sizecontrol`` or
+    ``~/.cache/sizecontrol`` on Linux and the BSDs, ``~/Library/Caches/sizecontrol`` on macOS,
+    ``%LOCALAPPDATA%\\sizecontrol\\Cache`` on Windows. Empty variables count as unset."""
     explicit = os.environ.get("SIZECONTROL_CACHE")
     if explicit:
         return Path(explicit).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    if xdg:
-        return Path(xdg).expanduser() / "sizecontrol"
-    return Path.home() / ".cache" / "sizecontrol"
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("sizecontrol", appauthor=False))
 
 
 def canonical_json(obj) -> str:
