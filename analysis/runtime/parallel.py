@@ -89,7 +89,9 @@ def connect_scheduler(address: str):
         raise ParameterError("`scheduler` needs dask.distributed: pip install "
                              "'sizecontrol[dask]'") from None
     try:
-        return distributed.Client(address, timeout=10)
+        # not the default client: dask code run later in this process (an xarray write, say)
+        # must not find a closed one
+        return distributed.Client(address, timeout=10, set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise ParameterError(f"`scheduler`: cannot connect to {address!r} "
                              f"({type(exc).__name__}: {exc})") from None
