@@ -56,7 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+from analysis.phase.boundary import BoundaryProblem
+from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache

@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import analysis.phase.boundary as boundary
-from analysis.phase.boundary import (SIDES, STRATEGIES, BoundaryProblem, boundary_sweep, classify,
-                                     find_boundary)
+from analysis.phase.boundary import SIDES, STRATEGIES, BoundaryProblem, classify, find_boundary
+from analysis.phase.sweep import boundary_sweep
 from analysis.runtime.cache import ResultCache
 
 

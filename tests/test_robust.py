@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
-from analysis.phase.boundary import BoundaryProblem, boundary_sweep, find_boundary
+from analysis.phase.boundary import BoundaryProblem, find_boundary
+from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import CacheWarning, ResultCache

@@ -1,4 +1,4 @@
-"""Stability map at the extremes (issue 6, point 4): every cell ends with a classified outcome or
+"""Stability map at the extremes: every cell ends with a classified outcome or
 a clear project error, never a NaN; far-collapse cells collapse and far-unbounded cells grow
 without bound; bad input names the argument. The whole quick map runs behind ``slow``."""
 

@@ -15,7 +15,8 @@ __all__ = ["register"]
 
 
 def _boundary(args) -> None:
-    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
     from spheroid.outcome import OutcomeOptions
     from spheroid.presets import preset

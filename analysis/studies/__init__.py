@@ -1,6 +1,8 @@
 """Studies of the software itself: what it costs and how accurate it is.
 
 * :mod:`analysis.studies.bench` -- benchmarks (``sizecontrol bench``), never run as timed tests;
+* :mod:`analysis.studies.boundary_runs` -- runs per boundary point of the bracket strategies
+  (``python -m analysis.studies.boundary_runs``, the table of docs/boundaries.md);
 * :mod:`analysis.studies.tradeoff` -- accuracy against cost over grid size, tolerance and
   integrator on the :data:`WORKLOADS` (``sizecontrol tradeoff``).
 

@@ -118,7 +118,8 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
                              f"minutes), got {repeat}")
     import tempfile
 
-    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
     from analysis.phase.continuation import continuation_rows
 

@@ -5,12 +5,12 @@ Three ways of computing the same sweep (both boundaries at every ``chi``, the sa
 cache) are compared: plain bisection with every point started cold from the analytic
 ``sigma* = 0`` line (the previous implementation), the secant strategy started cold, and the
 secant strategy with warm starts along chains of neighbouring ``chi`` (the default of
-:func:`analysis.phase.boundary.boundary_sweep`). Each point's bracket is verified by both of
+:func:`analysis.phase.sweep.boundary_sweep`). Each point's bracket is verified by both of
 its end runs whatever the method, so the comparison is in runs at equal guarantee; the table
 also gives the largest distance between a method's boundary and bisection's, and at
 ``sigma* = 0`` the largest distance from the analytic line.
 
-Run ``python -m analysis.phase.bench_boundary`` for the table of ``docs/boundaries.md``.
+Run ``python -m analysis.studies.boundary_runs`` for the table of ``docs/boundaries.md``.
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from analysis.phase.boundary import SIDES, BoundaryProblem, boundary_sweep
+from analysis.phase.boundary import SIDES, BoundaryProblem
+from analysis.phase.sweep import boundary_sweep
 
 __all__ = ["METHODS", "bench_boundary_runs", "markdown_table"]
 

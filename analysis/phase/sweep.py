@@ -1,0 +1,205 @@
+"""Sweeps of phase boundaries over ``chi``: :func:`boundary_sweep` and its result.
+
+Each boundary point is a :func:`analysis.phase.boundary.find_boundary`. Along a sweep the points
+of one side are run in chains of neighbouring ``chi``: each point starts from its predecessors'
+offset from the analytic ``sigma* = 0`` line (a warm start), which cuts the runs per point; the
+chains are fixed by the ``chi`` list, not by who runs them, so results are identical serially,
+on worker processes, or on any :class:`concurrent.futures.Executor`
+(:func:`analysis.runtime.parallel.parallel_map`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from analysis.reduced.model import ReducedModel
+from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
+from analysis.runtime.cache import ResultCache
+from analysis.runtime.parallel import parallel_map
+from symbolic.errors import (
+    TOL_RELATIVE_FLOOR,
+    ParameterError,
+    check_instance,
+    check_int,
+    check_real,
+)
+
+from .boundary import ALL_SIDES, SIDES, STRATEGIES, BoundaryPoint, BoundaryProblem, find_boundary
+
+__all__ = ["BoundarySweep", "boundary_sweep", "interval_width"]
+
+
+def _warm_start(problem: BoundaryProblem, side: str, tol: float,
+                done: list[BoundaryPoint]) -> tuple[float | None, float | None]:
+    """``(start, start_step)`` for the point ``problem.chi`` of a chain from the points ``done``
+    before it: the offset from the analytic ``sigma* = 0`` line, extrapolated linearly in
+    ``chi`` from the last two converged points (held constant from one). The first step is
+    the error the same rule made at the last point (half the last offset if it had no
+    prediction), at least ``0.9 tol``. ``(None, None)`` (a cold start) without a converged
+    point before."""
+    def line(chi):
+        analytic = replace(problem, chi=chi).analytic()
+        return analytic[1] if side == "unbounded" else analytic[0]
+
+    known = [p for p in done if p.status == "converged"]
+    if not known:
+        return None, None
+    last = known[-1]
+    offsets = [p.mu - line(p.chi) for p in known[-2:]]
+    if len(known) == 1:
+        predicted = offsets[-1]
+    else:
+        slope = (offsets[1] - offsets[0]) / (known[-1].chi - known[-2].chi)
+        predicted = offsets[1] + slope * (problem.chi - last.chi)
+    before, _ = _warm_start(replace(problem, chi=last.chi), side, tol, known[:-1])
+    missed = 0.5 * abs(offsets[-1]) if before is None else abs(last.mu - before)
+    return line(problem.chi) + predicted, max(0.9 * tol, missed)
+
+
+def _boundary_task(args) -> list[dict]:
+    """Module-level worker for :func:`parallel_map`: a chain of cached boundary points at
+    consecutive ``chi`` on one side, each warm-started from those before it, as plain data."""
+    problem, chis, side, tol, strategy, cache_root, use_cache = args
+    cache = ResultCache(cache_root, enabled=use_cache)
+    done, out = [], []
+    for chi in chis:
+        here = replace(problem, chi=chi)
+        start, step = _warm_start(here, side, tol, done)
+        key = {"problem": here.key(), "side": side, "tol": tol, "strategy": strategy,
+               "start": start, "start_step": step}
+        value = cache.get_or_compute(
+            "boundary", key, lambda: find_boundary(here, side, tol=tol, cache=cache,
+                                                   strategy=strategy, start=start,
+                                                   start_step=step).as_dict())
+        done.append(BoundaryPoint.from_dict(value))
+        out.append(value)
+    return out
+
+
+@dataclass(frozen=True)
+class BoundarySweep:
+    """Boundary points over ``chi``; ``rows()`` gives the command line's JSON rows."""
+
+    problem: BoundaryProblem
+    chi: tuple[float, ...]
+    points: dict[tuple[float, str], BoundaryPoint]
+    seconds: float
+
+    def rows(self) -> list[dict]:
+        out = []
+        for chi in self.chi:
+            lower, upper = self.points[(chi, "collapse")], self.points[(chi, "unbounded")]
+            row = {"chi": chi, "mu_collapse": lower.mu, "mu_unbounded": upper.mu,
+                   "runs": lower.runs + upper.runs, "seconds": lower.seconds + upper.seconds,
+                   "status": [lower.status, upper.status],
+                   "brackets": [list(lower.bracket), list(upper.bracket)],
+                   "resorbed_above_collapse": {"fraction": lower.upper_resorbed_fraction,
+                                               "region": lower.upper_resorbed_region}}
+            middle = self.points.get((chi, "survival"))
+            if middle is not None:
+                row["mu_survival"] = middle.mu
+                row["runs"] += middle.runs
+                row["seconds"] += middle.seconds
+                row["status"].insert(1, middle.status)
+                row["brackets"].insert(1, list(middle.bracket))
+            out.append(row)
+        return out
+
+    def plot(self, ax=None, *, mu_range=None, chi_max=None, point=None):
+        """Region diagram with the numeric boundaries (solid) over the analytic ``sigma* = 0``
+        lines (dashed), regions coloured as in Fig. 7; returns the Axes."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(4.5, 3.5))
+        chi = np.array(self.chi)
+        def values(side):
+            mus = [self.points[(c, side)].mu for c in chi]
+            return np.array([np.nan if m is None else m for m in mus], float)  # gaps, not data
+
+        lower, upper = values("collapse"), values("unbounded")
+        model = ReducedModel("sphere", kappa=self.problem.kappa, load=self.problem.load)
+        top = float(chi.max()) if chi_max is None else chi_max
+        analytic = regions(model, np.linspace(0, top, 100))
+        if mu_range is None:
+            finite = np.concatenate((lower[np.isfinite(lower)], upper[np.isfinite(upper)],
+                                     analytic.mu_collapse, analytic.mu_unbounded))
+            pad = 0.15 * (finite.max() - finite.min())
+            mu_range = (finite.min() - pad, finite.max() + pad)
+        lo, hi = mu_range
+        ok = np.isfinite(lower) & np.isfinite(upper)
+        c, lw, up = chi[ok], lower[ok], upper[ok]
+        ax.fill_betweenx(c, lo, lw, color=REGIME_COLORS["collapse"], lw=0, label="collapse")
+        ax.fill_betweenx(c, lw, up, color=REGIME_COLORS["size_control"], lw=0,
+                         label="size control")
+        ax.fill_betweenx(c, up, hi, color=REGIME_COLORS["unbounded"], lw=0,
+                         label="unbounded growth")
+        ax.plot(lw, c, "k.-", lw=0.8, ms=3)
+        ax.plot(up, c, "k.-", lw=0.8, ms=3)
+        ax.plot(analytic.mu_collapse, analytic.chi, "--", color="0.35", lw=0.9,
+                label=r"$\hat\sigma^*=0$")
+        ax.plot(analytic.mu_unbounded, analytic.chi, "--", color="0.35", lw=0.9)
+        if point is not None:
+            ax.plot([point[0]], [point[1]], "ko", ms=5)
+        ax.set_xlim(lo, hi)
+        ax.set_ylim(0, top)
+        ax.set_xlabel(r"$\hat\mu^*$")
+        ax.set_ylabel(r"$\hat\chi$")
+        ax.set_title(rf"$\hat\sigma^*={self.problem.sigma:g}$, N = {self.problem.n}", fontsize=9)
+        ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+        return ax
+
+
+def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
+                   cache: ResultCache | None = None, jobs: int = 1, executor=None,
+                   progress: bool = False, survival: bool = False,
+                   strategy: str = "secant", chain: int = 6) -> BoundarySweep:
+    """The boundaries for every ``chi`` (``problem.chi`` is replaced), in parallel: collapse and
+    unbounded, and survival too if ``survival``.
+
+    Each side's ``chi`` values, in the order given, are cut into chains of ``chain``
+    consecutive values; along a chain each point is warm-started from the points before it
+    (:func:`find_boundary` with ``start`` and ``start_step``; ``chain = 1``: every point
+    starts cold from the analytic line). The chains ``(side, chi...)`` are the tasks of
+    :func:`analysis.runtime.parallel.parallel_map`: serially for ``jobs = 1``, on a process
+    pool for ``jobs > 1``, or on any ``concurrent.futures.Executor`` (a ``dask.distributed``
+    client's, say). The chains do not depend on who runs them, so the results are identical
+    whatever runs them; more chains (a smaller ``chain``) give more parallel tasks and more
+    cold starts.
+
+    Parameters
+    ----------
+    strategy : passed to :func:`find_boundary`.
+    chain : points per chain, an integer >= 1.
+    """
+    check_instance("problem", problem, BoundaryProblem)
+    if strategy not in STRATEGIES:
+        raise ParameterError(f"`strategy` must be one of {', '.join(STRATEGIES)}, got "
+                             f"{strategy!r}")
+    chain = check_int("chain", chain, lower=1)
+    chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
+    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    check_instance("cache", cache, ResultCache, allow_none=True)
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise ParameterError(f"`executor` must be a concurrent.futures.Executor, got {executor!r}")
+    cache = ResultCache(enabled=False) if cache is None else cache
+    sides = ALL_SIDES if survival else SIDES
+    tasks = [(problem, chis[i:i + chain], side, float(tol), strategy, str(cache.root),
+              cache.enabled) for side in sides for i in range(0, len(chis), chain)]
+    start = time.perf_counter()
+    results = parallel_map(_boundary_task, tasks, jobs=jobs, executor=executor,
+                           progress=progress, label=f"boundaries sigma*={problem.sigma:g}")
+    points = {(chi, task[2]): BoundaryPoint.from_dict(r)
+              for task, values in zip(tasks, results) for chi, r in zip(task[1], values)}
+    return BoundarySweep(problem, chis, points, time.perf_counter() - start)
+
+
+def interval_width(sweep: BoundarySweep, chi: float) -> float | None:
+    """``mu_unbounded - mu_collapse`` at ``chi`` (None if a point is undecided)."""
+    lower, upper = sweep.points[(chi, "collapse")].mu, sweep.points[(chi, "unbounded")].mu
+    if lower is None or upper is None:
+        return None
+    return upper - lower
