@@ -11,7 +11,8 @@ from ._common import (FIGURE_EXTENSIONS, add_json, count, emit, output_file, pos
 __all__ = ["register"]
 
 #: the benchmarks of ``sizecontrol bench``, by name: the function of :mod:`analysis.studies.bench`
-BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "speed")
+BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "speed",
+              "end-to-end")
 
 
 def _bench(args) -> None:
@@ -19,19 +20,28 @@ def _bench(args) -> None:
 
     from symbolic.errors import ParameterError
 
-    runner = getattr(bench, f"bench_{args.which}")
+    runner = getattr(bench, f"bench_{args.which.replace('-', '_')}")
     kwargs = {} if args.repeat is None else {"repeat": args.repeat}
     speed = {"baseline": args.baseline, "out": args.out, "ida": args.ida or None}
     if args.which == "speed":
         kwargs.update({k: v for k, v in speed.items() if v is not None})
+    elif args.which == "end-to-end":
+        if args.ida:
+            raise ParameterError("`ida` applies to `bench speed` only")
+        if args.baseline is None:
+            raise ParameterError("`baseline`: `bench end-to-end` needs a checkout to compare with")
+        kwargs.update({k: v for k, v in speed.items() if v is not None and k != "ida"})
+        kwargs["paper"] = args.paper
     else:
+        if args.paper:
+            raise ParameterError("`paper` applies to `bench end-to-end` only")
         given = [f"--{k}" for k, v in speed.items() if v is not None]
         if given:
             raise ParameterError(f"`{given[0][2:]}` applies to `bench speed` only")
     result = runner(**kwargs)
 
     def table(p):
-        if p.get("benchmark") == "speed":
+        if p.get("benchmark") in ("speed", "end-to-end"):
             return p["markdown"]
         lines = []
         for key, value in p.items():
@@ -135,19 +145,23 @@ def _tradeoff(args) -> None:
 
 def register(sub) -> None:
     """Add ``bench`` and ``tradeoff`` to the ``sizecontrol`` subparsers ``sub``."""
-    from analysis.studies.tradeoff import WORKLOADS
+    from analysis.studies import WORKLOADS
 
     p = sub.add_parser("bench", help="benchmarks (medians of repeated runs)")
     p.add_argument("which", choices=BENCHMARKS,
                    help="what to benchmark (boundary: the full Fig. 7B sweep, the longest; "
                    "presets and continuation: minutes; speed: before/after the compiled "
-                   "kernels, minutes)")
+                   "kernels, minutes; end-to-end: the Fig. 7B sweep and the figure builds "
+                   "against --baseline)")
     p.add_argument("--repeat", type=count(1), default=None, help="repetitions (default: 7 reduced, 3 "
                    "simulate, presets and speed, 1 boundary and continuation)")
-    p.add_argument("--baseline", default=None, help="speed: also time this checkout of an "
-                   "earlier commit (a directory)")
+    p.add_argument("--baseline", default=None, help="speed, end-to-end: also time this checkout "
+                   "of an earlier commit (a directory)")
     p.add_argument("--out", type=output_file(".md"), default=None,
-                   help="speed: write the generated docs/speed.md here")
+                   help="speed, end-to-end: write the generated document (docs/speed.md, "
+                   "docs/speed_end_to_end.md) here")
+    p.add_argument("--paper", action="store_true", help="end-to-end: also the paper-quality "
+                   "figure builds (long)")
     p.add_argument("--ida", action="store_true", help="speed: include method IDA")
     add_json(p)
     p.set_defaults(handler=_bench)

@@ -17,7 +17,7 @@ import numpy as np
 from symbolic.errors import ParameterError
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
-           "bench_continuation", "bench_speed", "console_command"]
+           "bench_continuation", "bench_speed", "bench_end_to_end", "console_command"]
 
 
 def console_command() -> list[str]:
@@ -270,3 +270,25 @@ def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None
             raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
     return {"benchmark": "speed", "repeat": repeat, **table, "markdown": text, "out": out,
             "goals": benchmarks.GOALS}
+
+
+def bench_end_to_end(repeat: int = 1, *, baseline: str, out: str | None = None,
+                     paper: bool = False) -> dict:
+    """The Fig. 7B sweep and the ``sizecontrol figures`` builds (draft; paper too with
+    ``paper``) here and in the ``baseline`` checkout, from empty caches, one after the other
+    (:mod:`analysis.studies.end_to_end`); ``out`` receives the generated Markdown."""
+    from analysis.studies import end_to_end
+
+    if repeat != 1:
+        raise ParameterError(f"`repeat` must be 1 for the end-to-end benchmark (each workload "
+                             f"takes minutes), got {repeat}")
+    result = end_to_end.end_to_end(baseline, qualities=("draft", "paper") if paper else ("draft",))
+    command = f"sizecontrol bench end-to-end --baseline {baseline}" + \
+        (" --paper" if paper else "") + (f" --out {out}" if out else "")
+    text = end_to_end.document(result, command)
+    if out is not None:
+        try:
+            Path(out).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+    return {"benchmark": "end-to-end", **result, "markdown": text, "out": out}
