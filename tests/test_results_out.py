@@ -95,7 +95,8 @@ def test_a_saved_run_keeps_status_and_stop_time(tmp_path):
 
 
 def test_boundary_sweep_table_is_flat_and_dataframe_ready():
-    from analysis.phase.boundary import BoundaryProblem, BoundarySweep, boundary_sweep
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import BoundarySweep, boundary_sweep
 
     sweep = boundary_sweep(BoundaryProblem(chi=0.0, sigma=0.0, n=8), [0.5, 2.0], tol=1e-2)
     records = sweep.to_records()

@@ -181,7 +181,8 @@ def test_dask_client_is_taken_as_executor_or_jobs(dask_client):
 
 
 def test_boundary_sweep_on_a_local_cluster_equals_the_serial_run(dask_client):
-    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import boundary_sweep
 
     problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
     serial = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1)
@@ -194,7 +195,8 @@ def test_boundary_sweep_on_a_local_cluster_equals_the_serial_run(dask_client):
 
 
 def test_executor_without_submit_is_refused():
-    from analysis.phase.boundary import BoundaryProblem, boundary_sweep
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import boundary_sweep
 
     with pytest.raises(ParameterError, match="`executor` must be"):
         boundary_sweep(BoundaryProblem(chi=1.0, sigma=0.0, n=8), [1.0], executor="x")
