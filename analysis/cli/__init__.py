@@ -31,7 +31,7 @@ import sys
 import threading
 import warnings
 
-from . import figures, phase, reduced, simulate, studies
+from . import convergence, figures, phase, reduced, simulate, studies
 from ._common import CommandLineError, Parser, error_argument
 
 if multiprocessing.parent_process() is not None:
@@ -42,7 +42,7 @@ if multiprocessing.parent_process() is not None:
 __all__ = ["main", "build_parser"]
 
 #: the command groups, in the order ``sizecontrol --help`` lists them
-_GROUPS = (reduced, simulate, phase, figures, studies)
+_GROUPS = (reduced, simulate, phase, figures, studies, convergence)
 
 
 def build_parser() -> Parser:

@@ -1,0 +1,59 @@
+"""``convergence``: one parameter point on several grids (:mod:`analysis.studies.convergence`)."""
+
+from __future__ import annotations
+
+from spheroid.scenarios import FIG6
+
+from symbolic.errors import N_MAX
+
+from ._common import add_json, count, emit
+
+__all__ = ["register"]
+
+
+def _convergence(args) -> None:
+    from analysis.studies.convergence import convergence
+    from spheroid.discretization import SpheroidParameters
+
+    params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
+                                load=args.load, core_radius=args.core_radius)
+    result = convergence(params, n=args.n, t_end=args.t_end)
+    payload = result.as_dict()
+
+    def table(p):
+        lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
+                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g}, "
+                 f"n = {p['n']}, t_end = {args.t_end:g}, outcomes {p['outcomes']}"]
+        for name, q in p["quantities"].items():
+            order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
+            rich = "-" if q["richardson"] is None else f"{q['richardson']:.8g}"
+            values = " / ".join(f"{v:.8g}" for v in q["values"])
+            verdict = "converged" if q["converged"] else "not_converged"
+            lines.append(f"{name}: {values}; order {order}; Richardson {rich}; {verdict}")
+        return "\n".join(lines)
+
+    emit(payload, args.json, table)
+
+
+def register(sub) -> None:
+    """Add ``convergence`` to the ``sizecontrol`` subparsers ``sub`` (defaults: Fig. 6)."""
+    fig6 = FIG6.params
+    p = sub.add_parser("convergence", help="grid convergence of a run's outcomes (V/V0, stresses, "
+                       "resorbed fraction, front) with observed order, Richardson estimate and "
+                       "a verdict")
+    p.add_argument("--mu", type=float, default=fig6.mu, help=f"mu* (default {fig6.mu:g})")
+    p.add_argument("--chi", type=float, default=fig6.chi, help=f"chi (default {fig6.chi:g})")
+    p.add_argument("--sigma", type=float, default=fig6.sigma,
+                   help=f"sigma* (default {fig6.sigma:g})")
+    p.add_argument("--kappa", type=float, default=fig6.kappa,
+                   help=f"kappa (default {fig6.kappa:g})")
+    p.add_argument("--load", type=float, default=fig6.load,
+                   help=f"p_ext (default {fig6.load:g})")
+    p.add_argument("--core-radius", type=float, default=0.0,
+                   help="regularisation of the centre (default 0)")
+    p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],
+                   help="grid sizes, increasing (default 25 50 100)")
+    p.add_argument("--t-end", type=float, default=2000.0, help="end time of every run "
+                   "(default 2000); quantities are read at the end")
+    add_json(p)
+    p.set_defaults(handler=_convergence)
