@@ -52,11 +52,13 @@ class OutcomeOptions:
     resorbed_size: float = 1e-6
 
     def __post_init__(self):
-        check_real("collapse_volume", self.collapse_volume, lower=0.0, upper=1.0)
-        check_real("unbounded_volume", self.unbounded_volume, lower=1.0, lower_open=True)
-        check_real("certain_growth_size", self.certain_growth_size, lower=0.0, lower_open=True)
-        check_real("steady_rate", self.steady_rate, lower=0.0, lower_open=True)
-        check_real("resorbed_size", self.resorbed_size, lower=0.0, lower_open=True, upper=1.0)
+        limits = {"collapse_volume": dict(lower=0.0, upper=1.0),
+                  "unbounded_volume": dict(lower=1.0, lower_open=True),
+                  "certain_growth_size": dict(lower=0.0, lower_open=True),
+                  "steady_rate": dict(lower=0.0, lower_open=True),
+                  "resorbed_size": dict(lower=0.0, lower_open=True, upper=1.0)}
+        for name, bounds in limits.items():  # stored as floats: the cache keys hold them
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounds))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from symbolic.errors import ParameterError
+from symbolic.errors import check_choice
 
 __all__ = ["Accuracy", "PRESETS", "preset"]
 
@@ -42,8 +42,4 @@ def preset(name: str | None) -> Accuracy:
     """The preset called ``name`` (``None``: ``"default"``)."""
     if name is None:
         return PRESETS["default"]
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise ParameterError(f"`accuracy` must be one of {', '.join(PRESETS)}, got {name!r}") \
-            from None
+    return PRESETS[check_choice("accuracy", name, tuple(PRESETS))]

@@ -29,10 +29,12 @@ from symbolic.errors import (
     ATOL_MIN,
     ParameterError,
     SolverError,
+    check_choice,
     check_instance,
     check_int,
     check_real,
     check_seed,
+    short_repr,
 )
 
 from .dae import BDFDAE
@@ -223,8 +225,7 @@ class _NestedStepper(Stepper):
 
 def _use_compiled(kernels: str, method: str) -> bool:
     """Whether the run evaluates the model with the compiled kernels of :mod:`spheroid.compiled`."""
-    if kernels not in KERNELS:
-        raise ParameterError(f"`kernels` must be one of {', '.join(KERNELS)}, got {kernels!r}")
+    check_choice("kernels", kernels, KERNELS)
     if method not in ("BDF-DAE", "IDA") or kernels == "numpy":
         if kernels == "numba":
             raise ParameterError(f"`kernels` = 'numba' needs method BDF-DAE or IDA, got {method!r}")
@@ -378,11 +379,11 @@ def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
         times = np.array(t_eval, dtype=float)
     except (TypeError, ValueError):
         raise ParameterError(f"`t_eval` must be increasing times in [0, t_end], got "
-                             f"{t_eval!r}") from None
+                             f"{short_repr(t_eval)}") from None
     if (times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times))
             or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end):
         raise ParameterError(f"`t_eval` must be a non-empty 1-D array of strictly increasing "
-                             f"times in [0, t_end = {t_end:g}], got {t_eval!r}")
+                             f"times in [0, t_end = {t_end:g}], got {short_repr(t_eval)}")
     return times
 
 
@@ -457,8 +458,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     max_records = check_int("max_records", max_records, lower=2)
     t_eval = _check_t_eval(t_eval, t_end)
     check_seed("seed", seed)
-    if method not in METHODS:
-        raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
+    check_choice("method", method, METHODS)
     compiled = _use_compiled(kernels, method)
     outcome = OutcomeOptions(steady_rate=settings.steady_rate) if outcome is None else outcome
     check_instance("outcome", outcome, OutcomeOptions)

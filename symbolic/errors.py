@@ -49,6 +49,8 @@ __all__ = [
     "check_int",
     "check_seed",
     "check_instance",
+    "check_choice",
+    "short_repr",
     "VALID_RANGES",
     "N_MAX",
     "KAPPA_MAX_FULL",
@@ -166,7 +168,22 @@ def check_instance(name: str, value, kind, *, allow_none: bool = False):
     return value
 
 
-def _short(value) -> str:
-    """``repr(value)``, cut to 60 characters (an error message stays one short line)."""
-    text = repr(value)
+def check_choice(name: str, value, choices, *, allow_none: bool = False):
+    """Return ``value`` after checking that it is one of the strings ``choices`` (or None if
+    allowed); anything else, of any type, is refused naming ``name``."""
+    if value is None and allow_none:
+        return value
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(f"`{name}` must be one of {', '.join(choices)}, got "
+                             f"{short_repr(value)}")
+    return value
+
+
+def short_repr(value) -> str:
+    """``repr(value)`` on one line (runs of whitespace, such as an array's line breaks, become
+    one space), cut to 60 characters: an error message stays one short line."""
+    text = " ".join(repr(value).split())
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+_short = short_repr

@@ -90,8 +90,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from spheroid.discretization import SpheroidParameters
-from symbolic.errors import (ATOL_MIN, N_MAX, TOL_RELATIVE_FLOOR, ParameterError, check_instance,
-                             check_int, check_real)
+from symbolic.errors import (ATOL_MIN, N_MAX, TOL_RELATIVE_FLOOR, check_choice,
+                             check_instance, check_int, check_real)
 from spheroid.outcome import OutcomeOptions
 from spheroid.solver import METHODS, simulate
 
@@ -150,9 +150,7 @@ class BoundaryProblem:
         check_real("g0", self.g0, lower=0.0, lower_open=True)
         check_real("t_end", self.t_end, lower=0.0, lower_open=True)
         check_real("max_t_end", self.max_t_end, lower=self.t_end)
-        if self.method not in METHODS:
-            raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got "
-                                 f"{self.method!r}")
+        check_choice("method", self.method, METHODS)
 
     def params(self, mu: float) -> SpheroidParameters:
         return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
@@ -291,11 +289,8 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
         it is at least ``0.9 tol``).
     """
     check_instance("problem", problem, BoundaryProblem)
-    if strategy not in STRATEGIES:
-        raise ParameterError(f"`strategy` must be one of {', '.join(STRATEGIES)}, got "
-                             f"{strategy!r}")
-    if side not in ALL_SIDES:
-        raise ParameterError(f"`side` must be one of {', '.join(ALL_SIDES)}, got {side!r}")
+    check_choice("strategy", strategy, STRATEGIES)
+    check_choice("side", side, ALL_SIDES)
     tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
     check_instance("cache", cache, ResultCache, allow_none=True)
     check_int("max_bracket_steps", max_bracket_steps, lower=1)

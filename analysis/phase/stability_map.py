@@ -67,7 +67,8 @@ from spheroid.outcome import OUTCOMES
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
-from symbolic.errors import ParameterError, SizeControlError, check_int, check_real
+from symbolic.errors import (KAPPA_MAX_REDUCED, N_MAX, ParameterError, SizeControlError,
+                             check_choice, check_int, check_real)
 
 __all__ = [
     "BASE",
@@ -193,7 +194,8 @@ class MapCell:
 def step_budget(n: int) -> int:
     """The default step limit of a cell on ``n`` grid cells: ``max(STEP_BUDGET,
     STEPS_PER_CELL * n)``."""
-    return max(STEP_BUDGET, STEPS_PER_CELL * check_int("n", n, lower=Grid.MIN_CELLS))
+    return max(STEP_BUDGET, STEPS_PER_CELL * check_int("n", n, lower=Grid.MIN_CELLS,
+                                                        upper=N_MAX))
 
 
 # ----------------------------------------------------------------------------- placing cells
@@ -211,9 +213,7 @@ def analytic_boundaries(chi: float, kappa: float, load: float) -> tuple[float, f
 
 def place_mu(position: str, chi: float, kappa: float, load: float) -> float:
     """``mu*`` at ``position`` (one of :data:`POSITIONS`) relative to the analytic boundaries."""
-    if position not in POSITIONS:
-        raise ParameterError(f"`position` must be one of {', '.join(POSITIONS)}, "
-                             f"got {position!r}")
+    check_choice("position", position, POSITIONS)
     lo, hi = analytic_boundaries(chi, kappa, load)
     return {"far_below": lo - FAR, "below": lo - NEAR, "inside": 0.5 * (lo + hi),
             "above": hi + NEAR, "far_above": hi + FAR}[position]
@@ -224,7 +224,7 @@ def tension_limit(kappa: float) -> float:
     ``kappa >= 4/729``)."""
     from symbolic import _generated as gen
 
-    kappa = check_real("kappa", kappa, lower=0.0, lower_open=True)
+    kappa = check_real("kappa", kappa, lower=0.0, lower_open=True, upper=KAPPA_MAX_REDUCED)
     branch = sphere_branch_interval(kappa)
     if not branch.hi_is_fold:
         return math.inf

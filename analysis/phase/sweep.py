@@ -21,7 +21,7 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
-    ParameterError,
+    check_choice,
     check_instance,
     check_int,
     check_real,
@@ -213,9 +213,7 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     chain : points per chain, an integer >= 1.
     """
     check_instance("problem", problem, BoundaryProblem)
-    if strategy not in STRATEGIES:
-        raise ParameterError(f"`strategy` must be one of {', '.join(STRATEGIES)}, got "
-                             f"{strategy!r}")
+    check_choice("strategy", strategy, STRATEGIES)
     chain = check_int("chain", chain, lower=1)
     chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
     tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)

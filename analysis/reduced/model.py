@@ -23,7 +23,8 @@ import numpy as np
 
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
 from symbolic import _generated as gen
-from symbolic.errors import KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_real
+from symbolic.errors import (KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_choice,
+                             check_real)
 
 __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 
@@ -92,8 +93,7 @@ class ReducedModel:
     state: BarState | SphereState | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.model not in MODELS:
-            raise ParameterError(f"`model` must be one of {', '.join(MODELS)}, got {self.model!r}")
+        check_choice("model", self.model, MODELS)
         if self.model == "none":
             for name in ("kappa", "load"):
                 if getattr(self, name) is not None:

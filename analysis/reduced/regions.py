@@ -20,7 +20,7 @@ import numpy as np
 
 from analysis.reduced.model import ReducedModel
 from symbolic import _generated as gen
-from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance
+from symbolic.errors import MAGNITUDE_MAX, ParameterError, check_instance, short_repr
 
 __all__ = ["REGIMES", "REGIME_COLORS", "RegionDiagram", "regions", "classify", "as_chi_array"]
 
@@ -34,11 +34,11 @@ def as_chi_array(chi, name: str = "chi", *, max_ndim: int | None = None) -> np.n
     """``chi`` as a float array, checked finite, in ``[0, 1e6]`` and with at most ``max_ndim``
     dimensions (error names ``name``)."""
     if chi is None or isinstance(chi, (str, bytes)):
-        raise ParameterError(f"`{name}` must be real numbers, got {chi!r}")
+        raise ParameterError(f"`{name}` must be real numbers, got {short_repr(chi)}")
     try:
         values = np.asarray(chi, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise ParameterError(f"`{name}` must be real numbers, got {chi!r}") from None
+        raise ParameterError(f"`{name}` must be real numbers, got {short_repr(chi)}") from None
     if max_ndim is not None and values.ndim > max_ndim:
         raise ParameterError(f"`{name}` must be a number or a 1-D sequence, got shape "
                              f"{values.shape}")

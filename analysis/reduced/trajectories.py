@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.reduced.model import ReducedModel, log_slope, rate
-from symbolic.errors import ParameterError, SolverError, check_real
+from symbolic.errors import (ATOL_MIN, MAGNITUDE_MAX, ParameterError, SolverError, check_instance,
+                             check_real, short_repr)
 
 __all__ = ["Trajectory", "Trajectories", "trajectories"]
 
@@ -138,15 +139,24 @@ def trajectories(model: ReducedModel, chi: float, mu: float, g0=(0.2, 0.5, 1.0, 
     -------
     Trajectories
     """
-    chi = check_real("chi", chi, lower=0.0)
-    mu = check_real("mu", mu)
+    check_instance("model", model, ReducedModel)
+    chi = check_real("chi", chi, lower=0.0, upper=MAGNITUDE_MAX)
+    mu = check_real("mu", mu, lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
     t_end = check_real("t_end", t_end, lower=0.0, lower_open=True)
     g_min = check_real("g_min", g_min, lower=0.0, lower_open=True)
     g_max = check_real("g_max", g_max, lower=g_min, lower_open=True)
     steady_tol = check_real("steady_tol", steady_tol, lower=0.0, lower_open=True)
-    starts = np.atleast_1d(np.asarray(g0, dtype=float))
-    if starts.size == 0 or not np.all(np.isfinite(starts)) or np.any(starts <= 0):
-        raise ParameterError(f"`g0` must be finite and > 0, got {g0!r}")
+    rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
+    atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
+    try:
+        starts = (None if isinstance(g0, (str, bytes))
+                  else np.atleast_1d(np.asarray(g0, dtype=float)))
+    except (TypeError, ValueError, OverflowError):
+        starts = None
+    if (starts is None or starts.ndim != 1 or starts.size == 0
+            or not np.all(np.isfinite(starts)) or np.any(starts <= 0)):
+        raise ParameterError(f"`g0` must be a number or a 1-D sequence of finite numbers > 0, "
+                             f"got {short_repr(g0)}")
     runs = tuple(_one(model, chi, mu, float(g), t_end, g_min, g_max, steady_tol, rtol, atol)
                  for g in starts)
     return Trajectories(model, chi, mu, runs)

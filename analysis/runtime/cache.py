@@ -33,7 +33,7 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-from symbolic.errors import ParameterError
+from symbolic.errors import ParameterError, short_repr
 
 __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",
            "package_version"]
@@ -102,7 +102,7 @@ def _check_kind(kind) -> str:
     if not isinstance(kind, str) or not _KIND_PATTERN.fullmatch(kind):
         raise ParameterError(
             "`kind` must be a non-empty string of letters, digits, '_', '.' and '-' "
-            f"(not starting with '.' or '-'), got {kind!r}")
+            f"(not starting with '.' or '-'), got {short_repr(kind)}")
     return kind
 
 
@@ -159,7 +159,15 @@ class ResultCache:
     """
 
     def __init__(self, root: str | os.PathLike | None = None, *, enabled: bool = True):
-        self.root = Path(default_cache_dir() if root is None else root).expanduser()
+        if root is not None and not isinstance(root, (str, os.PathLike)):
+            raise ParameterError(f"`root` must be a path (str or os.PathLike) or None, got "
+                                 f"{short_repr(root)}")
+        try:
+            self.root = Path(default_cache_dir() if root is None else root).expanduser()
+        except (TypeError, ValueError) as exc:  # a PathLike of bytes, a NUL character
+            raise ParameterError(f"`root` must be a path, got {short_repr(root)}: {exc}") from None
+        if not isinstance(enabled, bool):
+            raise ParameterError(f"`enabled` must be True or False, got {short_repr(enabled)}")
         self.enabled = bool(enabled)
         self.version = package_version()
         self.hits = 0
