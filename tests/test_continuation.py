@@ -62,3 +62,30 @@ def test_bench_continuation_compares_at_equal_tolerance():
     assert fine["continuation_error"] < 1e-8
     assert not coarse["bisection_resolution_warning"] and fine["bisection_resolution_warning"]
     assert fine["bisection_runs"] > coarse["bisection_runs"]
+
+
+def test_continuation_rows_as_a_flat_table():
+    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=16)
+    rows = continuation_rows(problem, [2.0, 6.5])
+    records = rows.to_records()
+    assert [r["chi"] for r in records] == [2.0, 6.5]
+    assert all(list(r) == list(rows.COLUMNS) for r in records)
+    scalar = (str, int, float, bool, type(None))
+    assert all(isinstance(v, scalar) for r in records for v in r.values())
+    assert records[0]["mu_collapse"] == rows[0]["mu_collapse"] and records[0]["n"] == 16
+    assert records[0]["mu_unbounded"] is None and records[1]["status"] == "fold"
+    table = rows.table()
+    assert list(table) == list(rows.COLUMNS) and table["sigma"] == [0.0, 0.0]
+    json.dumps(rows, allow_nan=False)  # still the plain rows the command line prints
+
+
+@pytest.mark.parametrize("kwargs, name", [({"chi": "abc"}, "chi"), ({"chi": [[1.0]]}, "chi"),
+                                          ({"chi": []}, "chi"), ({"cache": "/tmp"}, "cache")])
+def test_continuation_rows_refuse_bad_input(kwargs, name):
+    from symbolic.errors import ParameterError
+
+    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=16)
+    with pytest.raises(ParameterError, match=f"`{name}`"):
+        continuation_rows(problem, **{"chi": [1.0], **kwargs})
+    with pytest.raises(ParameterError, match="`problem`"):
+        continuation_rows(None, [1.0])

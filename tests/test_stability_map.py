@@ -293,3 +293,23 @@ def test_a_cell_runs_with_the_accuracy_preset_it_names():
     assert fast["outcome"] == default["outcome"] == "size_control"
     assert "< 1e-05" in fast["reason"] and "< 1e-06" in default["reason"]
     assert fast["volume_ratio"] == pytest.approx(default["volume_ratio"], rel=1e-4)
+
+
+def test_map_results_as_a_flat_table():
+    kappa = 1e-3
+    cells = [make_cell("a", "base", n=8, t_end=0.5, expect=("undecided",)),
+             make_cell("b", "above", n=8, kappa=kappa, load=1.1 * tension_limit(kappa))]
+    result = stability_map(cells)
+    records = result.to_records()
+    assert len(records) == 2 and all(list(r) == list(sm.StabilityMap.COLUMNS) for r in records)
+    scalar = (str, int, float, bool, type(None))
+    assert all(isinstance(v, scalar) for r in records for v in r.values())
+    first, error = records
+    assert first["group"] == "a" and first["n"] == 8 and first["expect"] == "undecided"
+    assert first["outcome"] == "undecided" and first["expected"] is True
+    assert first["t_final"] == result.results[0]["t_final"] and first["nonfinite"] == ""
+    assert error["outcome"] == "error" and error["t_final"] is None and error["error_type"]
+    table = result.table()
+    assert list(table) == list(sm.StabilityMap.COLUMNS)
+    assert table["outcome"] == ["undecided", "error"] and table["kappa"] == [1.0, kappa]
+    json.dumps(records, allow_nan=False)

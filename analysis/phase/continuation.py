@@ -24,15 +24,15 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
-
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.fold import collapse_fold
+from analysis.reduced.regions import as_chi_array
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map
+from symbolic.errors import check_instance
 
-__all__ = ["continuation_point", "continuation_rows"]
+__all__ = ["ContinuationRows", "continuation_point", "continuation_rows"]
 
 
 def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False) -> dict:
@@ -56,16 +56,57 @@ def _task(args) -> dict:
                                 lambda: continuation_point(problem, follow_front=follow_front))
 
 
+class ContinuationRows(list):
+    """The rows of :func:`continuation_rows` (a list of the :func:`continuation_point` dicts,
+    in the order of ``chi``), with the flat table of :class:`analysis.phase.sweep.BoundarySweep`.
+
+    Attributes
+    ----------
+    problem : the :class:`BoundaryProblem` (its ``chi`` replaced by each row's).
+    """
+
+    #: the columns of :meth:`to_records` and :meth:`table`
+    COLUMNS = ("chi", "mu_collapse", "mu_unbounded", "status", "kind", "mu_first_fold",
+               "message", "runs", "seconds", "sigma", "kappa", "load", "n")
+
+    def __init__(self, rows, problem: BoundaryProblem):
+        super().__init__(rows)
+        self.problem = problem
+
+    def to_records(self) -> list[dict]:
+        """One flat dict per ``chi`` with the keys :data:`COLUMNS`: scalars only (``None`` where
+        the method gives no value: ``mu_unbounded`` always, ``mu_collapse`` at a local fold),
+        ready for ``pandas.DataFrame(records)`` or a CSV writer; ``sigma``, ``kappa``, ``load``
+        and ``n`` are the problem's."""
+        p = self.problem
+        fixed = {"sigma": p.sigma, "kappa": p.kappa, "load": p.load, "n": p.n}
+        return [{**{name: row.get(name) for name in self.COLUMNS[:9]}, **fixed} for row in self]
+
+    def table(self) -> dict[str, list]:
+        """:meth:`to_records` as a dict of columns (``{"chi": [...], "status": [...], ...}``)."""
+        records = self.to_records()
+        return {name: [r[name] for r in records] for name in self.COLUMNS}
+
+
 def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | None = None,
                       jobs: int = 1, executor=None, progress: bool = False,
-                      follow_front: bool = False) -> list[dict]:
+                      follow_front: bool = False) -> ContinuationRows:
     """:func:`continuation_point` for every ``chi`` (``problem.chi`` replaced), in input order.
 
     ``jobs`` and ``executor`` are those of :func:`analysis.runtime.parallel.parallel_map`: worker
     processes, or a :class:`concurrent.futures.Executor` or ``dask.distributed`` ``Client``.
+
+    Returns
+    -------
+    ContinuationRows
+        a list of the rows, with ``to_records()`` and ``table()``.
     """
+    check_instance("problem", problem, BoundaryProblem)
+    check_instance("cache", cache, ResultCache, allow_none=True)
     cache = ResultCache(enabled=False) if cache is None else cache
-    chis = [float(c) for c in np.atleast_1d(np.asarray(chi, dtype=float))]
-    tasks = [(replace(problem, chi=c), follow_front, str(cache.root), cache.enabled) for c in chis]
-    return parallel_map(_task, tasks, jobs=jobs, executor=executor, progress=progress,
+    chis = [float(c) for c in as_chi_array(chi, max_ndim=1).ravel()]
+    tasks = [(replace(problem, chi=c), bool(follow_front), str(cache.root), cache.enabled)
+             for c in chis]
+    rows = parallel_map(_task, tasks, jobs=jobs, executor=executor, progress=progress,
                         label="continuation")
+    return ContinuationRows(rows, problem)

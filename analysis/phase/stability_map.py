@@ -468,6 +468,35 @@ class StabilityMap:
         s = self.summary()
         return not s["non_finite"] and not s["unexpected"]
 
+    #: the columns of :meth:`to_records` and :meth:`table`: the cell's fields, then its result
+    COLUMNS = ("group", "label", "mu", "chi", "sigma", "kappa", "load", "n", "t_end",
+               "max_steps", "accuracy", "expect", "outcome", "decided", "expected", "reason",
+               "error_type") + _NUMBERS + ("resorbed_region", "steps", "fallback_at",
+                                           "seconds", "finite", "nonfinite", "cached")
+
+    def to_records(self) -> list[dict]:
+        """One flat dict per cell, in the order of the map, with the keys :data:`COLUMNS`:
+        scalars only, ready for ``pandas.DataFrame(records)`` or a CSV writer.
+
+        The cell's fields come first (``expect`` joined by ``"/"``, ``""`` for none), then its
+        result as :func:`run_cell` reports it (``None`` where a number is missing: an
+        ``"error"`` cell, or a non-finite number, whose names ``nonfinite`` joins by ``","``).
+        """
+        out = []
+        for result in self.results:
+            cell = result["cell"]
+            record = {name: cell[name] for name in self.COLUMNS[:11]}
+            record["expect"] = "/".join(cell["expect"])
+            record.update({name: result[name] for name in self.COLUMNS[12:]})
+            record["nonfinite"] = ",".join(result["nonfinite"])
+            out.append(record)
+        return out
+
+    def table(self) -> dict[str, list]:
+        """:meth:`to_records` as a dict of columns (``{"group": [...], "mu": [...], ...}``)."""
+        records = self.to_records()
+        return {name: [r[name] for r in records] for name in self.COLUMNS}
+
     def as_dict(self) -> dict:
         return {"summary": self.summary(),
                 "step_budget": {"min_steps": STEP_BUDGET, "steps_per_cell": STEPS_PER_CELL},
