@@ -393,7 +393,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
              method: str = "BDF-DAE", kernels: str = "auto", rtol: float | None = None,
              atol: float | None = None, accuracy: str | None = None,
              outcome: OutcomeOptions | None = None, max_steps: int = 200_000,
-             max_records: int = 2000, t_eval=None, progress: bool = False,
+             max_records: int | None = None, t_eval=None, progress: bool = False,
              raise_on_failure: bool = False):
     """Simulate the growing spheroid until a terminal condition or ``t_end``.
 
@@ -422,7 +422,9 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     outcome : thresholds of the terminal conditions (default: :class:`OutcomeOptions` with the
         steady-state threshold of ``accuracy``).
     max_steps : step limit (the run ends ``undecided`` beyond it).
-    max_records : the stored states are thinned to at most this many (without ``t_eval``).
+    max_records : the stored states are thinned to at most this many (default, or None: 2000).
+        It applies to the accepted steps only: given together with ``t_eval``, which stores
+        exactly the requested times, it is refused.
     t_eval : times at which to store the state (a strictly increasing sequence in
         ``[0, t_end]``), as scipy's ``solve_ivp`` has it; None (the default): the accepted
         steps, thinned to ``max_records``. The growth state between two accepted steps is the
@@ -455,8 +457,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
-    max_records = check_int("max_records", max_records, lower=2)
     t_eval = _check_t_eval(t_eval, t_end)
+    if t_eval is not None and max_records is not None:
+        raise ParameterError("`max_records` thins the accepted steps and has no meaning with "
+                             "`t_eval` (the requested times are stored); give one or the other")
+    max_records = check_int("max_records", 2000 if max_records is None else max_records,
+                            lower=2)
     check_seed("seed", seed)
     check_choice("method", method, METHODS)
     compiled = _use_compiled(kernels, method)

@@ -40,7 +40,7 @@ from symbolic.errors import ParameterError
 CALL_SECONDS = 10.0
 #: examples of the default run, per target, and of the slow run
 FAST = 25
-SLOW = 400
+SLOW = 1000
 
 
 class _Foreign:

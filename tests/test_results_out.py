@@ -111,3 +111,12 @@ def test_boundary_sweep_table_is_flat_and_dataframe_ready():
     assert list(table) == list(BoundarySweep.COLUMNS) and table["side"][1] == "unbounded"
     pandas = pytest.importorskip("pandas")
     assert pandas.DataFrame(records).shape == (4, len(BoundarySweep.COLUMNS))
+
+
+def test_max_records_with_t_eval_is_refused():
+    """``max_records`` thins the accepted steps; with ``t_eval`` it would be silently ignored."""
+    for max_records in (5, 2000):
+        with pytest.raises(ParameterError, match="`max_records`"):
+            simulate(FIG6.params, n=8, t_end=1.0, t_eval=[0.0, 0.5], max_records=max_records)
+    run = simulate(FIG6.params, n=8, t_end=1.0, max_records=3)
+    assert len(run.t) <= 3
