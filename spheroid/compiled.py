@@ -60,7 +60,7 @@ def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
     per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
                                               np.asarray(disc.sigma, dtype=float))))
     p = disc.params
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.floor_width])
     return per_cell, par
 
 
@@ -130,6 +130,28 @@ def _damping(log_g, raw_r, raw_t, par):
 
 
 @njit(cache=True)
+def _deviatoric(log_g, factor, par):
+    """``f_d`` and its derivative (:meth:`~spheroid.discretization.Discretization.deviatoric_factor`)."""
+    if factor >= 1.0:
+        return 1.0, 0.0
+    width = par[_FLOOR_WIDTH]
+    xa = min(max(2.0 * (log_g - par[_LOG_FLOOR]) / width - 1.0, 0.0), 1.0)
+    ddev = 12.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
+    return xa * xa * (3.0 - 2.0 * xa), ddev
+
+
+@njit(cache=True)
+def _mix(log_g, factor, dfactor, raw_r, raw_t, par):
+    """The damped rates as ``P raw`` (:meth:`~spheroid.discretization.Discretization.mixing`):
+    ``(P_RR, P_RT, P_TR, P_TT, G_R, G_T)``."""
+    dev, ddev = _deviatoric(log_g, factor, par)
+    a, c = dev, (factor - dev) / 3.0
+    da, dc = ddev, (dfactor - ddev) / 3.0
+    return (a + c, 2.0 * c, c, a + 2.0 * c,
+            (da + dc) * raw_r + 2.0 * dc * raw_t, dc * raw_r + (da + 2.0 * dc) * raw_t)
+
+
+@njit(cache=True)
 def _residual_from_cells(w, par, phi, scale):
     n = w.shape[0]
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
@@ -147,8 +169,14 @@ def _residual_from_cells(w, par, phi, scale):
         penalty = chi * _h(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, _ = _damping(w[k, _LOG_G], raw_r, raw_t, par)
-        phi[4 * k] = raw_r * factor
-        phi[4 * k + 1] = raw_t * factor
+        if factor < 1.0:
+            mean = (raw_r + 2.0 * raw_t) / 3.0
+            dev, _ = _deviatoric(w[k, _LOG_G], factor, par)
+            phi[4 * k] = factor * mean + dev * (raw_r - mean)
+            phi[4 * k + 1] = factor * mean + dev * (raw_t - mean)
+        else:
+            phi[4 * k] = raw_r
+            phi[4 * k + 1] = raw_t
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
         hoop_next = hoop
 
@@ -190,18 +218,22 @@ def dae_jacobian(x, per_cell, par, w, ab):
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, dfactor = _damping(log_g, raw_r, raw_t, par)
+        p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, par)
         # growth rates of cell k
         for block in range(2):
             row = 4 * k + block
-            raw = raw_r if block == 0 else raw_t
-            dm_dq = dmr_dq if block == 0 else dmt_dq
-            dm_db = dmr_db if block == 0 else dmt_db
-            _add(ab, row, lr, factor * dpen + dfactor * raw)
-            _add(ab, row, lt, factor * (2.0 * dpen - dm_db) + 2.0 * dfactor * raw)
-            _add(ab, row, q, factor * dm_dq)
-            _add(ab, row, rho, factor * dm_db * (1.0 - th))
+            p_0 = p_rr if block == 0 else p_tr
+            p_1 = p_rt if block == 0 else p_tt
+            slope = g_r if block == 0 else g_t
+            dm_dq = p_0 * dmr_dq + p_1 * dmt_dq
+            dm_db = p_0 * dmr_db + p_1 * dmt_db
+            weight = p_0 + p_1
+            _add(ab, row, lr, weight * dpen + slope)
+            _add(ab, row, lt, weight * 2.0 * dpen - dm_db + 2.0 * slope)
+            _add(ab, row, q, dm_dq)
+            _add(ab, row, rho, dm_db * (1.0 - th))
             if k > 0:
-                _add(ab, row, rho - 4, factor * dm_db * th)
+                _add(ab, row, rho - 4, dm_db * th)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
         two_u = 2.0 * w[k, _U]
         hoop_dq = two_u * (dd_dq + d)

@@ -58,11 +58,23 @@ Resorbed cells
 A cell crushed at the centre of a spheroid with ``sigma* != 0`` is resorbed faster and faster:
 its mechanical rate contains ``+log|A|`` and ``|A|`` falls like ``|G|^2``, so
 ``d log|G|/dt ~ 6 log|G|`` reaches ``-inf`` in finite time. Such a cell has lost its material;
-numerically it must stop. While a cell *shrinks* below ``|G| = 100 g_floor`` its rates are
-multiplied by a smooth factor that falls from 1 to 0 at ``|G| = g_floor`` (default ``1e-9``):
-the cell keeps at most ``1e-7`` of its initial mass, it transmits the force of its neighbours as
-before, and it regrows normally if its rate turns positive. :mod:`spheroid.outcome` counts cells
-below ``1e-6`` as resorbed, before this damping acts.
+numerically it must stop. While a cell *shrinks* below ``|G| = 100 g_floor`` (default
+``g_floor = 1e-9``) its rates are damped by a smooth factor ``f`` that falls from 1 to 0 at
+``|G| = g_floor``. Dead tissue is inert: the damping acts on the volumetric and the deviatoric
+parts of the rates separately,
+
+.. math:: \\dot l_i = f\\, \\bar F + f_d (F_i - \\bar F), \\qquad
+          \\bar F = \\tfrac13 (F_R + 2 F_\\theta),
+
+so ``d log|G|/dt = 3 f bar F`` as before, while the anisotropy ``lR - lT`` moves at
+``f_d (F_R - F_theta)``, with ``f_d`` the smoothstep of ``2x - 1``
+(``x = (log|G| - log g_floor)/log 100``): it falls from 1 to 0 in the upper half of the band, and
+in the lower half a dead cell shrinks isotropically with its growth tensor's shape frozen (no
+drift of ``log gamma_R`` down and ``log gamma_theta`` up at the floor; both rates have the sign
+of the volumetric one there). The cell keeps at most ``1e-7``
+of its initial mass, it transmits the force of its neighbours as before, and it regrows normally
+if its volumetric rate turns positive. :mod:`spheroid.outcome` counts cells below ``1e-6`` as
+resorbed, before this damping acts.
 """
 
 from __future__ import annotations
@@ -98,6 +110,11 @@ class SpheroidParameters:
     load : external pressure ``p_ext`` (``T_R = p_ext`` at the boundary; negative compresses).
     core_radius : optional regularisation: ``sigma`` is switched off smoothly for initial radius
         ``R < core_radius`` (0, the default, runs the paper's unregularised model).
+    necrotic_floor : the resorption floor ``|G|_min`` in ``(0, 0.5]``: a crushed cell stops
+        shrinking there and stays as inert necrotic tissue of finite volume (module docstring,
+        "Resorbed cells"). The default ``1e-9`` is the paper model's numerical floor (dead
+        tissue keeps at most ``1e-9`` of its volume); ``1e-3 ... 1e-1`` model a necrotic core
+        that keeps ``0.1 ... 10 %`` of its volume.
     """
 
     mu: float = 2.0
@@ -106,6 +123,7 @@ class SpheroidParameters:
     kappa: float = 1.0
     load: float = -1.0
     core_radius: float = 0.0
+    necrotic_floor: float = 1e-9
 
     def __post_init__(self):
         big = MAGNITUDE_MAX  # valid ranges: symbolic.errors.VALID_RANGES
@@ -117,6 +135,9 @@ class SpheroidParameters:
         object.__setattr__(self, "load", check_real("load", self.load, lower=-big, upper=big))
         object.__setattr__(self, "core_radius",
                            check_real("core_radius", self.core_radius, lower=0.0, upper=1.0))
+        object.__setattr__(self, "necrotic_floor",
+                           check_real("necrotic_floor", self.necrotic_floor, lower=0.0,
+                                      lower_open=True, upper=0.5))
 
 
 @dataclass(frozen=True)
@@ -229,14 +250,19 @@ class Discretization:
 
     LOWER, UPPER = 2, 3  # bandwidths of the equilibrium Jacobian
 
-    #: width, in log|G|, of the band above the resorption floor in which shrinking is damped
+    #: largest width, in log|G|, of the band above the resorption floor in which shrinking is
+    #: damped (the width itself is :attr:`floor_width`)
     FLOOR_WIDTH = math.log(100.0)
 
     def __init__(self, grid: Grid, params: SpheroidParameters, *, load: float | None = None,
-                 resorption_floor: float = 1e-9):
+                 resorption_floor: float | None = None):
         self.grid = grid
-        self.log_floor = math.log(check_real("resorption_floor", resorption_floor, lower=0.0,
-                                             lower_open=True, upper=1e-3))
+        floor = params.necrotic_floor if resorption_floor is None else resorption_floor
+        self.log_floor = math.log(check_real("resorption_floor", floor, lower=0.0,
+                                             lower_open=True, upper=0.5))
+        #: width of the damping band: ``log 100``, or half the way to ``|G| = 1`` for a high
+        #: floor, so that a cell with ``|G| >= sqrt(g_floor)`` is never damped
+        self.floor_width = min(self.FLOOR_WIDTH, -0.5 * self.log_floor)
         self.params = params
         self.load = params.load if load is None else check_real("load", load)
         self.n = grid.n
@@ -246,6 +272,12 @@ class Discretization:
             self.sigma = params.sigma * smoothstep(grid.centroids / params.core_radius)
         else:
             self.sigma = np.full(grid.n, params.sigma)
+
+    @property
+    def resorbed_size(self) -> float:
+        """``|G|`` below which a cell counts as resorbed for this floor: ``1e-6`` (the default of
+        :class:`~spheroid.outcome.OutcomeOptions`) or the top of the damping band, if higher."""
+        return max(1e-6, math.exp(self.log_floor + self.floor_width))
 
     # ------------------------------------------------------------------ state
     def linearize(self, y: np.ndarray, z: np.ndarray) -> Linearization:
@@ -357,11 +389,11 @@ class Discretization:
     def _floor(self, log_g: np.ndarray, raw_r: np.ndarray, raw_t: np.ndarray):
         """Cells whose shrinking is damped (shrinking within ``FLOOR_WIDTH`` of the resorption
         floor), their damping factor and its derivative with respect to ``log|G|``."""
-        x = (log_g - self.log_floor) / self.FLOOR_WIDTH
+        x = (log_g - self.log_floor) / self.floor_width
         active = np.flatnonzero((x < 1.0) & (raw_r + 2.0 * raw_t < 0))
         xa = np.clip(x[active], 0.0, 1.0)
         factor = xa * xa * (3.0 - 2.0 * xa)
-        dfactor = np.where((xa > 0.0) & (xa < 1.0), 6.0 * xa * (1.0 - xa), 0.0) / self.FLOOR_WIDTH
+        dfactor = np.where((xa > 0.0) & (xa < 1.0), 6.0 * xa * (1.0 - xa), 0.0) / self.floor_width
         return active, factor, dfactor
 
     def damping(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -374,16 +406,41 @@ class Discretization:
         factor[active], dfactor[active] = f, df
         return raw, factor, dfactor
 
+    def deviatoric_factor(self, log_g: np.ndarray, factor: np.ndarray):
+        """The damping ``f_d`` of the deviatoric rate and its derivative with respect to
+        ``log|G|``: the smoothstep of ``2x - 1``, 0 in the lower half of the band (where
+        ``factor < 1``; 1 elsewhere)."""
+        x = 2.0 * (log_g - self.log_floor) / self.floor_width - 1.0
+        xa = np.clip(x, 0.0, 1.0)
+        dev = np.where(factor < 1.0, xa * xa * (3.0 - 2.0 * xa), 1.0)
+        ddev = np.where((factor < 1.0) & (xa > 0.0) & (xa < 1.0), 12.0 * xa * (1.0 - xa), 0.0)
+        return dev, ddev / self.floor_width
+
+    def mixing(self, lin: Linearization, raw: np.ndarray, factor: np.ndarray,
+               dfactor: np.ndarray):
+        """The damped rates as ``P raw`` per cell (see "Resorbed cells" above): ``P`` (shape
+        ``(2, 2, n)``, the identity for an undamped cell) and ``G_i = sum_j dP_ij/dlog|G| raw_j``
+        (shape ``(2, n)``)."""
+        dev, ddev = self.deviatoric_factor(lin.log_g, factor)
+        a, c = dev, (factor - dev) / 3.0
+        da, dc = ddev, (dfactor - ddev) / 3.0
+        mix = np.array([[a + c, 2.0 * c], [c, a + 2.0 * c]])
+        dmix = np.array([[da + dc, 2.0 * dc], [dc, da + 2.0 * dc]])
+        return mix, np.einsum("ijn,jn->in", dmix, raw)
+
     def rates(self, lin: Linearization) -> np.ndarray:
         """``dy/dt``: ``(d lR/dt, d lT/dt)`` per cell (``eq:full-sphere-gamma-R``, ``-Theta``),
         with the resorption damping of resorbed, shrinking cells."""
         penalty = self.penalty(lin.log_g)
         out = np.concatenate((lin.m_r + penalty, lin.m_theta + penalty))
-        if np.min(lin.log_g) < self.log_floor + self.FLOOR_WIDTH:  # damping may act
+        if np.min(lin.log_g) < self.log_floor + self.floor_width:  # damping may act
             n = self.n
             active, factor, _ = self._floor(lin.log_g, out[:n], out[n:])
-            out[active] *= factor
-            out[n + active] *= factor
+            raw_r, raw_t = out[active], out[n + active]
+            mean = (raw_r + 2.0 * raw_t) / 3.0
+            dev, _ = self.deviatoric_factor(lin.log_g[active], factor)
+            out[active] = factor * mean + dev * (raw_r - mean)
+            out[n + active] = factor * mean + dev * (raw_t - mean)
         return out
 
     def rate_jacobians(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray]:
@@ -391,20 +448,30 @@ class Discretization:
         at ``d log|G|/dt = 0`` is a kink, not differentiated)."""
         n = self.n
         _, dpen = self.growth_penalty(lin.log_g)
-        raw, factor, dfactor = self.damping(lin)
+        mix, slope, dq, db = self._damped_partials(lin)
         k = np.arange(n)
-        f_y = np.zeros((2 * n, 2 * n))
-        for block, dm_db in ((0, lin.dmr_db), (1, lin.dmt_db)):
-            rows = block * n + k
-            f_y[rows, k] = factor * dpen + dfactor * raw[block]
-            f_y[rows, n + k] = factor * (2.0 * dpen - dm_db) + 2.0 * dfactor * raw[block]
-        f_z = np.zeros((2 * n, 2 * n))
         th = lin.theta
-        for rows, dq, dbb in ((k, lin.dmr_dq, lin.dmr_db), (n + k, lin.dmt_dq, lin.dmt_db)):
-            f_z[rows, 2 * k] = factor * dq
-            f_z[rows, 2 * k + 1] = factor * dbb * (1.0 - th)
-            f_z[rows[1:], 2 * k[1:] - 1] = (factor * dbb * th)[1:]
+        f_y = np.zeros((2 * n, 2 * n))
+        f_z = np.zeros((2 * n, 2 * n))
+        for block in range(2):
+            rows = block * n + k
+            weight = mix[block, 0] + mix[block, 1]
+            f_y[rows, k] = weight * dpen + slope[block]
+            f_y[rows, n + k] = weight * 2.0 * dpen - db[block] + 2.0 * slope[block]
+            f_z[rows, 2 * k] = dq[block]
+            f_z[rows, 2 * k + 1] = db[block] * (1.0 - th)
+            f_z[rows[1:], 2 * k[1:] - 1] = (db[block] * th)[1:]
         return f_y, f_z
+
+    def _damped_partials(self, lin: Linearization):
+        """``P``, ``G`` of :meth:`mixing` and the damped partials ``sum_j P_ij dm_j/dq``,
+        ``sum_j P_ij dm_j/db`` (each shape ``(2, n)``)."""
+        raw, factor, dfactor = self.damping(lin)
+        mix, slope = self.mixing(lin, raw, factor, dfactor)
+        dm_dq = np.stack((lin.dmr_dq, lin.dmt_dq))
+        dm_db = np.stack((lin.dmr_db, lin.dmt_db))
+        return (mix, slope, np.einsum("ijn,jn->in", mix, dm_dq),
+                np.einsum("ijn,jn->in", mix, dm_db))
 
     # ------------------------------------------------------------------ combined system
     #: bandwidths of the combined Jacobian in the per-cell ordering (lR, lT, q, rho)
@@ -444,7 +511,7 @@ class Discretization:
         n = self.n
         k = np.arange(n)
         d, th, r_sq = lin.hoop_minus_radial, lin.theta, lin.r_sq
-        raw, factor, dfactor = self.damping(lin)
+        mix, slope, damped_dq, damped_db = self._damped_partials(lin)
         _, dpen = self.growth_penalty(lin.log_g)
         rows, cols, vals = [], [], []
 
@@ -455,13 +522,15 @@ class Discretization:
 
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
         # growth rates of cell k
-        for block, dm_dq, dm_db in ((0, lin.dmr_dq, lin.dmr_db), (1, lin.dmt_dq, lin.dmt_db)):
+        for block in range(2):
             row = 4 * k + block
-            add(row, lr, factor * dpen + dfactor * raw[block])
-            add(row, lt, factor * (2.0 * dpen - dm_db) + 2.0 * dfactor * raw[block])
-            add(row, q, factor * dm_dq)
-            add(row, rho, factor * dm_db * (1.0 - th))
-            add(row[1:], rho[:-1], (factor * dm_db * th)[1:])
+            weight = mix[block, 0] + mix[block, 1]
+            dm_dq, dm_db = damped_dq[block], damped_db[block]
+            add(row, lr, weight * dpen + slope[block])
+            add(row, lt, weight * 2.0 * dpen - dm_db + 2.0 * slope[block])
+            add(row, q, dm_dq)
+            add(row, rho, dm_db * (1.0 - th))
+            add(row[1:], rho[:-1], (dm_db * th)[1:])
         # force balance of node k (row 4k+2): own cell k and outer cell k+1
         two_u = 2.0 * lin.u
         hoop_dq = two_u * (lin.dd_dq + d)

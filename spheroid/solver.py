@@ -419,7 +419,8 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     accuracy : ``"fast"``, ``"default"`` (the default) or ``"accurate"``
         (:mod:`spheroid.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
     outcome : thresholds of the terminal conditions (default: :class:`OutcomeOptions` with the
-        steady-state threshold of ``accuracy``).
+        steady-state threshold of ``accuracy`` and ``resorbed_size`` raised to the top of the
+        damping band for a high ``params.necrotic_floor``).
     max_steps : step limit (the run ends ``undecided`` beyond it).
     max_records : the stored states are thinned to at most this many (without ``t_eval``).
     t_eval : times at which to store the state (a strictly increasing sequence in
@@ -460,11 +461,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     if method not in METHODS:
         raise ParameterError(f"`method` must be one of {', '.join(METHODS)}, got {method!r}")
     compiled = _use_compiled(kernels, method)
-    outcome = OutcomeOptions(steady_rate=settings.steady_rate) if outcome is None else outcome
+    disc = Discretization(grid, params)
+    outcome = (OutcomeOptions(steady_rate=settings.steady_rate, resorbed_size=disc.resorbed_size)
+               if outcome is None else outcome)
     check_instance("outcome", outcome, OutcomeOptions)
     y0 = _initial_state(grid, y0, g0, noise, seed)
 
-    disc = Discretization(grid, params)
     system = GrowthSystem(disc)
     if z0 is not None:
         try:

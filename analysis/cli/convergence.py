@@ -16,13 +16,15 @@ def _convergence(args) -> None:
     from spheroid.discretization import SpheroidParameters
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius)
+                                load=args.load, core_radius=args.core_radius,
+                                necrotic_floor=args.necrotic_floor)
     result = convergence(params, n=args.n, t_end=args.t_end)
     payload = result.as_dict()
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
-                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g}, "
+                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g} "
+                 f"necrotic_floor={args.necrotic_floor:g}, "
                  f"n = {p['n']}, t_end = {args.t_end:g}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
@@ -49,6 +51,9 @@ def register(sub) -> None:
                    help=f"kappa (default {fig6.kappa:g})")
     p.add_argument("--load", type=float, default=fig6.load,
                    help=f"p_ext (default {fig6.load:g})")
+    p.add_argument("--necrotic-floor", type=float, default=1e-9,
+                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
+                   "volume (default 1e-9, the paper's model)")
     p.add_argument("--core-radius", type=float, default=0.0,
                    help="regularisation of the centre (default 0)")
     p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],

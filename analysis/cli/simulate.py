@@ -18,7 +18,8 @@ def _simulate(args) -> None:
     from spheroid.solver import simulate
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius)
+                                load=args.load, core_radius=args.core_radius,
+                                necrotic_floor=args.necrotic_floor)
     run = simulate(params, n=args.n, t_end=args.t_end, g0=args.g0, noise=args.noise,
                    seed=args.seed, method=args.method, rtol=args.rtol, atol=args.atol,
                    accuracy=args.accuracy, progress=not args.json)
@@ -85,6 +86,9 @@ def register(sub) -> None:
                    "--accuracy)")
     p.add_argument("--atol", type=float, default=None, help="absolute tolerance (default from "
                    "--accuracy)")
+    p.add_argument("--necrotic-floor", type=float, default=1e-9,
+                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
+                   "volume (default 1e-9, the paper's model)")
     p.add_argument("--core-radius", type=float, default=fig6.core_radius,
                    help="regularisation: switch sigma* off inside this initial radius "
                    f"(default {fig6.core_radius:g}, the paper's model)")

@@ -145,9 +145,8 @@ def newton_solve(system: SteadySystem, x: np.ndarray, mu: float, tol: float, ste
             return ev, iteration, "converged", f"residual {ev.residual:.2g} <= tol {tol:g}", pivot
         if iteration == maxiter:
             break
-        step, lu = _newton_step(system, ev)
-        if lu is not None:
-            pivot = system.smallest_pivot(lu)
+        step, _ = _newton_step(system, ev)
+        pivot = system.last_pivot
         if step is None:
             return ev, iteration, "singular", ("the Jacobian of the steady-state system is "
                                                "singular"), pivot

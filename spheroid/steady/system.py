@@ -71,6 +71,7 @@ class SteadySystem:
     Attributes
     ----------
     nfev, njev, factorizations, solves : work counters.
+    last_pivot : smallest relative pivot of the last LU (:meth:`factor`), NaN before the first.
     """
 
     def __init__(self, disc: Discretization, frozen: np.ndarray | None = None,
@@ -87,6 +88,7 @@ class SteadySystem:
                                                self.frozen_values[:, 1]))
         self._discs: dict[float, Discretization] = {}
         self.nfev = self.njev = self.factorizations = self.solves = 0
+        self.last_pivot = math.nan
         rows = np.arange(_LOWER + _UPPER + 1)[:, None]
         cols = np.arange(self.size)[None, :]
         band_row = cols - (_UPPER - rows)  # matrix row of every band entry
@@ -154,11 +156,19 @@ class SteadySystem:
 
     # ------------------------------------------------------------------ banded algebra
     def factor(self, ab: np.ndarray):
-        """LU of a banded matrix (LAPACK ``dgbtrf``); None if a pivot is exactly zero."""
+        """LU of a banded matrix (LAPACK ``dgbtrf``); None if a pivot is exactly zero.
+
+        The smallest relative pivot of this LU is kept in :attr:`last_pivot` in either case
+        (0.0 for an exactly zero pivot, as at a cell whose rate rows vanish identically).
+        """
         work = np.zeros((2 * _LOWER + _UPPER + 1, ab.shape[1]))
         work[_LOWER:] = ab
         lu, piv, info = dgbtrf(work, _LOWER, _UPPER)
         self.factorizations += 1
+        if info < 0:
+            raise SolverError(f"steady state: LAPACK dgbtrf info {info}")
+        # dgbtrf completes the factorisation when a pivot is exactly zero (info > 0)
+        self.last_pivot = 0.0 if info > 0 else self.smallest_pivot((lu, piv))
         if info != 0:
             return None
         return lu, piv

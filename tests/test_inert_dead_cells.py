@@ -1,0 +1,68 @@
+"""Dead tissue is inert: at the resorption floor a cell's whole growth tensor freezes."""
+
+import numpy as np
+
+from spheroid.discretization import Discretization, Grid, SpheroidParameters
+
+
+def _band_state(disc, offsets):
+    """Cells 0.. placed at ``log|G| = log g_floor + offset`` with a strong anisotropy."""
+    n = disc.n
+    y = np.zeros(2 * n)
+    for k, offset in enumerate(offsets):
+        log_g, aniso = disc.log_floor + offset, -3.0
+        y[n + k] = (log_g - aniso) / 3.0
+        y[k] = y[n + k] + aniso
+    return y, disc.uniform_guess(y, det_a=1e-3)
+
+
+def test_growth_tensor_shape_is_frozen_in_the_lower_half_of_the_band():
+    disc = Discretization(Grid(12), SpheroidParameters(sigma=0.3, mu=-1.0))
+    n = disc.n
+    offsets = (1e-3, 0.3, 1.5, 4.0)
+    y, z = _band_state(disc, offsets)
+    lin = disc.linearize(y, z)
+    raw, factor, _ = disc.damping(lin)
+    rates = disc.rates(lin)
+    k = np.arange(len(offsets))
+    assert np.all(raw[0, k] + 2 * raw[1, k] < 0)  # shrinking: damped
+    assert np.all(factor[k] < 1) and np.all(factor[k] > 0)
+    volumetric = rates[k] + 2 * rates[n + k]
+    deviatoric = rates[k] - rates[n + k]
+    np.testing.assert_allclose(volumetric, factor[k] * (raw[0, k] + 2 * raw[1, k]), rtol=1e-12)
+    dev, _ = disc.deviatoric_factor(lin.log_g[k], factor[k])
+    np.testing.assert_allclose(deviatoric, dev * (raw[0, k] - raw[1, k]), rtol=1e-8, atol=1e-12)
+    # lower half of the band (offsets 1e-3, 0.3, 1.5 < log(100)/2): no deviatoric drift at all,
+    # both rates have the sign of the volumetric one; upper half (4.0): partly damped
+    assert np.all(deviatoric[:3] == 0.0)
+    assert np.all(rates[:3] < 0) and np.all(rates[n:n + 3] < 0)
+    assert 0.0 < dev[3] < 1.0
+    # above the band nothing changes
+    assert np.all(factor[len(offsets):] == 1.0)
+
+
+def test_damped_jacobian_matches_finite_differences():
+    disc = Discretization(Grid(10), SpheroidParameters(sigma=0.3, mu=-1.0))
+    y, z = _band_state(disc, (0.2, 1.0, 2.5))
+    x = disc.combine(y, z)
+
+    def phi(xx):
+        return disc.dae_residual(disc.linearize(*disc.split(xx)))[0]
+
+    ab = disc.dae_jacobian_banded(disc.linearize(y, z))
+    size, upper = x.size, disc.DAE_UPPER
+    dense = np.zeros((size, size))
+    for row in range(ab.shape[0]):
+        offset = upper - row
+        for col in range(max(0, offset), min(size, size + offset)):
+            dense[col - offset, col] = ab[row, col]
+    fd = np.empty((size, size))
+    for j in range(size):
+        step = 1e-7 * max(1.0, abs(x[j]))
+        up, down = x.copy(), x.copy()
+        up[j] += step
+        down[j] -= step
+        fd[:, j] = (phi(up) - phi(down)) / (2 * step)
+    rate_rows = np.sort(np.concatenate((4 * np.arange(3), 4 * np.arange(3) + 1)))
+    np.testing.assert_allclose(dense[rate_rows], fd[rate_rows], rtol=1e-5,
+                               atol=1e-6 * np.max(np.abs(fd[rate_rows])))
