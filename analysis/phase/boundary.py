@@ -216,6 +216,15 @@ def classify(problem: BoundaryProblem, mu: float, cache: ResultCache | None = No
         t_end *= 4
 
 
+def _converged_message(lo: RunRecord, hi: RunRecord, tol: float) -> str:
+    """Why a search ended converged: the bracket is within ``tol``, or it is two neighbouring
+    floats (the resolution of ``mu*`` there)."""
+    width = hi.mu - lo.mu
+    if width <= tol:
+        return f"bracket width {width:.3g} <= tol {tol:g}"
+    return f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*"
+
+
 def _is_upper(side: str, record: RunRecord) -> bool:
     """Does the run lie on the upper (larger mu) side of the boundary ``side``?"""
     if side == "collapse":
@@ -386,10 +395,7 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
             lo = middle
         if check is not None:
             check(lo, hi)
-    width = hi.mu - lo.mu
-    message = (f"bracket width {width:.3g} <= tol {tol:g}" if width <= tol else
-               f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*")
-    return finish("converged", message, lo, hi, hi)
+    return finish("converged", _converged_message(lo, hi, tol), lo, hi, hi)
 
 
 def _indicator(side: str, record: RunRecord) -> float | None:
@@ -526,7 +532,4 @@ def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_ste
         widths.append(hi.mu - lo.mu)
         # safeguard: two steps that did not halve the bracket are followed by a bisection
         bisect = est is not None and len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
-    width = hi.mu - lo.mu
-    message = (f"bracket width {width:.3g} <= tol {tol:g}" if width <= tol else
-               f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*")
-    return finish("converged", message, lo, hi, hi)
+    return finish("converged", _converged_message(lo, hi, tol), lo, hi, hi)

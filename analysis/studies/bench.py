@@ -249,6 +249,16 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
             "goals": {"speedup": 20.0}}
 
 
+def _write_document(out: str | None, text: str) -> None:
+    """Write a generated document to ``out`` (nothing when ``out`` is None)."""
+    if out is None:
+        return
+    try:
+        Path(out).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+
+
 def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None = None,
                 ida: bool = False) -> dict:
     """Before and after the compiled kernels (:func:`spheroid.benchmarks.speed_table`): the
@@ -263,11 +273,7 @@ def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None
     command = "sizecontrol bench speed" + (f" --baseline {baseline}" if baseline else "") + \
         (" --ida" if ida else "") + (f" --out {out}" if out else "")
     text = benchmarks.document(table, command)
-    if out is not None:
-        try:
-            Path(out).write_text(text, encoding="utf-8")
-        except OSError as exc:
-            raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+    _write_document(out, text)
     return {"benchmark": "speed", "repeat": repeat, **table, "markdown": text, "out": out,
             "goals": benchmarks.GOALS}
 
@@ -286,9 +292,5 @@ def bench_end_to_end(repeat: int = 1, *, baseline: str, out: str | None = None,
     command = f"sizecontrol bench end-to-end --baseline {baseline}" + \
         (" --paper" if paper else "") + (f" --out {out}" if out else "")
     text = end_to_end.document(result, command)
-    if out is not None:
-        try:
-            Path(out).write_text(text, encoding="utf-8")
-        except OSError as exc:
-            raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
+    _write_document(out, text)
     return {"benchmark": "end-to-end", **result, "markdown": text, "out": out}
