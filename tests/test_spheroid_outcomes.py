@@ -150,7 +150,7 @@ def test_bad_parameters_name_the_field(field, value):
 @pytest.mark.parametrize("n", [200, 400])
 @pytest.mark.parametrize("mu", [2.0, 0.5], ids=["fig6", "collapse front mu = 0.5"])
 def test_fine_grids_end_classified(n, mu):
-    """Issue 3's acceptance: the Fig. 6 scenario and a low-mu* case with a collapse front finish
+    """The Fig. 6 scenario and a low-mu* case with a collapse front finish
     classified at N = 200 and 400 (measured in the full stability map: 8-39 s each)."""
     run = simulate(SpheroidParameters(**{**FIG6.__dict__, "mu": mu}), n=n, t_end=1e4)
     _assert_no_nan(run)
