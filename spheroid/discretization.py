@@ -75,6 +75,10 @@ of the volumetric one there). The cell keeps at most ``1e-7``
 of its initial mass, it transmits the force of its neighbours as before, and it regrows normally
 if its volumetric rate turns positive. :mod:`spheroid.outcome` counts cells below ``1e-6`` as
 resorbed, before this damping acts.
+
+The floor is ``params.necrotic_floor``: a high floor (``1e-3 ... 1e-1``) models necrotic tissue
+that keeps a finite volume; the band is then ``[g_floor, sqrt(g_floor)]`` (:attr:`floor_width`)
+and cells below its top count as resorbed (:attr:`Discretization.resorbed_size`).
 """
 
 from __future__ import annotations
