@@ -42,12 +42,14 @@ def test_sigma_nonzero_reports_the_singular_centre_instead_of_forcing(capsys):
     assert row["status"] in {"singular", "local_fold"} and row["message"]
 
 
-def test_a_neutral_start_is_reported_singular_not_unstable():
-    """Regression: a converged start whose largest real part is round-off (7e-16 here, from the
-    resorbed central cells) was reported ``start_unstable``."""
+def test_a_start_with_resorbed_cells_is_reported_singular_not_unstable():
+    """Regression: a start whose largest real part was round-off (7e-16, from the resorbed
+    central cells) was reported ``start_unstable``. With inert dead tissue the rate rows of a
+    resorbed cell vanish exactly, so the steady-state system is singular outright; either way the
+    row says ``singular`` and names the resorbed cells."""
     (row,) = continuation_rows(BoundaryProblem(chi=4.0, sigma=0.15, n=50), [4.0])
     assert row["status"] == "singular" and row["mu_collapse"] is None
-    assert "neutral direction" in row["message"] and "resorbed" in row["message"]
+    assert "singular" in row["message"] and "resorbed" in row["message"]
 
 
 def test_bench_continuation_compares_at_equal_tolerance():
