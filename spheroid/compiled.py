@@ -50,17 +50,20 @@ _log_slope = njit(cache=True)(_scalar.log_slope_logistic)
 _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
 _NCOL = 12
 # entries of the parameter vector of model_arrays
-_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH = range(6)
+_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL = range(7)
 
 
 def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
     """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
     constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k)`` as a ``(3, n)`` array and the
-    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width)``."""
+    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width, ell)``; ``ell = 0`` is the
+    paper's uniform ``sigma``, ``ell > 0`` the anisotropy in the current configuration
+    (``sigma_k`` times ``S(r_c/ell)``, :mod:`spheroid.discretization`)."""
     per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
                                               np.asarray(disc.sigma, dtype=float))))
     p = disc.params
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
+    ell = p.ell if p.anisotropy == "current" else 0.0
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH, ell])
     return per_cell, par
 
 
@@ -78,6 +81,20 @@ def _logaddexp(x, y):
 
 
 @njit(cache=True)
+def _anisotropy(rho_in, rho, sigma, ell):
+    """``sigma S(r_c/ell)`` of a cell and its derivatives with respect to ``rho_{k-1}`` and
+    ``rho_k`` (``S(x) = 1 - exp(-x^2)``, ``r_c^3 = (r_{k-1}^3 + r_k^3)/2``); ``sigma`` and zeros
+    for ``ell = 0``."""
+    if ell <= 0.0:
+        return sigma, 0.0, 0.0
+    cubes = _logaddexp(3.0 * rho_in, 3.0 * rho)
+    x_sq = math.exp(2.0 * ((cubes - _LOG2) / 3.0 - math.log(ell)))
+    slope = sigma * 2.0 * x_sq * math.exp(-x_sq)
+    return (-sigma * math.expm1(-x_sq), slope * math.exp(3.0 * rho_in - cubes),
+            slope * math.exp(3.0 * rho - cubes))
+
+
+@njit(cache=True)
 def _cells(x, per_cell, par, w, full):
     """Fill ``w`` (shape ``(n, 12)``) with the cell quantities of
     :class:`~spheroid.discretization.Linearization` at the state ``x`` (``theta`` and ``phi``,
@@ -92,7 +109,8 @@ def _cells(x, per_cell, par, w, full):
         b = pair - (_LOG2 + per_cell[1, k]) - l_t
         log_v = q + log_g + per_cell[0, k]
         outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
-        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, per_cell[2, k])
+        sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], par[_ELL])
+        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, sigma)
         w[k, _LOG_G] = log_g
         w[k, _B] = b
         w[k, _U] = math.exp(log_v - pair)
@@ -190,6 +208,8 @@ def dae_jacobian(x, per_cell, par, w, ab):
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, dfactor = _damping(log_g, raw_r, raw_t, par)
+        rho_prev = x[4 * k - 1] if k > 0 else -np.inf
+        _, ds_in, ds_out = _anisotropy(rho_prev, x[rho], per_cell[2, k], par[_ELL])
         # growth rates of cell k
         for block in range(2):
             row = 4 * k + block
@@ -202,6 +222,11 @@ def dae_jacobian(x, per_cell, par, w, ab):
             _add(ab, row, rho, factor * dm_db * (1.0 - th))
             if k > 0:
                 _add(ab, row, rho - 4, factor * dm_db * th)
+            if ds_out != 0.0 or ds_in != 0.0:  # sigma_k(rho_{k-1}, rho_k); d m / d sigma
+                dm_ds = 1.0 if block == 0 else -0.5
+                _add(ab, row, rho, factor * dm_ds * ds_out)
+                if k > 0:
+                    _add(ab, row, rho - 4, factor * dm_ds * ds_in)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
         two_u = 2.0 * w[k, _U]
         hoop_dq = two_u * (dd_dq + d)

@@ -53,6 +53,23 @@ homeostatic stress can be switched off smoothly inside a core radius ``R_c`` (an
 regularisation of the singular centre, docs/design.md point 5): ``sigma(R) = sigma S(R/R_c)`` with the
 smoothstep ``S(x) = 3x^2 - 2x^3`` for ``x < 1``, evaluated at cell centroids.
 
+Anisotropy in the current configuration
+---------------------------------------
+With ``anisotropy = "current"`` the deviatoric homeostatic stress vanishes smoothly at the centre
+over a length ``ell`` of the *current* configuration (docs/numerics.md, "A well-posed anisotropy"):
+
+.. math:: \\sigma_k = \\sigma\\, S(r_{c,k}/\\ell), \\qquad S(x) = 1 - e^{-x^2}, \\qquad
+          r_{c,k} = \\Big(\\frac{r_{k-1}^3 + r_k^3}{2}\\Big)^{1/3},
+
+``r_{c,k}`` the current radius of the cell's volume centroid. ``S`` is even and analytic, so the
+homeostatic stress ``sigma S (e_r e_r - I/3)`` is a smooth tensor field at ``r = 0``, isotropic
+there as symmetry requires; it differs from ``sigma`` by less than ``e^{-9}`` beyond ``3 ell``.
+Since ``r`` is an elastic unknown (``rho = log r``), the growth rates now depend on ``rho``: with
+``m_R = sigma_k + ...`` and ``m_theta = -sigma_k/2 + ...`` (``eq:full-sphere-gamma-R``,
+``-Theta``), ``d sigma_k / d rho_j = sigma x S'(x) w_j``, ``w_k = r_k^3/(r_{k-1}^3 + r_k^3)``,
+``w_{k-1} = 1 - w_k``, enters ``dF/dz`` (:meth:`Discretization.rate_jacobians`,
+:meth:`Discretization.dae_jacobian_banded`). The equilibrium equations do not contain ``sigma``.
+
 Resorbed cells
 --------------
 A cell crushed at the centre of a spheroid with ``sigma* != 0`` is resorbed faster and faster:
@@ -75,12 +92,20 @@ import numpy as np
 
 from symbolic import _generated as gen
 
-from symbolic.errors import KAPPA_MAX_FULL, MAGNITUDE_MAX, N_MAX, check_int, check_real
+from symbolic.errors import (KAPPA_MAX_FULL, MAGNITUDE_MAX, N_MAX, ParameterError, check_int,
+                             check_real)
 
-__all__ = ["SpheroidParameters", "Grid", "Discretization", "Linearization", "LOG3"]
+__all__ = ["SpheroidParameters", "Grid", "Discretization", "Linearization", "LOG3",
+           "ANISOTROPY_MODELS", "ELL_DEFAULT", "anisotropy_ramp"]
 
 LOG3 = math.log(3.0)
 _LOG2 = math.log(2.0)
+
+#: the models of the deviatoric homeostatic stress: the paper's (uniform ``sigma``) and the one
+#: that vanishes at the centre over ``ell`` in the current configuration (module docstring)
+ANISOTROPY_MODELS = ("paper", "current")
+#: ``ell`` of ``anisotropy = "current"`` when none is given
+ELL_DEFAULT = 0.1
 
 
 @dataclass(frozen=True)
@@ -98,6 +123,11 @@ class SpheroidParameters:
     load : external pressure ``p_ext`` (``T_R = p_ext`` at the boundary; negative compresses).
     core_radius : optional regularisation: ``sigma`` is switched off smoothly for initial radius
         ``R < core_radius`` (0, the default, runs the paper's unregularised model).
+    anisotropy : ``"paper"`` (default: ``sigma`` uniform, ``eq:full-sphere-gamma-R``) or
+        ``"current"``: ``sigma(r) = sigma (1 - exp(-(r/ell)^2))`` at the current radius ``r``
+        (module docstring, "Anisotropy in the current configuration").
+    ell : the length of ``anisotropy = "current"`` (current radius, in units of the initial
+        radius; default :data:`ELL_DEFAULT`); must be ``None`` for the paper's model.
     """
 
     mu: float = 2.0
@@ -106,6 +136,8 @@ class SpheroidParameters:
     kappa: float = 1.0
     load: float = -1.0
     core_radius: float = 0.0
+    anisotropy: str = "paper"
+    ell: float | None = None
 
     def __post_init__(self):
         big = MAGNITUDE_MAX  # valid ranges: symbolic.errors.VALID_RANGES
@@ -117,6 +149,17 @@ class SpheroidParameters:
         object.__setattr__(self, "load", check_real("load", self.load, lower=-big, upper=big))
         object.__setattr__(self, "core_radius",
                            check_real("core_radius", self.core_radius, lower=0.0, upper=1.0))
+        if self.anisotropy not in ANISOTROPY_MODELS:
+            raise ParameterError(f"`anisotropy` must be one of {', '.join(ANISOTROPY_MODELS)}, "
+                                 f"got {self.anisotropy!r}")
+        if self.anisotropy == "paper":
+            if self.ell is not None:
+                raise ParameterError("`ell` is the length of anisotropy='current'; the paper's "
+                                     f"model has none (got ell={self.ell!r})")
+        else:
+            ell = ELL_DEFAULT if self.ell is None else self.ell
+            object.__setattr__(self, "ell", check_real("ell", ell, lower=0.0, lower_open=True,
+                                                       upper=MAGNITUDE_MAX))
 
 
 @dataclass(frozen=True)
@@ -158,6 +201,19 @@ def smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+def anisotropy_ramp(log_r, ell):
+    """``S(r/ell) = 1 - exp(-(r/ell)^2)`` and ``d S / d log r = 2 x^2 exp(-x^2)``, ``x = r/ell``.
+
+    Parameters
+    ----------
+    log_r : ``log r`` (``-inf`` allowed: ``S = 0``).
+    ell : the length, ``> 0``.
+    """
+    x_sq = np.exp(2.0 * (np.asarray(log_r, dtype=float) - math.log(ell)))
+    e = np.exp(-x_sq)
+    return -np.expm1(-x_sq), 2.0 * x_sq * e
+
+
 class Linearization:
     """Everything the residuals, rates and Jacobians need at one state ``(y, z)``.
 
@@ -179,8 +235,18 @@ class Linearization:
         self.kinematic = self.rho - self.outer / 3.0
         self.u = np.exp(self.log_v - self.pair)  # v_k / (r_{k-1} + r_k)
         self.r_sq = np.exp(2.0 * self.rho)
+        self.sigma = disc.sigma
+        if disc.params.anisotropy == "current":
+            # r_c^3 = (r_{k-1}^3 + r_k^3)/2; w_out = r_k^3 / (r_{k-1}^3 + r_k^3)
+            cubes = np.logaddexp(3.0 * self.rho_in, 3.0 * self.rho)
+            ramp, slope = anisotropy_ramp((cubes - _LOG2) / 3.0, disc.params.ell)
+            self.sigma = disc.sigma * ramp
+            self.dsigma_out = disc.sigma * slope * np.exp(3.0 * self.rho - cubes)
+            self.dsigma_in = disc.sigma * slope * np.exp(3.0 * self.rho_in - cubes)
+        else:
+            self.dsigma_out = self.dsigma_in = None
         self.t_r, self.t_theta, self.m_r, self.m_theta = gen.cell_values(
-            self.q, self.b, disc.params.kappa, disc.params.mu, disc.sigma)
+            self.q, self.b, disc.params.kappa, disc.params.mu, self.sigma)
         self._kappa = disc.params.kappa
 
     @property
@@ -404,6 +470,10 @@ class Discretization:
             f_z[rows, 2 * k] = factor * dq
             f_z[rows, 2 * k + 1] = factor * dbb * (1.0 - th)
             f_z[rows[1:], 2 * k[1:] - 1] = (factor * dbb * th)[1:]
+        if lin.dsigma_out is not None:  # sigma_k(rho_{k-1}, rho_k); d m_R, m_theta / d sigma
+            for rows, dm_ds in ((k, 1.0), (n + k, -0.5)):
+                f_z[rows, 2 * k + 1] += factor * dm_ds * lin.dsigma_out
+                f_z[rows[1:], 2 * k[1:] - 1] += (factor * dm_ds * lin.dsigma_in)[1:]
         return f_y, f_z
 
     # ------------------------------------------------------------------ combined system
@@ -462,6 +532,10 @@ class Discretization:
             add(row, q, factor * dm_dq)
             add(row, rho, factor * dm_db * (1.0 - th))
             add(row[1:], rho[:-1], (factor * dm_db * th)[1:])
+            if lin.dsigma_out is not None:  # sigma_k(rho_{k-1}, rho_k), d m / d sigma = 1, -1/2
+                dm_ds = 1.0 if block == 0 else -0.5
+                add(row, rho, factor * dm_ds * lin.dsigma_out)
+                add(row[1:], rho[:-1], (factor * dm_ds * lin.dsigma_in)[1:])
         # force balance of node k (row 4k+2): own cell k and outer cell k+1
         two_u = 2.0 * lin.u
         hoop_dq = two_u * (lin.dd_dq + d)

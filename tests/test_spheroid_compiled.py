@@ -26,9 +26,11 @@ def _state(disc, rng, resorbed):
 
 
 @pytest.mark.parametrize("resorbed", [False, True])
-@pytest.mark.parametrize("core_radius", [0.0, 0.3])
-def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius):
-    params = SpheroidParameters(sigma=0.3, core_radius=core_radius, mu=-1.0)
+@pytest.mark.parametrize("core_radius, anisotropy", [(0.0, {}), (0.3, {}),
+                                                     (0.0, {"anisotropy": "current", "ell": 0.3}),
+                                                     (0.3, {"anisotropy": "current", "ell": 0.1})])
+def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anisotropy):
+    params = SpheroidParameters(sigma=0.3, core_radius=core_radius, mu=-1.0, **anisotropy)
     disc = Discretization(Grid(12), params)
     per_cell, par = compiled.model_arrays(disc)
     n = disc.n
