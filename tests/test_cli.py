@@ -78,3 +78,22 @@ def test_diagrams_writes_files(tmp_path, capsys):
     files = json.loads(out)["files"]
     assert status == 0 and len(files) == 2
     assert (tmp_path / "reduced_region_diagrams.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["simulate", "--n", "8", "--t-end", "1", "--ell", "0.1"], "--ell"),
+    (["simulate", "--n", "8", "--t-end", "1", "--anisotropy", "material"], "--anisotropy"),
+    (["simulate", "--n", "8", "--t-end", "1", "--anisotropy", "current", "--ell", "-1"], "`ell`"),
+    (["boundary", "--sigma", "0.1", "--chi", "1", "--ell", "0.1"], "--ell"),
+    (["convergence", "--n", "8", "16", "--ell", "0.1"], "--ell"),
+])
+def test_anisotropy_options_are_checked(capsys, argv, name):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and name in err and "Traceback" not in err
+
+
+def test_simulate_with_current_anisotropy(capsys):
+    status, out, _ = run(capsys, "simulate", "--n", "12", "--t-end", "20", "--anisotropy",
+                         "current", "--ell", "0.1", "--json")
+    assert status == 0 and json.loads(out)["outcome"]

@@ -237,3 +237,22 @@ def save_figure(figure, path: str, **savefig) -> None:
 
     figure.savefig(path, dpi=150, **savefig)
     plt.close(figure)
+
+
+def add_anisotropy(p) -> None:
+    """``--anisotropy`` and ``--ell``: the model of the deviatoric homeostatic stress
+    (:data:`spheroid.discretization.ANISOTROPY_MODELS`)."""
+    from spheroid.discretization import ANISOTROPY_MODELS, ELL_DEFAULT
+
+    p.add_argument("--anisotropy", choices=ANISOTROPY_MODELS, default="paper",
+                   help="sigma* uniform (paper, the default) or vanishing at the centre over "
+                   "--ell in the current configuration (current)")
+    p.add_argument("--ell", type=float, default=None, help="length of --anisotropy current "
+                   f"(current radius; default {ELL_DEFAULT:g}); not used by the paper's model")
+
+
+def anisotropy_kwargs(args) -> dict:
+    """The ``SpheroidParameters`` keywords of :func:`add_anisotropy`'s options."""
+    if args.ell is not None and args.anisotropy == "paper":
+        raise CommandLineError("argument --ell: only used with --anisotropy current")
+    return {"anisotropy": args.anisotropy, "ell": args.ell}

@@ -6,7 +6,7 @@ from spheroid.scenarios import FIG6
 
 from symbolic.errors import N_MAX
 
-from ._common import add_json, count, emit
+from ._common import add_anisotropy, add_json, anisotropy_kwargs, count, emit
 
 __all__ = ["register"]
 
@@ -16,13 +16,16 @@ def _convergence(args) -> None:
     from spheroid.discretization import SpheroidParameters
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius)
+                                load=args.load, core_radius=args.core_radius,
+                                **anisotropy_kwargs(args))
     result = convergence(params, n=args.n, t_end=args.t_end)
     payload = result.as_dict()
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
-                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g}, "
+                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g} "
+                 f"anisotropy={params.anisotropy}"
+                 + (f" ell={params.ell:g}" if params.ell is not None else "") + ", "
                  f"n = {p['n']}, t_end = {args.t_end:g}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
@@ -51,6 +54,7 @@ def register(sub) -> None:
                    help=f"p_ext (default {fig6.load:g})")
     p.add_argument("--core-radius", type=float, default=0.0,
                    help="regularisation of the centre (default 0)")
+    add_anisotropy(p)
     p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],
                    help="grid sizes, increasing (default 25 50 100)")
     p.add_argument("--t-end", type=float, default=2000.0, help="end time of every run "

@@ -8,8 +8,9 @@ from spheroid.scenarios import FIG6
 
 from symbolic.errors import N_MAX
 
-from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_cache, add_json,
-                      add_workers, count, emit, fmt, output_file, save_figure, workers)
+from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_anisotropy,
+                      add_cache, add_json, add_workers, anisotropy_kwargs, count, emit, fmt,
+                      output_file, save_figure, workers)
 
 __all__ = ["register"]
 
@@ -32,6 +33,7 @@ def _boundary(args) -> None:
     args.tol = settings.boundary_tol if args.tol is None else args.tol
     problem = BoundaryProblem(chi=args.chi[0], sigma=args.sigma, kappa=args.kappa,
                               load=args.load, n=args.n, core_radius=args.core_radius,
+                              **anisotropy_kwargs(args),
                               rtol=settings.rtol, atol=settings.atol,
                               outcome=OutcomeOptions(steady_rate=settings.steady_rate))
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
@@ -123,6 +125,7 @@ def register(sub) -> None:
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
+    add_anisotropy(p)
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")

@@ -8,7 +8,8 @@ from spheroid.methods import METHODS
 
 from symbolic.errors import N_MAX
 
-from ._common import FIGURE_EXTENSIONS, add_accuracy, add_json, count, emit, output_file, save_figure
+from ._common import (FIGURE_EXTENSIONS, add_accuracy, add_anisotropy, add_json,
+                      anisotropy_kwargs, count, emit, output_file, save_figure)
 
 __all__ = ["register"]
 
@@ -18,7 +19,8 @@ def _simulate(args) -> None:
     from spheroid.solver import simulate
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius)
+                                load=args.load, core_radius=args.core_radius,
+                                **anisotropy_kwargs(args))
     run = simulate(params, n=args.n, t_end=args.t_end, g0=args.g0, noise=args.noise,
                    seed=args.seed, method=args.method, rtol=args.rtol, atol=args.atol,
                    accuracy=args.accuracy, progress=not args.json)
@@ -88,6 +90,7 @@ def register(sub) -> None:
     p.add_argument("--core-radius", type=float, default=fig6.core_radius,
                    help="regularisation: switch sigma* off inside this initial radius "
                    f"(default {fig6.core_radius:g}, the paper's model)")
+    add_anisotropy(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
     p.add_argument("--save", type=output_file(".npz"), default=None,

@@ -122,6 +122,8 @@ class BoundaryProblem:
     n : grid cells.
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
     core_radius : regularisation of the centre (0: the paper's model).
+    anisotropy, ell : the model of the deviatoric homeostatic stress
+        (:class:`~spheroid.discretization.SpheroidParameters`).
     method, rtol, atol : integrator and tolerances.
     t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
     outcome : terminal conditions of the runs.
@@ -134,6 +136,8 @@ class BoundaryProblem:
     n: int = 50
     g0: float = 1.0
     core_radius: float = 0.0
+    anisotropy: str = "paper"
+    ell: float | None = None
     method: str = "BDF-DAE"
     rtol: float = 1e-6
     atol: float = 1e-9
@@ -156,7 +160,8 @@ class BoundaryProblem:
 
     def params(self, mu: float) -> SpheroidParameters:
         return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
-                                  load=self.load, core_radius=self.core_radius)
+                                  load=self.load, core_radius=self.core_radius,
+                                  anisotropy=self.anisotropy, ell=self.ell)
 
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""
