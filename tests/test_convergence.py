@@ -41,3 +41,18 @@ def test_regularised_centre_converges():
     assert q["volume_ratio"]["converged"] and q["hoop_stress_edge"]["converged"]
     assert q["resorbed_fraction"]["values"] == [0.0, 0.0, 0.0]
     assert q["resorbed_fraction"]["converged"]
+
+
+@pytest.mark.slow
+def test_current_anisotropy_converges_without_resorption_and_not_past_it():
+    """docs/numerics.md, "A well-posed anisotropy": Fig. 6 converges at second order with a finite
+    centre stress; at mu* = 1, ell = 0.1 a core is resorbed and the fraction grows with N."""
+    params = SpheroidParameters(anisotropy="current", ell=0.1)
+    q = convergence(params, n=(50, 100, 200), t_end=2000.0).as_dict()["quantities"]
+    assert q["resorbed_fraction"]["values"] == [0.0, 0.0, 0.0]
+    assert q["volume_ratio"]["converged"] and 1.8 < q["volume_ratio"]["observed_order"] < 2.2
+    assert q["radial_stress_centre"]["converged"]
+    params = SpheroidParameters(mu=1.0, anisotropy="current", ell=0.1)
+    q = convergence(params, n=(50, 100, 200), t_end=2000.0).as_dict()["quantities"]
+    fraction = q["resorbed_fraction"]
+    assert not fraction["converged"] and fraction["values"][2] > 2 * fraction["values"][1] > 0
