@@ -34,10 +34,11 @@ from numba import njit
 
 from symbolic import _generated_scalar as _scalar
 
+from .kernel_layout import LOWER, UPPER, model_arrays
+
 __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
            "LOWER", "UPPER"]
 
-LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
 _LOG2 = math.log(2.0)
 _LOG3 = math.log(3.0)
 
@@ -51,17 +52,6 @@ _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12
 _NCOL = 12
 # entries of the parameter vector of model_arrays
 _KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH = range(6)
-
-
-def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
-    """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
-    constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k)`` as a ``(3, n)`` array and the
-    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width)``."""
-    per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
-                                              np.asarray(disc.sigma, dtype=float))))
-    p = disc.params
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
-    return per_cell, par
 
 
 @njit(cache=True)

@@ -43,7 +43,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from .discretization import Discretization, Linearization
 from symbolic.errors import SolverError
@@ -283,6 +282,8 @@ class BDFDAE(Stepper):
         return jac * np.where(self._band_valid, row_factor[self._band_row], 0.0)
 
     def _factor(self, ab: np.ndarray):
+        from scipy.linalg.lapack import dgbtrf
+
         lower = self._lower
         work = np.zeros((2 * lower + self._upper + 1, ab.shape[1]))
         work[lower:] = ab
@@ -293,6 +294,8 @@ class BDFDAE(Stepper):
         return lu, piv
 
     def _solve(self, lu_piv, rhs: np.ndarray) -> np.ndarray:
+        from scipy.linalg.lapack import dgbtrs
+
         lu, piv = lu_piv
         out, info = dgbtrs(lu, self._lower, self._upper, rhs, piv)
         if info != 0:

@@ -7,6 +7,10 @@ rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.dae.
 that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.compiled`, so a step
 makes one call from Python instead of some two hundred numpy calls. The numpy class stays the
 reference; ``tests/test_spheroid_compiled.py`` checks that both give the same run.
+
+The stepper that drives these functions from Python is
+:class:`spheroid.dae_kernels.CompiledBDFDAE`; :mod:`spheroid.aot` compiles the same functions
+ahead of time, so that a run need not import numba.
 """
 
 from __future__ import annotations
@@ -18,18 +22,13 @@ from numba import njit
 
 from . import compiled
 from .compiled import LOWER, UPPER, band_factor, band_solve, dae_jacobian, dae_residual
-from .dae import _ALPHA, _ERROR_CONST, _GAMMA, BDFDAE, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, \
-    NEWTON_MAXITER
-from symbolic.errors import SolverError
-from .stepping import Stepper
+from .dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
+from .kernel_layout import (_ATOL, _H, _JAC_CURRENT, _LU_VALID, _N_EQUAL, _NEWTON,
+                            _NEWTON_TOL, _NFEV, _NJEV, _NLU, _ORDER, _RTOL, _T, _T_BOUND,
+                            FINISHED, JACOBIAN_OVERFLOW, RUNNING, SINGULAR, STEP_TOO_SMALL)
 
-__all__ = ["CompiledBDFDAE", "bdf_step"]
-
-# scalar state: floats and integers
-_T, _H, _T_BOUND, _RTOL, _ATOL, _NEWTON_TOL = range(6)
-_ORDER, _N_EQUAL, _JAC_CURRENT, _LU_VALID, _NFEV, _NJEV, _NLU, _NEWTON = range(8)
-#: return codes of bdf_step
-RUNNING, FINISHED, STEP_TOO_SMALL, JACOBIAN_OVERFLOW, SINGULAR = 0, 1, -1, -2, -3
+__all__ = ["bdf_step", "RUNNING", "FINISHED", "STEP_TOO_SMALL", "JACOBIAN_OVERFLOW",
+           "SINGULAR"]
 
 
 @njit(cache=True)
@@ -48,8 +47,24 @@ def _rescale_matrix(order, factor):
 
 @njit(cache=True)
 def _change_step(dd, order, factor):
-    transform = _rescale_matrix(order, factor) @ _rescale_matrix(order, 1.0)
-    dd[: order + 1] = transform.T @ dd[: order + 1]
+    # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
+    # a process on the ahead-of-time module of spheroid.aot does not otherwise import)
+    r, u = _rescale_matrix(order, factor), _rescale_matrix(order, 1.0)
+    k = order + 1
+    transform = np.zeros((k, k))
+    for i in range(k):
+        for j in range(k):
+            s = 0.0
+            for m in range(k):
+                s += r[i, m] * u[m, j]
+            transform[i, j] = s
+    old = dd[:k].copy()
+    for i in range(k):
+        for c in range(dd.shape[1]):
+            s = 0.0
+            for m in range(k):
+                s += transform[m, i] * old[m, c]
+            dd[i, c] = s
 
 
 @njit(cache=True)
@@ -262,84 +277,3 @@ def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
             floor = chi * compiled._h(s, sc) + 0.5 * chi
             certain = log_g >= thresholds[2] and min(r_r, r_t) - floor > 0
     return living == 0 or certain or fastest < thresholds[3]
-
-
-_FAILURES = {
-    STEP_TOO_SMALL: "BDF-DAE: the step size fell below {h_min:.1e} at t = {t:.6g} (a fold or "
-                    "discontinuity of the elastic equilibrium)",
-    JACOBIAN_OVERFLOW: "BDF-DAE: the Jacobian overflowed (a cell is stretched or crushed beyond "
-                       "floating-point range)",
-    SINGULAR: "BDF-DAE: singular iteration matrix (zero pivot in the banded LU)",
-}
-
-
-class CompiledBDFDAE(Stepper):
-    """:class:`spheroid.dae.BDFDAE` whose :meth:`step` runs in compiled code.
-
-    The start (consistent derivative, first step size) is the numpy class's own; the arrays of
-    the integration then live in this object and :func:`bdf_step` updates them in place. The
-    attributes are those of :class:`spheroid.stepping.Stepper`.
-    """
-
-    def __init__(self, disc, t0, y0, z0, t_bound, *, rtol=1e-6, atol=1e-9):
-        start = BDFDAE(disc, t0, y0, z0, t_bound, rtol=rtol, atol=atol)
-        self.disc = disc
-        size = start.x.size
-        self.x = start.x.copy()
-        self.differences = start.differences
-        self.jac = np.ascontiguousarray(start.jac)
-        self._per_cell, self._par = compiled.model_arrays(disc)
-        self._w = np.empty((disc.n, 12))
-        self._phi = np.empty(size)
-        self._rowscale = np.empty(size)
-        self._lu_work = np.zeros((2 * LOWER + UPPER + 1, size))
-        self._piv = np.zeros(size, dtype=np.int64)
-        self._fs = np.array([start.t, start.h, start.t_bound, rtol, atol, start.newton_tol])
-        self._ist = np.array([start.order, 0, 1, 0, start.nfev, start.njev, start.nlu, 0],
-                             dtype=np.int64)
-        self._x_eval = self.x.copy()
-        self._phi_eval, _ = disc.dae_residual(start.lin)
-        self.status = "running"
-
-    def step(self) -> None:
-        """Advance by one accepted step (raises :class:`SolverError` if that is impossible)."""
-        if self.status != "running":
-            raise SolverError("BDF-DAE: the integration has finished")
-        t = self.t
-        code = bdf_step(self.x, self.differences, self.jac, self._lu_work, self._piv, self._fs,
-                        self._ist, self._per_cell, self._par, self._w, self._phi, self._rowscale,
-                        self._x_eval, self._phi_eval)
-        if code < 0:
-            raise SolverError(_FAILURES[code].format(h_min=1e-12 * max(1.0, abs(t)), t=t))
-        if code == FINISHED:
-            self.status = "finished"
-
-    def may_be_terminal(self, volume0, options, chi) -> bool:
-        key = (volume0, options, chi)
-        if getattr(self, "_terminal_key", None) != key:
-            collapse = (math.log(options.collapse_volume) if options.collapse_volume > 0
-                        else -np.inf)
-            self._thresholds = np.array([collapse, math.log(options.unbounded_volume),
-                                         math.log(options.certain_growth_size),
-                                         options.steady_rate, math.log(options.resorbed_size)])
-            self._terminal_key = key
-        return bool(_may_be_terminal(self._x_eval, self._phi_eval, math.log(volume0),
-                                     self._thresholds, chi))
-
-    def state(self):
-        return self.disc.split(self.x)
-
-    def observed(self):
-        """``(rho_N, rates, log_g)`` at the last evaluated Newton iterate."""
-        xe, pe = self._x_eval, self._phi_eval
-        return float(xe[-1]), np.stack((pe[0::4], pe[1::4])), xe[0::4] + 2.0 * xe[1::4]
-
-    t = property(lambda self: float(self._fs[_T]))
-    h = property(lambda self: float(self._fs[_H]))
-    order = property(lambda self: int(self._ist[_ORDER]))
-    nfev = property(lambda self: int(self._ist[_NFEV]))
-    njev = property(lambda self: int(self._ist[_NJEV]))
-    nlu = property(lambda self: int(self._ist[_NLU]))
-    newton_iterations = property(lambda self: int(self._ist[_NEWTON]))
-    y = property(lambda self: self.disc.split(self.x)[0])
-    z = property(lambda self: self.disc.split(self.x)[1])

@@ -2,7 +2,9 @@
 
 Newton's method on the banded system of :mod:`spheroid.discretization` with
 
-* an analytic banded Jacobian (``scipy.linalg.solve_banded``, ``O(N)`` per iteration);
+* an analytic banded Jacobian (``O(N)`` per iteration), solved by ``scipy.linalg.solve_banded``
+  or, given compiled kernels (:class:`spheroid.aot.Kernels`), by their banded LU (the algorithm
+  of LAPACK's, without importing scipy);
 * steps limited to ``max_step`` in the logarithmic unknowns (a step never multiplies a stretch or
   a radius by more than ``e^max_step``) and an Armijo backtracking line search on the scaled
   residual, so that trial states never overflow;
@@ -20,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_banded
 
 from .discretization import Discretization, Linearization
 from symbolic.errors import SolverError
@@ -48,11 +49,15 @@ class EquilibriumSolver:
         of the terms of each equation (:meth:`Discretization.residual_and_scale`).
     maxiter : Newton iterations per solve.
     max_step : largest change of any logarithmic unknown in one iteration.
+    kernels : compiled kernels (:class:`spheroid.aot.Kernels`) whose banded LU solves the
+        Newton systems; None (the default): ``scipy.linalg.solve_banded``.
     """
 
     def __init__(self, disc: Discretization, *, step_tol: float = 1e-10,
-                 residual_tol: float = 1e-11, maxiter: int = 100, max_step: float = 1.0):
+                 residual_tol: float = 1e-11, maxiter: int = 100, max_step: float = 1.0,
+                 kernels=None):
         self.disc = disc
+        self.kernels = kernels
         self.step_tol = step_tol
         self.residual_tol = residual_tol
         self.maxiter = maxiter
@@ -61,6 +66,28 @@ class EquilibriumSolver:
         self.solves = 0
 
     # ------------------------------------------------------------------ internals
+    def _solve_banded(self, ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """``A^{-1} rhs`` for the band matrix ``ab`` (overwritten)."""
+        lower, upper = self.disc.LOWER, self.disc.UPPER
+        if self.kernels is None:
+            from scipy.linalg import solve_banded
+
+            try:
+                return solve_banded((lower, upper), ab, rhs, overwrite_ab=True,
+                                    check_finite=False)
+            except (np.linalg.LinAlgError, ValueError) as exc:
+                raise SolverError(f"elastic solve: singular Jacobian ({exc})") from None
+        lu = np.zeros((2 * lower + upper + 1, ab.shape[1]))
+        lu[lower:] = ab
+        piv = np.zeros(ab.shape[1], dtype=np.int64)
+        info = self.kernels.band_factor(lu, piv, lower, upper)
+        if info != 0:
+            raise SolverError(f"elastic solve: singular Jacobian (zero pivot {info} in the "
+                              "banded LU)")
+        out = np.array(rhs, dtype=float)
+        self.kernels.band_solve(lu, piv, lower, upper, out)
+        return out
+
     def _evaluate(self, y, z):
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             lin = self.disc.linearize(y, z)
@@ -86,11 +113,7 @@ class EquilibriumSolver:
             if not np.all(np.isfinite(ab)):
                 raise SolverError("elastic solve: the Jacobian overflowed (a cell is stretched or "
                                   "crushed beyond floating-point range)")
-            try:
-                step = -solve_banded((self.disc.LOWER, self.disc.UPPER), ab, res,
-                                     overwrite_ab=True, check_finite=False)
-            except (np.linalg.LinAlgError, ValueError) as exc:
-                raise SolverError(f"elastic solve: singular Jacobian ({exc})") from None
+            step = -self._solve_banded(ab, res)
             if not np.all(np.isfinite(step)):
                 raise SolverError("elastic solve: the Newton step is not finite "
                                   "(the Jacobian is numerically singular)")

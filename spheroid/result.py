@@ -316,7 +316,10 @@ class SpheroidRun:
         """The growth fields of state ``index`` re-equilibrated with ``p_ext = 0``: the residual
         stress (paper, Fig. 6D)."""
         disc = self._disc(load=0.0)
-        eq = EquilibriumSolver(disc).solve(self.y[index], self.z[index])
+        from . import aot
+
+        # the banded LU of the ahead-of-time kernels if this process has them (no scipy)
+        eq = EquilibriumSolver(disc, kernels=aot.loaded()).solve(self.y[index], self.z[index])
         return self._profiles(disc, self.y[index], eq.z)
 
     # ------------------------------------------------------------------ necrotic core

@@ -23,7 +23,6 @@ import math
 import time
 
 import numpy as np
-from scipy.linalg import solve_banded
 
 from symbolic.errors import (
     ATOL_MIN,
@@ -39,6 +38,7 @@ from .dae import BDFDAE
 from .discretization import Discretization, Grid, SpheroidParameters
 from .elastic import Equilibrium, EquilibriumSolver
 from .initial import initial_growth
+from .kernel_layout import LOWER, UPPER, model_arrays
 from .limits import check_homogeneous_load
 from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
@@ -50,8 +50,9 @@ from .stepping import Stepper
 
 __all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
 
-#: model kernels: compiled (numba) if installed, or the numpy reference
-KERNELS = ("auto", "numba", "numpy")
+#: model kernels: compiled (ahead-of-time, else numba's just-in-time) if possible, or the numpy
+#: reference (:func:`simulate`)
+KERNELS = ("auto", "aot", "numba", "numpy")
 _IMPLICIT = set(IMPLICIT_METHODS)
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
 _DETOUR_STEPS = 20
@@ -99,6 +100,8 @@ class GrowthSystem:
         lin = self.equilibrium(y).lin
         f_y, f_z = self.disc.rate_jacobians(lin)
         e_y = self.disc.residual_growth_jacobian(lin)
+        from scipy.linalg import solve_banded
+
         dz_dy = solve_banded((self.disc.LOWER, self.disc.UPPER), self.disc.jacobian_banded(lin),
                              e_y, check_finite=False)
         return f_y - f_z @ dz_dy
@@ -137,15 +140,15 @@ class _BandedIdentity:
 
 class _BandedNested:
     """Banded Jacobian, factorisation and solve of the nested formulation for scipy's BDF,
-    evaluated with the compiled kernels of :mod:`spheroid.compiled`."""
+    evaluated with compiled kernels (:class:`spheroid.aot.Kernels`, default numba's)."""
 
-    def __init__(self, system: GrowthSystem):
-        from . import compiled
-        from .dae_compiled import _iteration_matrix
+    def __init__(self, system: GrowthSystem, kernels=None):
+        from . import aot
 
-        self.system, self._compiled, self._factor = system, compiled, _iteration_matrix
+        kernels = aot.kernels("numba") if kernels is None else kernels
+        self.system, self._compiled, self._factor = system, kernels, kernels.iteration_matrix
         disc = system.disc
-        self._per_cell, self._par = compiled.model_arrays(disc)
+        self._per_cell, self._par = model_arrays(disc)
         self._w = np.empty((disc.n, 12))
         self._size = 4 * disc.n
 
@@ -154,15 +157,14 @@ class _BandedNested:
         system.njev += 1
         eq = system.equilibrium(y)
         x = system.disc.combine(y, eq.z)
-        band = np.zeros((compiled.LOWER + compiled.UPPER + 1, self._size))
+        band = np.zeros((LOWER + UPPER + 1, self._size))
         if not compiled.dae_jacobian(x, self._per_cell, self._par, self._w, band):
             raise SolverError("nested BDF: the Jacobian overflowed (a cell is stretched or "
                               "crushed beyond floating-point range)")
         return _BandedJacobian(band)
 
     def lu(self, matrix: _BandedJacobian):
-        compiled = self._compiled
-        lu = np.zeros((2 * compiled.LOWER + compiled.UPPER + 1, self._size))
+        lu = np.zeros((2 * LOWER + UPPER + 1, self._size))
         piv = np.zeros(self._size, dtype=np.int64)
         if self._factor(matrix.band, matrix.c, lu, piv) != 0:
             raise SolverError("nested BDF: singular iteration matrix (zero pivot in the "
@@ -174,31 +176,32 @@ class _BandedNested:
         n = self.system.disc.n
         rhs = np.zeros(self._size)
         rhs[0::4], rhs[1::4] = b[:n], b[n:]
-        self._compiled.band_solve(lu, piv, self._compiled.LOWER, self._compiled.UPPER, rhs)
+        self._compiled.band_solve(lu, piv, LOWER, UPPER, rhs)
         return np.concatenate((rhs[0::4], rhs[1::4]))
 
 
 class _NestedStepper(Stepper):
     """A scipy OdeSolver on the nested formulation as a :class:`~spheroid.stepping.Stepper`
-    (its evaluations are counted by the :class:`GrowthSystem`). With ``banded``, an implicit
-    method works with the banded matrices of :class:`_BandedNested` in place of the dense
+    (its evaluations are counted by the :class:`GrowthSystem`). With ``banded``, compiled
+    kernels (:class:`spheroid.aot.Kernels`), scipy's BDF works with the banded matrices of
+    :class:`_BandedNested` in place of the dense
     ``dF/dy`` (same linear systems, so the same steps to round-off)."""
 
     def __init__(self, method, system: GrowthSystem, t0, y0, t_end, rtol, atol,
-                 first_step=None, banded=False):
+                 first_step=None, banded=None):
         from scipy import integrate
 
         kwargs = {"rtol": rtol, "atol": atol}
         if first_step is not None:  # skip scipy's probing of a far trial state
             kwargs["first_step"] = min(first_step, t_end - t0)
-        banded = banded and method == "BDF"
+        kernels, banded = banded, banded is not None and method == "BDF"
         if method in _IMPLICIT:
             # a placeholder for the banded path: the real Jacobian is installed below
             kwargs["jac"] = (lambda t, y: np.zeros((y.size, y.size))) if banded else system.jac
         self.system = system
         self.solver = getattr(integrate, method)(system.rhs, t0, y0, t_end, **kwargs)
         if banded:
-            nested, solver = _BandedNested(system), self.solver
+            nested, solver = _BandedNested(system, kernels), self.solver
             solver.jac = nested.jac
             solver.J = nested.jac(t0, solver.y)
             solver.lu, solver.solve_lu, solver.I = nested.lu, nested.solve_lu, _BandedIdentity()
@@ -221,22 +224,29 @@ class _NestedStepper(Stepper):
     status = property(lambda self: self.solver.status)
 
 
-def _use_compiled(kernels: str, method: str) -> bool:
-    """Whether the run evaluates the model with the compiled kernels of :mod:`spheroid.compiled`."""
+def _use_compiled(kernels: str, method: str):
+    """The compiled kernels the run evaluates the model with (:class:`spheroid.aot.Kernels`),
+    or None for the numpy reference of :mod:`spheroid.discretization`."""
     if kernels not in KERNELS:
         raise ParameterError(f"`kernels` must be one of {', '.join(KERNELS)}, got {kernels!r}")
     if method not in ("BDF-DAE", "IDA") or kernels == "numpy":
-        if kernels == "numba":
-            raise ParameterError(f"`kernels` = 'numba' needs method BDF-DAE or IDA, got {method!r}")
-        return False
+        if kernels in ("numba", "aot"):
+            raise ParameterError(f"`kernels` = {kernels!r} needs method BDF-DAE or IDA, got "
+                                 f"{method!r}")
+        return None
+    from . import aot
+
+    if method == "IDA" and kernels == "auto":
+        kernels = "numba"  # IDA calls the residual and Jacobian from Python: numba's kernels
     try:
-        import numba  # noqa: F401
+        return aot.kernels(kernels)
     except ImportError:
         if kernels == "numba":
             raise ParameterError("`kernels` = 'numba' needs numba (pip install sizecontrol[fast])"
                                  ) from None
-        return False
-    return True
+        return None
+    except RuntimeError as exc:
+        raise ParameterError(f"`kernels` = 'aot' is not available: {exc}") from None
 
 
 class _Integration:
@@ -257,10 +267,11 @@ class _Integration:
         disc, kw = self.system.disc, {"rtol": self.rtol, "atol": self.atol}
         if self.method == "IDA":
             from .ida import IDAStepper
-            return IDAStepper(disc, t, y, z, self.t_end, compiled=self.compiled, **kw)
-        if self.compiled:
-            from .dae_compiled import CompiledBDFDAE
-            return CompiledBDFDAE(disc, t, y, z, self.t_end, **kw)
+            return IDAStepper(disc, t, y, z, self.t_end, compiled=self.compiled is not None,
+                              **kw)
+        if self.compiled is not None:
+            from .dae_kernels import CompiledBDFDAE
+            return CompiledBDFDAE(disc, t, y, z, self.t_end, kernels=self.compiled, **kw)
         return BDFDAE(disc, t, y, z, self.t_end, **kw)
 
     def _replace(self, new: Stepper) -> None:
@@ -330,8 +341,9 @@ class _OutputTimes:
     with or without ``t_eval``.
     """
 
-    def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0):
-        self.system = GrowthSystem(disc)
+    def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0,
+                 kernels=None):
+        self.system = GrowthSystem(disc, EquilibriumSolver(disc, kernels=kernels))
         self.times = t_eval
         self.next = 0
         self.t, self.y, self.z = [], [], []
@@ -412,9 +424,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         Implicit methods approach a stiff steady state cleanly; an explicit method runs at its
         stability limit there and leaves rates of about ``lambda_max * rtol`` (measured ``1e-5``
         at ``rtol = 1e-6`` for ``sigma* = -0.4``), above the steady-state threshold.
-    kernels : ``"auto"`` (the default: the compiled kernels of :mod:`spheroid.compiled` when
-        numba is installed), ``"numba"`` (required) or ``"numpy"`` (the reference
-        implementation of :mod:`spheroid.discretization`). Only BDF-DAE and IDA use them.
+    kernels : ``"auto"`` (the default: the compiled kernels, ahead-of-time from the cache of
+        :mod:`spheroid.aot` (built on first use; the process then loads neither numba nor
+        scipy), else numba's just-in-time ones of :mod:`spheroid.compiled`, else numpy),
+        ``"aot"`` or ``"numba"`` (either of these required) or ``"numpy"`` (the reference
+        implementation of :mod:`spheroid.discretization`). Only BDF-DAE and IDA use them; IDA
+        with ``"auto"`` takes numba's. All compiled kernels give the same run.
     rtol, atol : integrator tolerances on the log-growth variables (default from ``accuracy``).
     accuracy : ``"fast"``, ``"default"`` (the default) or ``"accurate"``
         (:mod:`spheroid.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
@@ -465,7 +480,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     y0 = _initial_state(grid, y0, g0, noise, seed)
 
     disc = Discretization(grid, params)
-    system = GrowthSystem(disc)
+    system = GrowthSystem(disc, EquilibriumSolver(disc, kernels=compiled))
     if z0 is not None:
         try:
             z0 = np.array(z0, dtype=float)
@@ -479,7 +494,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     volume0 = float(np.exp(3.0 * first.z[-1]))
     run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
     records = _Records(max_records, 0.0, y0, first.z)
-    output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z)
+    output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z, compiled)
     verdict_outcome, reason, status, steps = None, "", None, 0
     bar = progress_bar(total=t_end, unit="t", enabled=progress)
     while verdict_outcome is None:

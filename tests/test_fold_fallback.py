@@ -51,7 +51,7 @@ def test_forced_failure_detours_and_resumes(kernels, monkeypatch):
     assert reference.stats.fallback_at is None
     cls = dae.BDFDAE
     if kernels == "numba":
-        from spheroid.dae_compiled import CompiledBDFDAE as cls
+        from spheroid.dae_kernels import CompiledBDFDAE as cls
     original_step, original_init = cls.step, dae.BDFDAE.__init__
     failures, starts = [], []
 

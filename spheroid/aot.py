@@ -1,0 +1,333 @@
+"""The compiled kernels ahead of time: a cached extension module, so a run need not load numba.
+
+The just-in-time kernels of :mod:`spheroid.compiled` and :mod:`spheroid.dae_compiled` cost a
+process about 0.3 s before the first step even when numba's on-disk cache is warm (importing
+numba, then loading the cached machine code). This module compiles *the same functions*
+(their ``.py_func``, with the explicit signatures of :data:`SIGNATURES`) with ``numba.pycc``
+into an extension module that needs only numpy to import; a run on it computes what the
+just-in-time run computes, operation for operation.
+
+The module is a cache, never part of the installed package (which may be read-only):
+
+* its folder is ``<cache>/aot/<key>/``, where ``<cache>`` is ``$SIZECONTROL_CACHE`` or the
+  per-user cache folder of :func:`platformdirs.user_cache_dir`, and ``<key>`` (:func:`cache_key`)
+  is a sha256 of the compiled sources (``spheroid/compiled.py``, ``spheroid/dae_compiled.py``,
+  ``symbolic/_generated_scalar.py``, this file), the numba and numpy versions and the Python ABI:
+  any change of these builds a new module;
+* it is built on first use by ``kernels="auto"`` (or beforehand by ``python -m spheroid.aot
+  build``), in a subprocess, into a temporary folder renamed into place when complete, so that
+  concurrent builds and interrupted ones leave no partial module;
+* building needs numba and a C compiler. Without them, or if the build fails, :func:`kernels`
+  returns the just-in-time kernels (or ``None`` without numba: the numpy path) and says why in
+  a debug message of the ``spheroid.aot`` logger and in :func:`status`; it never raises for
+  ``"auto"``. ``SIZECONTROL_AOT=0`` turns the ahead-of-time module off (no build, no use).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+__all__ = ["Kernels", "SIGNATURES", "MODULE_NAME", "cache_key", "cache_folder", "build",
+           "load", "loaded", "kernels", "status"]
+
+_LOG = logging.getLogger(__name__)
+
+MODULE_NAME = "_sizecontrol_kernels"
+
+_F1, _F2, _I1 = "f8[::1]", "f8[:, ::1]", "i8[::1]"
+#: exported name -> (module, function, numba signature) of every compiled entry point
+SIGNATURES = {
+    "bdf_step": ("dae_compiled", "bdf_step",
+                 f"i8({_F1}, {_F2}, {_F2}, {_F2}, {_I1}, {_F1}, {_I1}, {_F2}, {_F1}, {_F2}, "
+                 f"{_F1}, {_F1}, {_F1}, {_F1})"),
+    "may_be_terminal": ("dae_compiled", "_may_be_terminal", f"b1({_F1}, {_F1}, f8, {_F1}, f8)"),
+    "iteration_matrix": ("dae_compiled", "_iteration_matrix", f"i8({_F2}, f8, {_F2}, {_I1})"),
+    "band_factor": ("compiled", "band_factor", f"i8({_F2}, {_I1}, i8, i8)"),
+    "band_solve": ("compiled", "band_solve", f"void({_F2}, {_I1}, i8, i8, {_F1})"),
+    "dae_residual": ("compiled", "dae_residual", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F1}, {_F1})"),
+    "dae_jacobian": ("compiled", "dae_jacobian", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F2})"),
+}
+_SOURCES = ("spheroid/compiled.py", "spheroid/dae_compiled.py", "symbolic/_generated_scalar.py",
+            "spheroid/aot.py")
+#: seconds a build may take before it counts as failed
+BUILD_TIMEOUT = 900.0
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """The compiled entry points of one run, ahead-of-time or just-in-time.
+
+    Attributes
+    ----------
+    source : ``"aot"`` (the cached extension module) or ``"jit"`` (numba's dispatchers).
+    bdf_step, may_be_terminal, iteration_matrix : :mod:`spheroid.dae_compiled`'s ``bdf_step``,
+        ``_may_be_terminal``, ``_iteration_matrix``.
+    band_factor, band_solve, dae_residual, dae_jacobian : those of :mod:`spheroid.compiled`.
+    """
+
+    source: str
+    bdf_step: Callable
+    may_be_terminal: Callable
+    iteration_matrix: Callable
+    band_factor: Callable
+    band_solve: Callable
+    dae_residual: Callable
+    dae_jacobian: Callable
+
+
+_state = {"module": None, "loaded_key": None, "reason": "not looked up yet"}
+
+
+def loaded() -> Kernels | None:
+    """The ahead-of-time :class:`Kernels` if this process has loaded them, else None."""
+    return _state["module"]
+
+
+def status() -> str:
+    """Why the last :func:`kernels` call used the kernels it did (one sentence)."""
+    return _state["reason"]
+
+
+def _root() -> Path:
+    return Path(__file__).resolve().parents[1]
+
+
+def _numba_version() -> str | None:
+    """numba's version from its distribution folder, without importing it (None: absent)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("numba")
+    if spec is None or not spec.origin:
+        return None
+    site = Path(spec.origin).parent.parent
+    try:
+        names = os.listdir(site)
+    except OSError:
+        return "unknown"
+    for name in names:
+        if name.startswith("numba-") and name.endswith((".dist-info", ".egg-info")):
+            return name[len("numba-"):].rsplit(".", 1)[0]
+    return "unknown"
+
+
+def cache_key() -> str | None:
+    """The sha256 (hex, first 24 digits) that names the module of these sources and versions;
+    None without numba (nothing can be built, and nothing built elsewhere is trusted)."""
+    import hashlib
+    import sysconfig
+
+    import numpy
+
+    numba_version = _numba_version()
+    if numba_version is None:
+        return None
+    digest = hashlib.sha256()
+    root = _root()
+    for name in _SOURCES:
+        digest.update(name.encode())
+        digest.update((root / name).read_bytes())
+    for part in (numba_version, numpy.__version__, sys.implementation.cache_tag,
+                 str(sysconfig.get_config_var("EXT_SUFFIX")), sys.platform):
+        digest.update(b"\0" + str(part).encode())
+    return digest.hexdigest()[:24]
+
+
+def cache_folder() -> Path:
+    """``$SIZECONTROL_CACHE/aot`` if that variable is set (and not empty), else ``aot/`` in the
+    per-user cache folder of :func:`platformdirs.user_cache_dir`."""
+    explicit = os.environ.get("SIZECONTROL_CACHE")
+    if explicit:
+        return Path(explicit).expanduser() / "aot"
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("sizecontrol", appauthor=False)) / "aot"
+
+
+def _module_file(folder: Path) -> Path | None:
+    import sysconfig
+
+    path = folder / (MODULE_NAME + str(sysconfig.get_config_var("EXT_SUFFIX")))
+    return path if path.is_file() else None
+
+
+def _compile_into(folder: Path) -> None:
+    """Compile the entry points of :data:`SIGNATURES` into ``folder`` (needs numba and a C
+    compiler; runs in the build subprocess)."""
+    import importlib
+
+    from numba.pycc import CC
+
+    cc = CC(MODULE_NAME)
+    cc.output_dir = str(folder)
+    cc.verbose = False
+    for exported, (module, function, signature) in SIGNATURES.items():
+        dispatcher = getattr(importlib.import_module(f"spheroid.{module}"), function)
+        cc.export(exported, signature)(dispatcher.py_func)
+    cc.compile()
+
+
+def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path:
+    """Build the module for the current :func:`cache_key` (if it is not there yet) and return
+    its path.
+
+    The compilation runs in a subprocess (``python -m spheroid.aot compile TMP``) into a
+    temporary folder next to the final one, which is renamed into place when complete.
+
+    Parameters
+    ----------
+    folder : the cache folder (default :func:`cache_folder`).
+    timeout : seconds the compilation may take.
+
+    Raises
+    ------
+    RuntimeError
+        without numba, or if the compilation fails (its output in the message).
+    """
+    import shutil
+    import subprocess
+    import tempfile
+
+    key = cache_key()
+    if key is None:
+        raise RuntimeError("building the ahead-of-time kernels needs numba "
+                           "(pip install sizecontrol[fast])")
+    base = cache_folder() if folder is None else Path(folder)
+    final = base / key
+    existing = _module_file(final)
+    if existing is not None:
+        return existing
+    base.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=base))
+    try:
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [str(_root())] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
+        try:
+            done = subprocess.run([sys.executable, "-m", "spheroid.aot", "compile", str(tmp)],
+                                  capture_output=True, text=True, timeout=timeout, env=env,
+                                  cwd=str(tmp))
+        except subprocess.TimeoutExpired:
+            raise RuntimeError(f"building the ahead-of-time kernels took over {timeout:g} s"
+                               ) from None
+        if done.returncode != 0 or _module_file(tmp) is None:
+            tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
+            raise RuntimeError("building the ahead-of-time kernels failed: " + " | ".join(tail))
+        for stray in tmp.iterdir():  # keep the module only
+            if stray.name != _module_file(tmp).name:
+                shutil.rmtree(stray, ignore_errors=True) if stray.is_dir() else stray.unlink()
+        try:
+            os.rename(tmp, final)
+        except OSError:  # another process finished first: use its module
+            if _module_file(final) is None:
+                raise
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return _module_file(final)
+
+
+def _import_module(path: Path):
+    import importlib.machinery
+    import importlib.util
+
+    loader = importlib.machinery.ExtensionFileLoader(MODULE_NAME, str(path))
+    spec = importlib.util.spec_from_file_location(MODULE_NAME, str(path), loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def load(*, build_missing: bool = True, folder: Path | None = None):
+    """The ahead-of-time :class:`Kernels`, building them first if ``build_missing``.
+
+    Raises
+    ------
+    RuntimeError
+        if they are turned off (``SIZECONTROL_AOT=0``), cannot be built or cannot be loaded.
+    """
+    if os.environ.get("SIZECONTROL_AOT", "1").strip().lower() in ("0", "off", "false", "no"):
+        raise RuntimeError("the ahead-of-time kernels are turned off (SIZECONTROL_AOT=0)")
+    key = cache_key()
+    if key is None:
+        raise RuntimeError("numba is not installed, so no ahead-of-time module is trusted")
+    base = cache_folder() if folder is None else Path(folder)
+    if _state["loaded_key"] == (str(base), key):
+        return _state["module"]
+    path = _module_file(base / key)
+    if path is None:
+        if not build_missing:
+            raise RuntimeError(f"no ahead-of-time module in {base / key}")
+        path = build(base)
+    try:
+        module = _import_module(path)
+    except ImportError as exc:
+        raise RuntimeError(f"the ahead-of-time module {path} does not load: {exc}") from None
+    found = Kernels("aot", *(getattr(module, name) for name in SIGNATURES))
+    _state["module"], _state["loaded_key"] = found, (str(base), key)
+    return found
+
+
+def _jit() -> Kernels:
+    from . import compiled, dae_compiled
+
+    return Kernels("jit", dae_compiled.bdf_step, dae_compiled._may_be_terminal,
+                   dae_compiled._iteration_matrix, compiled.band_factor, compiled.band_solve,
+                   compiled.dae_residual, compiled.dae_jacobian)
+
+
+def kernels(choice: str = "auto") -> Kernels | None:
+    """The compiled kernels for ``kernels=choice`` of :func:`spheroid.solver.simulate`.
+
+    ``"auto"``: the ahead-of-time module (built on first use), else numba's just-in-time
+    kernels, else None (the numpy path), the reason in :func:`status`; ``"aot"``: the
+    ahead-of-time module or :class:`RuntimeError`; ``"numba"``: the just-in-time kernels or
+    :class:`ImportError`; ``"numpy"``: None.
+    """
+    if choice == "numpy":
+        _state["reason"] = "numpy kernels requested"
+        return None
+    if choice in ("auto", "aot"):
+        try:
+            found = load()
+            _state["reason"] = "ahead-of-time kernels from " + str(cache_folder())
+            return found
+        except (RuntimeError, OSError) as exc:
+            if choice == "aot":
+                raise RuntimeError(str(exc)) from None
+            reason = f"no ahead-of-time kernels ({exc})"
+    else:
+        reason = "just-in-time kernels requested"
+    try:
+        found = _jit()
+    except ImportError:
+        if choice == "numba":
+            raise
+        _state["reason"] = reason + "; numba is not installed: numpy kernels"
+        _LOG.debug(_state["reason"])
+        return None
+    _state["reason"] = reason + ("; numba's just-in-time kernels" if choice == "auto" else "")
+    _LOG.debug(_state["reason"])
+    return found
+
+
+def _main(argv: list[str]) -> int:
+    if len(argv) == 2 and argv[0] == "compile":
+        _compile_into(Path(argv[1]))
+        return 0
+    if argv in ([], ["build"]):
+        import time
+
+        start = time.perf_counter()
+        path = build()
+        print(f"{path} ({time.perf_counter() - start:.1f} s)")
+        return 0
+    print("usage: python -m spheroid.aot [build]", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))

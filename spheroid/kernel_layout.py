@@ -1,0 +1,35 @@
+"""The data layout shared by the compiled kernels and their callers (no numba needed).
+
+The compiled kernels, just-in-time (:mod:`spheroid.compiled`, :mod:`spheroid.dae_compiled`) or
+ahead of time (:mod:`spheroid.aot`), take the model as the flat arrays of :func:`model_arrays`,
+work on the banded Jacobian with bandwidths :data:`LOWER`, :data:`UPPER`, and keep the state of
+a BDF step in two vectors indexed as below. This module holds that contract so that a run on the
+ahead-of-time module imports neither numba nor the just-in-time kernels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["LOWER", "UPPER", "model_arrays", "RUNNING", "FINISHED", "STEP_TOO_SMALL",
+           "JACOBIAN_OVERFLOW", "SINGULAR"]
+
+LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
+
+#: float state of a BDF step: time, step, end time, tolerances, Newton tolerance
+_T, _H, _T_BOUND, _RTOL, _ATOL, _NEWTON_TOL = range(6)
+#: integer state: order, equal steps, Jacobian current, LU valid, counts
+_ORDER, _N_EQUAL, _JAC_CURRENT, _LU_VALID, _NFEV, _NJEV, _NLU, _NEWTON = range(8)
+#: return codes of the compiled BDF step
+RUNNING, FINISHED, STEP_TOO_SMALL, JACOBIAN_OVERFLOW, SINGULAR = 0, 1, -1, -2, -3
+
+
+def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
+    """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
+    constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k)`` as a ``(3, n)`` array and the
+    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width)``."""
+    per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
+                                              np.asarray(disc.sigma, dtype=float))))
+    p = disc.params
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
+    return per_cell, par
