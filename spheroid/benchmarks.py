@@ -54,26 +54,25 @@ import json, time
 marks = [("start", time.perf_counter())]
 import numpy
 marks.append(("import numpy", time.perf_counter()))
-import scipy.linalg
-marks.append(("import scipy.linalg", time.perf_counter()))
 import analysis.cli, spheroid.solver
 marks.append(("import analysis.cli, spheroid.solver", time.perf_counter()))
-import numba
-marks.append(("import numba", time.perf_counter()))
+from spheroid import aot
+aot.kernels("auto")
+marks.append(("load the compiled kernels (" + aot.status() + ")", time.perf_counter()))
 from spheroid.discretization import SpheroidParameters
 from spheroid.solver import simulate
-simulate(SpheroidParameters(), n=8, t_end=1e-3, kernels="numba")
-marks.append(("load the compiled cache (a tiny run)", time.perf_counter()))
 simulate(SpheroidParameters(), n=50, t_end=500)
 marks.append(("simulate(n=50, t_end=500)", time.perf_counter()))
 print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:])]))
 """
 
 
-def _env(path: str | None) -> dict:
+def _env(path: str | None, cache: str | None = None) -> dict:
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     if path is not None:
         env["PYTHONPATH"] = str(path)
+    if cache is not None:
+        env["SIZECONTROL_CACHE"] = cache
     return env
 
 
@@ -95,18 +94,34 @@ def _run(n: int, **kwargs) -> dict:
             "hoop_stress_edge": run.as_dict()["hoop_stress_edge"], "steps": run.stats.steps}
 
 
-def _process_seconds(path: str | None) -> float:
-    """Wall time of a whole ``sizecontrol simulate --n 50 --json`` process."""
-    code = "import sys; from analysis.cli import main; sys.exit(main())"
+# a whole ``sizecontrol simulate`` process that says on stderr which kernels it ran on
+_PROCESS = """
+import json, sys
+from analysis.cli import main
+code = main()
+aot = sys.modules.get("spheroid.aot")
+kernels = ("aot" if aot is not None and getattr(aot, "loaded", lambda: None)() is not None
+           else "numba (jit)" if "numba" in sys.modules else "numpy")
+sys.stderr.write("\\n" + json.dumps({"kernels": kernels, "scipy": "scipy" in sys.modules,
+                                     "numba": "numba" in sys.modules}) + "\\n")
+sys.exit(code)
+"""
+
+
+def _process_seconds(path: str | None, cache: str | None = None) -> tuple[float, dict]:
+    """Wall time of a whole ``sizecontrol simulate --n 50 --json`` process, and which kernels
+    it used (``{"kernels": ..., "scipy": imported?, "numba": imported?}``)."""
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code, "simulate", "--n", "50", "--json"],
-                   env=_env(path), cwd=path or None, capture_output=True, check=True)
-    return time.perf_counter() - start
-
-
-def _phases() -> list:
-    out = subprocess.run([sys.executable, "-c", _PHASES], env=_env(None), capture_output=True,
+    out = subprocess.run([sys.executable, "-c", _PROCESS, "simulate", "--n", "50", "--json"],
+                         env=_env(path, cache), cwd=path or None, capture_output=True,
                          text=True, check=True)
+    seconds = time.perf_counter() - start
+    return seconds, json.loads(out.stderr.strip().splitlines()[-1])
+
+
+def _phases(cache: str | None = None) -> list:
+    out = subprocess.run([sys.executable, "-c", _PHASES], env=_env(None, cache),
+                         capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -158,15 +173,26 @@ def speed_table(baseline: str | None = None, ns=(50, 400), *, repeats: int = 3,
     if len(per_step) >= 2:
         exponent = float(np.polyfit(np.log([s[0] for s in per_step]),
                                     np.log([s[1] for s in per_step]), 1)[0])
-    process = {"new": []} if baseline is None else {"baseline": [], "new": []}
-    for _ in range(repeats):
-        for name in process:
-            process[name].append(_process_seconds(baseline if name == "baseline" else None))
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="sizecontrol-bench-") as cache:
+        # the first process builds the ahead-of-time kernels into an empty cache
+        first, first_kernels = _process_seconds(None, cache)
+        process = {"new": []} if baseline is None else {"baseline": [], "new": []}
+        used = {}
+        for _ in range(max(repeats, 5)):
+            for name in process:
+                seconds, used[name] = _process_seconds(baseline if name == "baseline" else None,
+                                                        None if name == "baseline" else cache)
+                process[name].append(seconds)
+        phases = _phases(cache)
     whole = {name: min(times) for name, times in process.items()}
+    whole.update(first=first, first_kernels=first_kernels, kernels=used,
+                 repeats=max(repeats, 5))
     if baseline is not None:
         whole["speedup"] = whole["baseline"] / whole["new"]
     return {"rows": rows, "baseline": baseline, "repeats": repeats, "process": whole,
-            "per_step": per_step, "cost_per_step_exponent": exponent, "phases": _phases()}
+            "per_step": per_step, "cost_per_step_exponent": exponent, "phases": phases}
 
 
 def _speedup(row, key):
@@ -186,10 +212,27 @@ def markdown(table: dict) -> str:
     lines += [f"| {n} | {1e3 * s:.4f} |" for n, s in table["per_step"]]
     lines += ["", f"Fitted exponent: cost per step ~ N^{table['cost_per_step_exponent']:.2f}."]
     p = table["process"]
-    text = f"Whole process `sizecontrol simulate --n 50 --json`: new {p['new']:.2f} s"
+
+    def used(name):
+        k = p.get("kernels", {}).get(name)
+        if not k:
+            return "-"
+        loaded = [m for m in ("numba", "scipy") if k.get(m)]
+        return f"{k['kernels']}; imports {', '.join(loaded) if loaded else 'neither numba nor scipy'}"
+
+    lines += ["", f"Whole process `sizecontrol simulate --n 50 --json` (best of "
+              f"{p.get('repeats', table['repeats'])}, interleaved; the first run of this "
+              "checkout builds the ahead-of-time kernels into an empty cache):", "",
+              "| process | seconds | kernels | speed-up vs baseline |", "|---|---|---|---|"]
     if "baseline" in p:
-        text += f", baseline {p['baseline']:.2f} s, {p['speedup']:.2f}x"
-    lines += ["", text + ".", "", "Where such a process spends its time (one fresh interpreter, "
+        lines.append(f"| baseline | {p['baseline']:.3f} | {used('baseline')} | 1.0x |")
+    if "first" in p:
+        k = p["first_kernels"]
+        lines.append(f"| new, first run (build) | {p['first']:.2f} | {k['kernels']} | "
+                     + (f"{p['baseline'] / p['first']:.2f}x |" if "baseline" in p else "- |"))
+    lines.append(f"| new, later runs | {p['new']:.3f} | {used('new')} | "
+                 + (f"{p['speedup']:.2f}x |" if "baseline" in p else "- |"))
+    lines += ["", "Where such a process spends its time (one fresh interpreter, "
               "cumulative imports):", "", "| phase | seconds |", "|---|---|"]
     lines += [f"| {name} | {seconds:.3f} |" for name, seconds in table["phases"]]
     return "\n".join(lines) + "\n"
