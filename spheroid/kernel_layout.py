@@ -31,5 +31,5 @@ def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
     per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
                                               np.asarray(disc.sigma, dtype=float))))
     p = disc.params
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.floor_width])
     return per_cell, par
