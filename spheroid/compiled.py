@@ -34,10 +34,11 @@ from numba import njit
 
 from symbolic import _generated_scalar as _scalar
 
+from .kernel_layout import LOWER, UPPER, model_arrays
+
 __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
            "LOWER", "UPPER"]
 
-LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
 _LOG2 = math.log(2.0)
 _LOG3 = math.log(3.0)
 
@@ -50,18 +51,7 @@ _log_slope = njit(cache=True)(_scalar.log_slope_logistic)
 _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
 _NCOL = 12
 # entries of the parameter vector of model_arrays
-_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH = range(6)
-
-
-def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
-    """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
-    constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k)`` as a ``(3, n)`` array and the
-    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width)``."""
-    per_cell = np.ascontiguousarray(np.stack((disc.log_volumes, disc.log_mean_nodes,
-                                              np.asarray(disc.sigma, dtype=float))))
-    p = disc.params
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.FLOOR_WIDTH])
-    return per_cell, par
+_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL = range(7)
 
 
 @njit(cache=True)
@@ -75,6 +65,20 @@ def _logaddexp(x, y):
     if tmp <= 0:
         return y + math.log1p(math.exp(tmp))
     return tmp
+
+
+@njit(cache=True)
+def _anisotropy(rho_in, rho, sigma, ell):
+    """``sigma S(r_c/ell)`` of a cell and its derivatives with respect to ``rho_{k-1}`` and
+    ``rho_k`` (``S(x) = 1 - exp(-x^2)``, ``r_c^3 = (r_{k-1}^3 + r_k^3)/2``); ``sigma`` and zeros
+    for ``ell = 0``."""
+    if ell <= 0.0:
+        return sigma, 0.0, 0.0
+    cubes = _logaddexp(3.0 * rho_in, 3.0 * rho)
+    x_sq = math.exp(2.0 * ((cubes - _LOG2) / 3.0 - math.log(ell)))
+    slope = sigma * 2.0 * x_sq * math.exp(-x_sq)
+    return (-sigma * math.expm1(-x_sq), slope * math.exp(3.0 * rho_in - cubes),
+            slope * math.exp(3.0 * rho - cubes))
 
 
 @njit(cache=True)
@@ -92,7 +96,8 @@ def _cells(x, per_cell, par, w, full):
         b = pair - (_LOG2 + per_cell[1, k]) - l_t
         log_v = q + log_g + per_cell[0, k]
         outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
-        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, per_cell[2, k])
+        sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], par[_ELL])
+        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, sigma)
         w[k, _LOG_G] = log_g
         w[k, _B] = b
         w[k, _U] = math.exp(log_v - pair)
@@ -130,6 +135,28 @@ def _damping(log_g, raw_r, raw_t, par):
 
 
 @njit(cache=True)
+def _deviatoric(log_g, factor, par):
+    """``f_d`` and its derivative (:meth:`~spheroid.discretization.Discretization.deviatoric_factor`)."""
+    if factor >= 1.0:
+        return 1.0, 0.0
+    width = par[_FLOOR_WIDTH]
+    xa = min(max(2.0 * (log_g - par[_LOG_FLOOR]) / width - 1.0, 0.0), 1.0)
+    ddev = 12.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
+    return xa * xa * (3.0 - 2.0 * xa), ddev
+
+
+@njit(cache=True)
+def _mix(log_g, factor, dfactor, raw_r, raw_t, par):
+    """The damped rates as ``P raw`` (:meth:`~spheroid.discretization.Discretization.mixing`):
+    ``(P_RR, P_RT, P_TR, P_TT, G_R, G_T)``."""
+    dev, ddev = _deviatoric(log_g, factor, par)
+    a, c = dev, (factor - dev) / 3.0
+    da, dc = ddev, (dfactor - ddev) / 3.0
+    return (a + c, 2.0 * c, c, a + 2.0 * c,
+            (da + dc) * raw_r + 2.0 * dc * raw_t, dc * raw_r + (da + 2.0 * dc) * raw_t)
+
+
+@njit(cache=True)
 def _residual_from_cells(w, par, phi, scale):
     n = w.shape[0]
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
@@ -147,8 +174,14 @@ def _residual_from_cells(w, par, phi, scale):
         penalty = chi * _h(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, _ = _damping(w[k, _LOG_G], raw_r, raw_t, par)
-        phi[4 * k] = raw_r * factor
-        phi[4 * k + 1] = raw_t * factor
+        if factor < 1.0:
+            mean = (raw_r + 2.0 * raw_t) / 3.0
+            dev, _ = _deviatoric(w[k, _LOG_G], factor, par)
+            phi[4 * k] = factor * mean + dev * (raw_r - mean)
+            phi[4 * k + 1] = factor * mean + dev * (raw_t - mean)
+        else:
+            phi[4 * k] = raw_r
+            phi[4 * k + 1] = raw_t
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
         hoop_next = hoop
 
@@ -190,18 +223,29 @@ def dae_jacobian(x, per_cell, par, w, ab):
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, dfactor = _damping(log_g, raw_r, raw_t, par)
+        p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, par)
+        rho_prev = x[4 * k - 1] if k > 0 else -np.inf
+        _, ds_in, ds_out = _anisotropy(rho_prev, x[rho], per_cell[2, k], par[_ELL])
         # growth rates of cell k
         for block in range(2):
             row = 4 * k + block
-            raw = raw_r if block == 0 else raw_t
-            dm_dq = dmr_dq if block == 0 else dmt_dq
-            dm_db = dmr_db if block == 0 else dmt_db
-            _add(ab, row, lr, factor * dpen + dfactor * raw)
-            _add(ab, row, lt, factor * (2.0 * dpen - dm_db) + 2.0 * dfactor * raw)
-            _add(ab, row, q, factor * dm_dq)
-            _add(ab, row, rho, factor * dm_db * (1.0 - th))
+            p_0 = p_rr if block == 0 else p_tr
+            p_1 = p_rt if block == 0 else p_tt
+            slope = g_r if block == 0 else g_t
+            dm_dq = p_0 * dmr_dq + p_1 * dmt_dq
+            dm_db = p_0 * dmr_db + p_1 * dmt_db
+            weight = p_0 + p_1
+            _add(ab, row, lr, weight * dpen + slope)
+            _add(ab, row, lt, weight * 2.0 * dpen - dm_db + 2.0 * slope)
+            _add(ab, row, q, dm_dq)
+            _add(ab, row, rho, dm_db * (1.0 - th))
             if k > 0:
-                _add(ab, row, rho - 4, factor * dm_db * th)
+                _add(ab, row, rho - 4, dm_db * th)
+            if ds_out != 0.0 or ds_in != 0.0:  # sigma_k(rho_{k-1}, rho_k); d rate / d sigma
+                dm_ds = p_0 - 0.5 * p_1
+                _add(ab, row, rho, dm_ds * ds_out)
+                if k > 0:
+                    _add(ab, row, rho - 4, dm_ds * ds_in)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
         two_u = 2.0 * w[k, _U]
         hoop_dq = two_u * (dd_dq + d)

@@ -122,6 +122,8 @@ class BoundaryProblem:
     n : grid cells.
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
     core_radius : regularisation of the centre (0: the paper's model).
+    anisotropy, ell : the model of the deviatoric homeostatic stress
+        (:class:`~spheroid.discretization.SpheroidParameters`).
     method, rtol, atol : integrator and tolerances.
     t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
     outcome : terminal conditions of the runs.
@@ -134,6 +136,8 @@ class BoundaryProblem:
     n: int = 50
     g0: float = 1.0
     core_radius: float = 0.0
+    anisotropy: str = "paper"
+    ell: float | None = None
     method: str = "BDF-DAE"
     rtol: float = 1e-6
     atol: float = 1e-9
@@ -154,7 +158,8 @@ class BoundaryProblem:
 
     def params(self, mu: float) -> SpheroidParameters:
         return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
-                                  load=self.load, core_radius=self.core_radius)
+                                  load=self.load, core_radius=self.core_radius,
+                                  anisotropy=self.anisotropy, ell=self.ell)
 
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""
@@ -212,6 +217,15 @@ def classify(problem: BoundaryProblem, mu: float, cache: ResultCache | None = No
         if t_end * 4 > problem.max_t_end:
             return record
         t_end *= 4
+
+
+def _converged_message(lo: RunRecord, hi: RunRecord, tol: float) -> str:
+    """Why a search ended converged: the bracket is within ``tol``, or it is two neighbouring
+    floats (the resolution of ``mu*`` there)."""
+    width = hi.mu - lo.mu
+    if width <= tol:
+        return f"bracket width {width:.3g} <= tol {tol:g}"
+    return f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*"
 
 
 def _is_upper(side: str, record: RunRecord) -> bool:
@@ -381,10 +395,7 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
             lo = middle
         if check is not None:
             check(lo, hi)
-    width = hi.mu - lo.mu
-    message = (f"bracket width {width:.3g} <= tol {tol:g}" if width <= tol else
-               f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*")
-    return finish("converged", message, lo, hi, hi)
+    return finish("converged", _converged_message(lo, hi, tol), lo, hi, hi)
 
 
 def _indicator(side: str, record: RunRecord) -> float | None:
@@ -521,7 +532,4 @@ def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_ste
         widths.append(hi.mu - lo.mu)
         # safeguard: two steps that did not halve the bracket are followed by a bisection
         bisect = est is not None and len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
-    width = hi.mu - lo.mu
-    message = (f"bracket width {width:.3g} <= tol {tol:g}" if width <= tol else
-               f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*")
-    return finish("converged", message, lo, hi, hi)
+    return finish("converged", _converged_message(lo, hi, tol), lo, hi, hi)
