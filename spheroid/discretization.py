@@ -108,8 +108,8 @@ import numpy as np
 
 from symbolic import _generated as gen
 
-from symbolic.errors import (KAPPA_MAX_FULL, MAGNITUDE_MAX, N_MAX, ParameterError, check_int,
-                             check_real)
+from symbolic.errors import (KAPPA_MAX_FULL, MAGNITUDE_MAX, N_MAX, ParameterError, check_choice,
+                             check_int, check_real, short_repr)
 
 __all__ = ["SpheroidParameters", "Grid", "Discretization", "Linearization", "LOG3",
            "ANISOTROPY_MODELS", "ELL_DEFAULT", "anisotropy_ramp"]
@@ -174,13 +174,11 @@ class SpheroidParameters:
         object.__setattr__(self, "necrotic_floor",
                            check_real("necrotic_floor", self.necrotic_floor, lower=0.0,
                                       lower_open=True, upper=0.5))
-        if self.anisotropy not in ANISOTROPY_MODELS:
-            raise ParameterError(f"`anisotropy` must be one of {', '.join(ANISOTROPY_MODELS)}, "
-                                 f"got {self.anisotropy!r}")
+        check_choice("anisotropy", self.anisotropy, ANISOTROPY_MODELS)
         if self.anisotropy == "paper":
             if self.ell is not None:
                 raise ParameterError("`ell` is the length of anisotropy='current'; the paper's "
-                                     f"model has none (got ell={self.ell!r})")
+                                     f"model has none (got ell={short_repr(self.ell)})")
         else:
             ell = ELL_DEFAULT if self.ell is None else self.ell
             object.__setattr__(self, "ell", check_real("ell", ell, lower=0.0, lower_open=True,

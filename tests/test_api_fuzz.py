@@ -111,7 +111,10 @@ def _assert_no_nan(*values):
 # ----------------------------------------------------------------------------- spheroid
 PHYSICAL = {"mu": _finite_float(-3.0, 3.0), "chi": _finite_float(0.0, 10.0),
             "sigma": _finite_float(-0.5, 0.6), "kappa": _finite_float(0.1, 10.0),
-            "load": _finite_float(-2.0, 0.2), "core_radius": _finite_float(0.0, 0.5)}
+            "load": _finite_float(-2.0, 0.2), "core_radius": _finite_float(0.0, 0.5),
+            "necrotic_floor": _finite_float(1e-9, 0.1),
+            "anisotropy": st.sampled_from(["paper", "current"]),
+            "ell": st.one_of(st.none(), _finite_float(0.05, 2.0))}
 
 
 def _physical(draw):
@@ -131,7 +134,7 @@ def _fuzz(examples):
 def _spheroid_parameters(kwargs):
     params = _call(SpheroidParameters, kwargs)
     if params is not None:
-        for name in PHYSICAL:
+        for name in set(PHYSICAL) - {"anisotropy", "ell"}:
             value = getattr(params, name)
             assert type(value) is float and math.isfinite(value), (name, value)
     return params
@@ -501,6 +504,7 @@ REFUSALS = [  # (call, the argument its message must name); each raised another 
     (lambda: simulate(n=8, t_end=0.01, method=np.zeros((2, 2))), "method"),
     (lambda: simulate(n=8, t_end=0.01, accuracy=[]), "accuracy"),
     (lambda: ReducedModel(np.zeros(2)), "model"),
+    (lambda: SpheroidParameters(anisotropy=np.zeros(2)), "anisotropy"),
     (lambda: smap.MapCell(0.0, 1.0, 0.0, 1.0, -1.0, accuracy={}), "accuracy"),
     (lambda: smap.step_budget(10**400), "n"),
     (lambda: smap.tension_limit(1e230), "kappa"),
@@ -530,6 +534,13 @@ def test_found_refusals_name_the_argument_on_one_line(call, name):
         with pytest.raises(ParameterError, match=f"`{name}`") as info:
             call()
     assert "\n" not in str(info.value)
+
+
+def test_a_subnormal_kappa_is_the_limit_kappa_to_zero():
+    for model in ("sphere", "bar"):
+        assert ReducedModel(model, kappa=5e-324, load=-1.0).c_hat == \
+            ReducedModel(model, kappa=0.0, load=-1.0).c_hat
+    assert all(map(math.isfinite, smap.analytic_boundaries(0.0, 5e-324, 0.0)))
 
 
 def test_outcome_options_hold_floats():

@@ -17,6 +17,7 @@ drop the factor 3 (docs/design.md, point 3; :mod:`symbolic.reductions`).
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -107,6 +108,8 @@ class ReducedModel:
                            upper=KAPPA_MAX_REDUCED)
         load = check_real("load", 0.0 if self.load is None else self.load, lower=-MAGNITUDE_MAX,
                           upper=MAGNITUDE_MAX)
+        if 0.0 < kappa < sys.float_info.min:  # a subnormal overflows the equilibrium's
+            kappa = 0.0  # polynomial; c_hat is continuous at 0 (equal to 1e-300's, measured)
         object.__setattr__(self, "kappa", kappa)
         object.__setattr__(self, "load", load)
         if self.model == "bar":
