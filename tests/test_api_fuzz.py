@@ -515,6 +515,7 @@ REFUSALS = [  # (call, the argument its message must name); each raised another 
     (lambda: trajectories(ReducedModel(), 1e300, 0.0), "chi"),
     (lambda: trajectories(ReducedModel(), 1.0, 0.0, rtol=math.nan), "rtol"),
     (lambda: trajectories(ReducedModel(), 1.0, 0.0, atol=-1.0), "atol"),
+    (lambda: trajectories(ReducedModel(), 1.0, 0.0, g_min=1e12), "g_min"),  # named g_max only
     (lambda: ResultCache(1.5), "root"),
     (lambda: ResultCache(b"x"), "root"),
     (lambda: ResultCache("/tmp/x", enabled=np.array([1, 2])), "enabled"),

@@ -144,7 +144,10 @@ def trajectories(model: ReducedModel, chi: float, mu: float, g0=(0.2, 0.5, 1.0, 
     mu = check_real("mu", mu, lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
     t_end = check_real("t_end", t_end, lower=0.0, lower_open=True)
     g_min = check_real("g_min", g_min, lower=0.0, lower_open=True)
-    g_max = check_real("g_max", g_max, lower=g_min, lower_open=True)
+    g_max = check_real("g_max", g_max, lower=0.0, lower_open=True)
+    if g_max <= g_min:
+        raise ParameterError(f"`g_min` must be below `g_max`, got g_min = {g_min:g}, "
+                             f"g_max = {g_max:g}")
     steady_tol = check_real("steady_tol", steady_tol, lower=0.0, lower_open=True)
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
