@@ -24,7 +24,6 @@ commands start fast. The command line is the package's top: it may import every 
 from __future__ import annotations
 
 import json
-import multiprocessing
 import os
 import signal
 import sys
@@ -34,9 +33,12 @@ import warnings
 from . import convergence, figures, phase, reduced, simulate, studies
 from ._common import CommandLineError, Parser, error_argument
 
-if multiprocessing.parent_process() is not None:
-    # a worker process started by a command (it imports the console script, hence this module):
-    # Ctrl-C is the parent's to handle, which then ends the workers
+# multiprocessing is looked up, not imported: a process that has not imported it has no workers,
+# and a worker (which imports the console script, hence this module) has it already
+_multiprocessing = sys.modules.get("multiprocessing")
+if _multiprocessing is not None and _multiprocessing.parent_process() is not None:
+    # a worker process started by a command: Ctrl-C is the parent's to handle, which then ends
+    # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 __all__ = ["main", "build_parser"]
@@ -74,7 +76,8 @@ def _interrupt(signum, frame):
     otherwise wait for the running tasks), then stop the command."""
     # the pool's manager thread may trip over futures cancelled under it: nothing to report
     threading.excepthook = lambda hook_args: None
-    for child in multiprocessing.active_children():
+    multiprocessing = sys.modules.get("multiprocessing")
+    for child in multiprocessing.active_children() if multiprocessing is not None else ():
         try:
             os.kill(child.pid, signal.SIGKILL)
         except OSError:

@@ -26,7 +26,7 @@ def _figures(args) -> None:
 
 def register(sub) -> None:
     """Add ``figures`` to the ``sizecontrol`` subparsers ``sub``."""
-    from paper_figs._common import QUALITIES
+    from paper_figs import QUALITIES
 
     p = sub.add_parser("figures", help="reproduce the paper's figures (PNG and PDF) and Table 1")
     p.add_argument("--out", type=output_folder, default="figures",
