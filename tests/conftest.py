@@ -40,3 +40,12 @@ def _floating_point_errors_raise():
 def rng():
     return np.random.default_rng(20261214)
 
+
+
+@pytest.fixture(scope="session")
+def compiled_kernels():
+    """The solver's compiled kernels, compiled (or loaded from numba's disk cache) before a test
+    times its calls: the first run of a fresh checkout spends seconds compiling."""
+    from spheroid.solver import simulate
+
+    simulate(n=8, t_end=1e-3)

@@ -36,6 +36,9 @@ from spheroid.outcome import OUTCOMES, OutcomeOptions
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
+#: every timed call runs on compiled kernels, not on their first compilation
+pytestmark = pytest.mark.usefixtures("compiled_kernels")
+
 #: wall-clock bound of one call (seconds); the calls are small, this catches a hang
 CALL_SECONDS = 10.0
 #: examples of the default run, per target, and of the slow run

@@ -21,6 +21,9 @@ from hypothesis import strategies as st
 
 from analysis.cli import main
 
+#: every timed call runs on compiled kernels, not on their first compilation
+pytestmark = pytest.mark.usefixtures("compiled_kernels")
+
 NUMBER_TOKENS = ["nan", "-nan", "inf", "-inf", "1e300", "-1e300", "1e-300", "-1e-3", "-0", "0",
                  "1", "-1", "0.5", "-.5", "1e6", "1e7", "-1e6", "8", "16", "7", "20001",
                  "99999999999999999999", "abc", "", "1,5", "0x10", "--", "-"]
