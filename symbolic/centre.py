@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .model import cauchy_stress, chi, detG, growth_rates, kappa, mu, sigma
+from .model import cauchy_stress, chi, detG, growth_rates, sigma
 from .reductions import h_expression
 from .spheroid_kernels import homeostatic_stress
 

@@ -1,7 +1,6 @@
 """The centre asymptotics of :mod:`symbolic.centre`: identities, then the solver's steady state."""
 
 import numpy as np
-import pytest
 import sympy as sp
 
 from spheroid.discretization import SpheroidParameters
