@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate

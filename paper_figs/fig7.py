@@ -60,7 +60,7 @@ from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate

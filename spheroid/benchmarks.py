@@ -37,7 +37,7 @@ GOALS = {"n400": 10.0, "process": 4.0}
 
 _CHILD = """
 import json, sys, time
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 n = int(sys.argv[1])
 start = time.perf_counter()
@@ -59,7 +59,7 @@ marks.append(("import analysis.cli, spheroid.solver", time.perf_counter()))
 from spheroid import aot
 aot.kernels("auto")
 marks.append(("load the compiled kernels (" + aot.status() + ")", time.perf_counter()))
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 simulate(SpheroidParameters(), n=50, t_end=500)
 marks.append(("simulate(n=50, t_end=500)", time.perf_counter()))
@@ -84,7 +84,7 @@ def _baseline_run(baseline: str, n: int) -> dict:
 
 
 def _run(n: int, **kwargs) -> dict:
-    from .discretization import SpheroidParameters
+    from .parameters import SpheroidParameters
     from .solver import simulate
 
     start = time.perf_counter()

@@ -44,9 +44,9 @@ import math
 
 import numpy as np
 
-from .discretization import Discretization, Linearization
 from symbolic.errors import SolverError
 
+from .discretization import Discretization, Linearization
 from .stepping import Stepper
 
 __all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]

@@ -23,9 +23,27 @@ from numba import njit
 from . import compiled
 from .compiled import LOWER, UPPER, band_factor, band_solve, dae_jacobian, dae_residual
 from .dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
-from .kernel_layout import (_ATOL, _H, _JAC_CURRENT, _LU_VALID, _N_EQUAL, _NEWTON,
-                            _NEWTON_TOL, _NFEV, _NJEV, _NLU, _ORDER, _RTOL, _T, _T_BOUND,
-                            FINISHED, JACOBIAN_OVERFLOW, RUNNING, SINGULAR, STEP_TOO_SMALL)
+from .kernel_layout import (
+    _ATOL,
+    _H,
+    _JAC_CURRENT,
+    _LU_VALID,
+    _N_EQUAL,
+    _NEWTON,
+    _NEWTON_TOL,
+    _NFEV,
+    _NJEV,
+    _NLU,
+    _ORDER,
+    _RTOL,
+    _T,
+    _T_BOUND,
+    FINISHED,
+    JACOBIAN_OVERFLOW,
+    RUNNING,
+    SINGULAR,
+    STEP_TOO_SMALL,
+)
 
 __all__ = ["bdf_step", "RUNNING", "FINISHED", "STEP_TOO_SMALL", "JACOBIAN_OVERFLOW",
            "SINGULAR"]

@@ -18,9 +18,22 @@ from symbolic.errors import SolverError
 
 from . import aot
 from .dae import BDFDAE
-from .kernel_layout import (_H, _NEWTON, _NFEV, _NJEV, _NLU, _ORDER, _T,
-                            FINISHED, JACOBIAN_OVERFLOW, LOWER, SINGULAR, STEP_TOO_SMALL, UPPER,
-                            model_arrays)
+from .kernel_layout import (
+    _H,
+    _NEWTON,
+    _NFEV,
+    _NJEV,
+    _NLU,
+    _ORDER,
+    _T,
+    FINISHED,
+    JACOBIAN_OVERFLOW,
+    LOWER,
+    SINGULAR,
+    STEP_TOO_SMALL,
+    UPPER,
+    model_arrays,
+)
 from .stepping import Stepper
 
 __all__ = ["CompiledBDFDAE"]

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .discretization import Discretization, Linearization
 from symbolic.errors import SolverError
+
+from .discretization import Discretization, Linearization
 
 __all__ = ["Equilibrium", "EquilibriumSolver"]
 

@@ -24,9 +24,10 @@ import numpy as np
 
 from symbolic.errors import ParameterError
 
-from .discretization import LOG3, Discretization, Grid, SpheroidParameters
+from .discretization import LOG3, Discretization, Grid
 from .elastic import EquilibriumSolver
 from .outcome import OutcomeOptions
+from .parameters import SpheroidParameters
 
 __all__ = ["RunStatus", "Profiles", "MaterialPoints", "SpheroidRun"]
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .discretization import SpheroidParameters
+from .parameters import SpheroidParameters
 
 __all__ = ["Scenario", "FIG6", "FIG6_CORE", "COLLAPSE_FRONT", "FIG8A", "FIG8B", "FIG7_SIGMAS",
            "FIG7_MARK", "SCENARIOS"]

@@ -37,7 +37,7 @@ from symbolic.errors import (
 )
 
 from .dae import BDFDAE
-from .discretization import Discretization, Grid, SpheroidParameters
+from .discretization import Discretization, Grid
 from .elastic import Equilibrium, EquilibriumSolver
 from .initial import initial_growth
 from .kernel_layout import LOWER, UPPER, model_arrays
@@ -45,6 +45,7 @@ from .limits import check_homogeneous_load
 from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
 from .outcome import OutcomeOptions, classify_state
+from .parameters import SpheroidParameters
 from .presets import preset
 from .progress import progress_bar
 from .result import RunStatus, SolverStats

@@ -31,8 +31,9 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIMES, regions
 from analysis.reduced.trajectories import trajectories
 from analysis.runtime.cache import ResultCache
-from spheroid.discretization import Grid, SpheroidParameters
+from spheroid.discretization import Grid
 from spheroid.outcome import OUTCOMES, OutcomeOptions
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

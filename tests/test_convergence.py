@@ -7,7 +7,7 @@ import pytest
 
 from analysis.cli import main
 from analysis.studies.convergence import convergence, verdict
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 
 
 def test_verdict_rule_on_synthetic_sequences():

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from spheroid.dae import BDFDAE, MAX_ORDER, DAEProblem, SpheroidDAE
-from spheroid.discretization import Discretization, Grid, SpheroidParameters
+from spheroid.discretization import Discretization, Grid
 from spheroid.initial import initial_growth
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import GrowthSystem
 from symbolic.errors import SolverError
 

@@ -10,7 +10,7 @@ as it would have without one.
 import pytest
 
 import spheroid.dae as dae
-from spheroid.discretization import SpheroidParameters
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import SolverError
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from spheroid.discretization import Discretization, Grid, SpheroidParameters
+from spheroid.discretization import Discretization, Grid
+from spheroid.parameters import SpheroidParameters
 from symbolic.errors import ParameterError
 
 

@@ -20,11 +20,11 @@ from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import CacheWarning, ResultCache
-from spheroid.discretization import Grid, SpheroidParameters
+from spheroid.discretization import Grid
 from spheroid.outcome import OutcomeOptions, classify_state
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
-from symbolic.errors import (KAPPA_MAX_FULL, KAPPA_MAX_REDUCED, N_MAX, VALID_RANGES,
-                             ParameterError)
+from symbolic.errors import KAPPA_MAX_FULL, KAPPA_MAX_REDUCED, N_MAX, VALID_RANGES, ParameterError
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -4,8 +4,8 @@ parameters, the Jacobian terms it adds (against finite differences), and its lim
 import numpy as np
 import pytest
 
-from spheroid.discretization import (ELL_DEFAULT, Discretization, Grid, SpheroidParameters,
-                                     anisotropy_ramp)
+from spheroid.discretization import Discretization, Grid, anisotropy_ramp
+from spheroid.parameters import ELL_DEFAULT, SpheroidParameters
 from symbolic.errors import ParameterError
 
 

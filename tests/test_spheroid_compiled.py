@@ -4,7 +4,8 @@ spheroid.discretization and spheroid.dae."""
 import numpy as np
 import pytest
 
-from spheroid.discretization import Discretization, Grid, SpheroidParameters
+from spheroid.discretization import Discretization, Grid
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

@@ -16,7 +16,8 @@ from analysis.phase.fold import collapse_fold
 from analysis.reduced.fixed_points import fixed_points
 from analysis.reduced.model import ReducedModel, log_slope
 from analysis.reduced.regions import regions
-from spheroid.discretization import Discretization, Grid, SpheroidParameters
+from spheroid.discretization import Discretization, Grid
+from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from spheroid.steady.continuation import _Continuation, continue_branch
 from spheroid.steady.newton import solve_steady
@@ -115,7 +116,15 @@ def test_branch_is_g_plus_stable_then_g_minus_unstable(chi):
     mu_collapse, mu_unbounded = _boundaries(chi)
     mu0 = 0.5 * (mu_collapse + mu_unbounded)
     n = 16
-    _, disc, x0 = _end_state(_sigma0(chi, mu0), n)
+    _, disc, x_run = _end_state(_sigma0(chi, mu0), n)
+    # the branch starts from the uniform steady state: the run's end state made uniform (it is
+    # uniform only to the integrator's round-off, about 1e-10) and refined by Newton, so that
+    # the test measures what the continuation does to uniformity, not what the run left
+    y, z = disc.split(x_run)
+    y = np.concatenate((np.full(n, y[:n].mean()), np.full(n, y[n:].mean())))
+    start = solve_steady(disc, disc.combine(y, disc.uniform_guess(y, math.exp(z[0::2].mean()))),
+                         mu0, raise_on_failure=True)
+    x0 = start.x
     branch = continue_branch(disc, x0, mu0, mu_collapse - 5.0, steps_after_fold=3)
     assert branch.status == "fold" and branch.fold_found
     assert branch.mu_fold == pytest.approx(mu_collapse, abs=1e-8)

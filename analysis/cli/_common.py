@@ -241,8 +241,8 @@ def save_figure(figure, path: str, **savefig) -> None:
 
 def add_anisotropy(p) -> None:
     """``--anisotropy`` and ``--ell``: the model of the deviatoric homeostatic stress
-    (:data:`spheroid.discretization.ANISOTROPY_MODELS`)."""
-    from spheroid.discretization import ANISOTROPY_MODELS, ELL_DEFAULT
+    (:data:`spheroid.parameters.ANISOTROPY_MODELS`)."""
+    from spheroid.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
 
     p.add_argument("--anisotropy", choices=ANISOTROPY_MODELS, default="paper",
                    help="sigma* uniform (paper, the default) or vanishing at the centre over "

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from spheroid.scenarios import FIG6
-
 from symbolic.errors import N_MAX
 
 from ._common import add_anisotropy, add_json, anisotropy_kwargs, count, emit
@@ -13,7 +12,7 @@ __all__ = ["register"]
 
 def _convergence(args) -> None:
     from analysis.studies.convergence import convergence
-    from spheroid.discretization import SpheroidParameters
+    from spheroid.parameters import SpheroidParameters
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
                                 load=args.load, core_radius=args.core_radius,

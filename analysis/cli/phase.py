@@ -5,12 +5,24 @@ from __future__ import annotations
 
 from spheroid.presets import PRESETS
 from spheroid.scenarios import FIG6
-
 from symbolic.errors import N_MAX
 
-from ._common import (FIGURE_EXTENSIONS, CommandLineError, add_accuracy, add_anisotropy,
-                      add_cache, add_json, add_workers, anisotropy_kwargs, count, emit, fmt,
-                      output_file, save_figure, workers)
+from ._common import (
+    FIGURE_EXTENSIONS,
+    CommandLineError,
+    add_accuracy,
+    add_anisotropy,
+    add_cache,
+    add_json,
+    add_workers,
+    anisotropy_kwargs,
+    count,
+    emit,
+    fmt,
+    output_file,
+    save_figure,
+    workers,
+)
 
 __all__ = ["register"]
 

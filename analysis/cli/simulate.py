@@ -2,20 +2,28 @@
 
 from __future__ import annotations
 
+from spheroid.methods import METHODS
 from spheroid.presets import PRESETS
 from spheroid.scenarios import FIG6
-from spheroid.methods import METHODS
-
 from symbolic.errors import N_MAX
 
-from ._common import (FIGURE_EXTENSIONS, add_accuracy, add_anisotropy, add_json,
-                      anisotropy_kwargs, count, emit, output_file, save_figure)
+from ._common import (
+    FIGURE_EXTENSIONS,
+    add_accuracy,
+    add_anisotropy,
+    add_json,
+    anisotropy_kwargs,
+    count,
+    emit,
+    output_file,
+    save_figure,
+)
 
 __all__ = ["register"]
 
 
 def _simulate(args) -> None:
-    from spheroid.discretization import SpheroidParameters
+    from spheroid.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,

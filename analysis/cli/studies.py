@@ -5,8 +5,16 @@ from __future__ import annotations
 import json
 import os
 
-from ._common import (FIGURE_EXTENSIONS, add_json, count, emit, output_file, positive, save_figure,
-                      stderr_line)
+from ._common import (
+    FIGURE_EXTENSIONS,
+    add_json,
+    count,
+    emit,
+    output_file,
+    positive,
+    save_figure,
+    stderr_line,
+)
 
 __all__ = ["register"]
 
@@ -17,7 +25,6 @@ BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "spe
 
 def _bench(args) -> None:
     from analysis.studies import bench
-
     from symbolic.errors import ParameterError
 
     runner = getattr(bench, f"bench_{args.which.replace('-', '_')}")

@@ -89,16 +89,22 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from spheroid.discretization import SpheroidParameters
-from symbolic.errors import (ATOL_MIN, N_MAX, TOL_RELATIVE_FLOOR, check_choice,
-                             check_instance, check_int, check_real)
-from spheroid.outcome import OutcomeOptions
-from spheroid.solver import METHODS, simulate
-
-from analysis.runtime.cache import ResultCache
-from analysis.runtime.fingerprint import code_fingerprint
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
+from analysis.runtime.cache import ResultCache
+from analysis.runtime.fingerprint import code_fingerprint
+from spheroid.outcome import OutcomeOptions
+from spheroid.parameters import SpheroidParameters
+from spheroid.solver import METHODS, simulate
+from symbolic.errors import (
+    ATOL_MIN,
+    N_MAX,
+    TOL_RELATIVE_FLOOR,
+    check_choice,
+    check_instance,
+    check_int,
+    check_real,
+)
 
 __all__ = ["SIDES", "ALL_SIDES", "STRATEGIES", "SURVIVAL_RESORBED_FRACTION", "BoundaryProblem",
            "RunRecord", "BoundaryPoint", "classify", "find_boundary"]
@@ -123,7 +129,7 @@ class BoundaryProblem:
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
     core_radius : regularisation of the centre (0: the paper's model).
     anisotropy, ell : the model of the deviatoric homeostatic stress
-        (:class:`~spheroid.discretization.SpheroidParameters`).
+        (:class:`~spheroid.parameters.SpheroidParameters`).
     method, rtol, atol : integrator and tolerances.
     t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
     outcome : terminal conditions of the runs.

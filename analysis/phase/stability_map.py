@@ -62,13 +62,21 @@ from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map, resolve_workers
-from spheroid.discretization import Grid, SpheroidParameters
+from spheroid.discretization import Grid
 from spheroid.outcome import OUTCOMES
+from spheroid.parameters import SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
-from symbolic.errors import (KAPPA_MAX_REDUCED, N_MAX, ParameterError, SizeControlError,
-                             check_choice, check_int, check_real)
+from symbolic.errors import (
+    KAPPA_MAX_REDUCED,
+    N_MAX,
+    ParameterError,
+    SizeControlError,
+    check_choice,
+    check_int,
+    check_real,
+)
 
 __all__ = [
     "BASE",
@@ -128,7 +136,7 @@ class MapCell:
     Parameters
     ----------
     mu, chi, sigma, kappa, load : physical parameters (``load`` is ``p_ext``), validated as in
-        :class:`spheroid.discretization.SpheroidParameters`.
+        :class:`spheroid.parameters.SpheroidParameters`.
     n : grid cells (``>= 8``).
     t_end : end time of the run (it stops earlier at a decided outcome).
     max_steps : step limit, the wall-clock guard (default, or None: :func:`step_budget`).

@@ -24,8 +24,13 @@ import numpy as np
 
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
 from symbolic import _generated as gen
-from symbolic.errors import (KAPPA_MAX_REDUCED, MAGNITUDE_MAX, ParameterError, check_choice,
-                             check_real)
+from symbolic.errors import (
+    KAPPA_MAX_REDUCED,
+    MAGNITUDE_MAX,
+    ParameterError,
+    check_choice,
+    check_real,
+)
 
 __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 

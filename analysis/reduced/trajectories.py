@@ -19,8 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.reduced.model import ReducedModel, log_slope, rate
-from symbolic.errors import (ATOL_MIN, MAGNITUDE_MAX, ParameterError, SolverError, check_instance,
-                             check_real, short_repr)
+from symbolic.errors import (
+    ATOL_MIN,
+    MAGNITUDE_MAX,
+    ParameterError,
+    SolverError,
+    check_instance,
+    check_real,
+    short_repr,
+)
 
 __all__ = ["Trajectory", "Trajectories", "trajectories"]
 

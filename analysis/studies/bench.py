@@ -69,7 +69,7 @@ def bench_simulate(repeat: int = 3, sizes=(25, 50, 100, 200),
     iterations, the speed ratio of the first method over the others, and the whole
     ``sizecontrol simulate`` process at ``N = 50`` (the goals: under 1 s, and growth no faster
     than linear in ``N``)."""
-    from spheroid.discretization import SpheroidParameters
+    from spheroid.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     rows = []
@@ -119,9 +119,9 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
     import tempfile
 
     from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.continuation import continuation_rows
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from analysis.phase.continuation import continuation_rows
 
     chi = np.linspace(0.0, 10.0, chi_count)
     problem = BoundaryProblem(chi=0.0, sigma=sigma, n=n)
@@ -167,11 +167,10 @@ def bench_presets(repeat: int = 3) -> dict:
     here by Richardson extrapolation (order 2) of BDF-DAE runs at ``rtol = 1e-10`` on
     ``N = 100, 200, 400``: the edge hoop stress of the paper model (its volume has no clean limit,
     the resorbed core changes with N) and the volume ratio of the regularised model."""
-    from spheroid.discretization import SpheroidParameters
+    from analysis.studies.tradeoff import richardson
+    from spheroid.parameters import SpheroidParameters
     from spheroid.presets import PRESETS
     from spheroid.solver import simulate
-
-    from analysis.studies.tradeoff import richardson
 
     workloads = {"fig6": (SpheroidParameters(), "hoop_stress_edge"),
                  "fig6-core": (SpheroidParameters(core_radius=0.1), "volume_ratio")}
@@ -218,9 +217,8 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
     shown."""
     import warnings
 
-    from analysis.phase.fold import collapse_fold
-
     from analysis.phase.boundary import BoundaryProblem, find_boundary
+    from analysis.phase.fold import collapse_fold
 
     rows = []
     for c in chi:

@@ -115,7 +115,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float = 20
 
     Parameters
     ----------
-    params : :class:`~spheroid.discretization.SpheroidParameters` (default: Fig. 6).
+    params : :class:`~spheroid.parameters.SpheroidParameters` (default: Fig. 6).
     n : grid sizes, increasing (at least two; three for an observed order).
     quantities : names from :data:`QUANTITIES` (default: all).
     t_end : end time of every run; quantities are read at the run's end.
