@@ -3,6 +3,7 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 
 from __future__ import annotations
 
+from analysis.phase import STRATEGIES
 from spheroid.presets import PRESETS
 from spheroid.scenarios import FIG6
 from symbolic.errors import N_MAX
@@ -39,7 +40,7 @@ def _boundary(args) -> None:
                                             ("--tol", args.tol)) if value]
         if ignored:
             raise CommandLineError(f"sizecontrol boundary: argument {ignored[0]}: not used by --method "
-                                   "continuation (only by bisection)")
+                                   "continuation (only by the bracket searches on outcomes)")
     settings = preset(args.accuracy)
     args.n = settings.n if args.n is None else args.n
     args.tol = settings.boundary_tol if args.tol is None else args.tol
@@ -58,7 +59,7 @@ def _boundary(args) -> None:
         else:
             sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=jobs,
                                    executor=executor, progress=not args.json,
-                                   survival=args.survival)
+                                   survival=args.survival, strategy=args.method)
             rows = sweep.rows()
         if args.plot:
             save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
@@ -132,8 +133,10 @@ def register(sub) -> None:
                    + ")")
     add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
     add_workers(p)
-    p.add_argument("--method", choices=("bisection", "continuation"), default="bisection",
-                   help="bisection on long-time outcomes (default), or steady-state continuation")
+    p.add_argument("--method", choices=STRATEGIES + ("continuation",), default=STRATEGIES[0],
+                   help=f"a verified bracket of long-time outcomes, searched by {STRATEGIES[0]} "
+                   "steps on a per-run indicator with warm starts along chi (default) or by "
+                   "bisection; or steady-state continuation to the collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")

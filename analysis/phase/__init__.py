@@ -11,3 +11,7 @@
 * :mod:`analysis.phase.stability_map` -- runs at the extremes of the parameters, each of which
   must end classified and finite.
 """
+
+#: the searches of a boundary point's verified bracket (:func:`analysis.phase.boundary.find_boundary`):
+#: a secant step on a per-run indicator, safeguarded by bisection (the default), or bisection
+STRATEGIES = ("secant", "bisection")

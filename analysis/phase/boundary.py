@@ -91,6 +91,7 @@ import numpy as np
 
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
+from analysis.phase import STRATEGIES
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from spheroid.outcome import OutcomeOptions
@@ -112,8 +113,6 @@ __all__ = ["SIDES", "ALL_SIDES", "STRATEGIES", "SURVIVAL_RESORBED_FRACTION", "Bo
 #: the boundaries: complete collapse, survival of at least half the body, unbounded growth
 SIDES = ("collapse", "unbounded")
 ALL_SIDES = ("collapse", "survival", "unbounded")
-#: ways of refining a bracket (module docstring, Strategies)
-STRATEGIES = ("secant", "bisection")
 #: largest resorbed fraction (of the initial volume) of a body that "survives"
 SURVIVAL_RESORBED_FRACTION = 0.5
 
