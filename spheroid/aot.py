@@ -9,8 +9,10 @@ just-in-time run computes, operation for operation.
 
 The module is a cache, never part of the installed package (which may be read-only):
 
-* its folder is ``<cache>/aot/<key>/``, where ``<cache>`` is ``$SIZECONTROL_CACHE`` or the
-  per-user cache folder of :func:`platformdirs.user_cache_dir`, and ``<key>`` (:func:`cache_key`)
+* its folder is ``<kernels>/<key>/``, where ``<kernels>`` is ``$SIZECONTROL_KERNELS`` or
+  ``aot/`` in the per-user cache folder of :func:`platformdirs.user_cache_dir` (apart from the
+  result cache of ``$SIZECONTROL_CACHE``: compiled code is not a result, and a fresh result
+  cache must not mean a fresh build), and ``<key>`` (:func:`cache_key`)
   is a sha256 of the compiled sources (``spheroid/compiled.py``, ``spheroid/dae_compiled.py``,
   ``spheroid/kernel_layout.py``, ``symbolic/_generated_scalar.py``, this file), the numba and
   numpy versions and the Python ABI: any change of these builds a new module;
@@ -138,11 +140,11 @@ def cache_key() -> str | None:
 
 
 def cache_folder() -> Path:
-    """``$SIZECONTROL_CACHE/aot`` if that variable is set (and not empty), else ``aot/`` in the
+    """``$SIZECONTROL_KERNELS`` if that variable is set (and not empty), else ``aot/`` in the
     per-user cache folder of :func:`platformdirs.user_cache_dir`."""
-    explicit = os.environ.get("SIZECONTROL_CACHE")
+    explicit = os.environ.get("SIZECONTROL_KERNELS")
     if explicit:
-        return Path(explicit).expanduser() / "aot"
+        return Path(explicit).expanduser()
     import platformdirs
 
     return Path(platformdirs.user_cache_dir("sizecontrol", appauthor=False)) / "aot"

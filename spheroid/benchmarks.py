@@ -67,12 +67,14 @@ print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:
 """
 
 
-def _env(path: str | None, cache: str | None = None) -> dict:
+def _env(path: str | None, kernels: str | None = None) -> dict:
+    """The environment of a measured process: ``path`` first on the import path, and
+    ``kernels`` the folder of its ahead-of-time kernels (:func:`spheroid.aot.cache_folder`)."""
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
     if path is not None:
         env["PYTHONPATH"] = str(path)
-    if cache is not None:
-        env["SIZECONTROL_CACHE"] = cache
+    if kernels is not None:
+        env["SIZECONTROL_KERNELS"] = kernels
     return env
 
 

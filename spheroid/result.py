@@ -17,6 +17,7 @@ tolerance keeps round-off near a steady state from counting).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import asdict, dataclass, fields
 from enum import IntEnum
 
@@ -329,9 +330,29 @@ class SpheroidRun:
         docstring); 0 when the centre grows."""
         out = np.zeros(len(self.t))
         disc = self._disc()
-        for i in range(len(self.t)):
-            out[i] = necrotic_radius(self._profiles(disc, self.y[i], self.z[i]), necrotic_tol)
-        return out
+        residual = _compiled_residual()
+        if residual is None:  # the numpy reference path: the profiles of every record
+            for i in range(len(self.t)):
+                out[i] = necrotic_radius(self._profiles(disc, self.y[i], self.z[i]), necrotic_tol)
+            return out
+        # the compiled residual's rate rows are the growth rates (the same values, fewer calls),
+        # and the rest of the computation is done for all records at once
+        from .kernel_layout import model_arrays
+
+        per_cell, par = model_arrays(disc)
+        n, m = self.n, len(self.t)
+        x = np.empty((m, 4 * n))
+        x[:, 0::4], x[:, 1::4] = self.y[:, :n], self.y[:, n:]
+        x[:, 2::4], x[:, 3::4] = self.z[:, 0::2], self.z[:, 1::2]
+        w, phi, scale = np.empty((n, 12)), np.empty((m, 4 * n)), np.empty(4 * n)
+        for i in range(m):
+            residual(x[i], per_cell, par, w, phi[i], scale)
+        rho = self.z[:, 1::2]
+        rho_in = np.concatenate((np.full((m, 1), -np.inf), rho[:, :-1]), axis=1)
+        r = np.exp((np.logaddexp(3 * rho_in, 3 * rho) - math.log(2.0)) / 3.0)
+        living = self.y[:, :n] + 2 * self.y[:, n:] >= math.log(self.outcome_options.resorbed_size)
+        return _necrotic_radii(r, phi[:, 0::4] + 2 * phi[:, 1::4], living, np.exp(rho[:, -1]),
+                               necrotic_tol)
 
     # ------------------------------------------------------------------ material points
     def material_points(self, count: int = 100, seed: int = 0) -> MaterialPoints:
@@ -499,16 +520,52 @@ class SpheroidRun:
 def necrotic_radius(p: Profiles, necrotic_tol: float = 1e-4) -> float:
     """Outer current radius of the necrotic core of one state: the resorbed core and the connected
     region around it where ``d log|G|/dt < -necrotic_tol``; 0 if the centre grows."""
-    necrotic = ~p.living | (p.growth_rate < -necrotic_tol)
+    return _necrotic_radius(p.r, p.growth_rate, p.living, p.radius, necrotic_tol)
+
+
+def _necrotic_radius(r, growth_rate, living, radius: float, necrotic_tol: float) -> float:
+    """:func:`necrotic_radius` from the cell centroids' radii ``r``, the volume growth rates and
+    the living cells of one state, and the body's radius."""
+    necrotic = ~living | (growth_rate < -necrotic_tol)
     if not necrotic[0]:
         return 0.0
     outside = np.flatnonzero(~necrotic)
     if outside.size == 0:
-        return p.radius
+        return radius
     k = int(outside[0])
     # interpolate where the rate crosses -necrotic_tol between the last necrotic cell and the next
-    r0, r1 = p.r[k - 1], p.r[k]
-    f0, f1 = p.growth_rate[k - 1] + necrotic_tol, p.growth_rate[k] + necrotic_tol
-    if not p.living[k - 1] or f1 == f0:
-        return float(r1 if not p.living[k - 1] else r0)
+    r0, r1 = r[k - 1], r[k]
+    f0, f1 = growth_rate[k - 1] + necrotic_tol, growth_rate[k] + necrotic_tol
+    if not living[k - 1] or f1 == f0:
+        return float(r1 if not living[k - 1] else r0)
     return float(r0 + (r1 - r0) * np.clip(-f0 / (f1 - f0), 0.0, 1.0))
+
+
+def _necrotic_radii(r, growth_rate, living, radius, necrotic_tol: float) -> np.ndarray:
+    """:func:`_necrotic_radius` of every row (record) of the 2-D arrays at once."""
+    necrotic = ~living | (growth_rate < -necrotic_tol)
+    rows = np.arange(len(r))
+    k = np.argmax(~necrotic, axis=1)  # the first cell outside the core (0 if there is none)
+    out = np.where(necrotic.all(axis=1), radius, 0.0)
+    inside = necrotic[:, 0] & ~necrotic.all(axis=1)
+    i, k = rows[inside], k[inside]
+    r0, r1 = r[i, k - 1], r[i, k]
+    f0, f1 = growth_rate[i, k - 1] + necrotic_tol, growth_rate[i, k] + necrotic_tol
+    dead = ~living[i, k - 1]
+    flat = f1 == f0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crossing = r0 + (r1 - r0) * np.clip(-f0 / np.where(flat, 1.0, f1 - f0), 0.0, 1.0)
+    out[i] = np.where(dead, r1, np.where(flat, r0, crossing))
+    return out
+
+
+def _compiled_residual():
+    """The compiled DAE residual this process already has (ahead-of-time, or numba's if numba
+    is loaded), else None: nothing is imported or compiled for it."""
+    from . import aot
+
+    kernels = aot.loaded()
+    if kernels is not None:
+        return kernels.dae_residual
+    compiled = sys.modules.get("spheroid.compiled")
+    return None if compiled is None else compiled.dae_residual

@@ -25,9 +25,9 @@ pytest.importorskip("numba")
 def aot_on(monkeypatch, tmp_path):
     """The ahead-of-time module turned on, with an empty cache folder of its own."""
     monkeypatch.setenv("SIZECONTROL_AOT", "1")
-    monkeypatch.setenv("SIZECONTROL_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("SIZECONTROL_KERNELS", str(tmp_path / "kernels"))
     monkeypatch.setattr(aot, "_state", {"module": None, "loaded_key": None, "reason": ""})
-    return tmp_path / "cache" / "aot"
+    return tmp_path / "kernels"
 
 
 def _copy_sources(root):
@@ -51,10 +51,11 @@ def test_cache_key_follows_the_compiled_sources(tmp_path, monkeypatch):
 
 
 def test_cache_folder_honours_the_environment(monkeypatch, tmp_path):
-    monkeypatch.setenv("SIZECONTROL_CACHE", str(tmp_path))
-    assert aot.cache_folder() == tmp_path / "aot"
-    monkeypatch.setenv("SIZECONTROL_CACHE", "")
-    assert aot.cache_folder().name == "aot" and aot.cache_folder().parent != tmp_path
+    monkeypatch.setenv("SIZECONTROL_KERNELS", str(tmp_path))
+    assert aot.cache_folder() == tmp_path
+    monkeypatch.setenv("SIZECONTROL_KERNELS", "")
+    monkeypatch.setenv("SIZECONTROL_CACHE", str(tmp_path))  # the result cache: not the kernels'
+    assert aot.cache_folder().name == "aot" and tmp_path not in aot.cache_folder().parents
 
 
 def test_a_failed_build_falls_back_to_numba_and_says_why(aot_on, monkeypatch, caplog):

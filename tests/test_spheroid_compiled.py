@@ -114,3 +114,19 @@ def test_banded_nested_solve_matches_dense_jacobian(rng):
     b = rng.standard_normal(32)
     expected = np.linalg.solve(np.eye(32) - c * dense, b)
     np.testing.assert_allclose(nested.solve_lu(factors, b), expected, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("mu, sigma, chi, load", [(4.5, 0.49, 10.0, 0.0), (0.5, 0.15, 6.5, -1.0)])
+def test_necrotic_radius_from_the_compiled_residual_equals_the_profiles(monkeypatch, mu, sigma,
+                                                                         chi, load):
+    """The necrotic core over time from the compiled rates, all records at once, is the
+    reference computed profile by profile (a core that grows, and one that fills the body)."""
+    import spheroid.result as result
+
+    run = simulate(SpheroidParameters(mu=mu, sigma=sigma, chi=chi, load=load), n=25, t_end=5.0,
+                   kernels="numba")
+    fast = run.necrotic_radius()
+    monkeypatch.setattr(result, "_compiled_residual", lambda: None)
+    reference = run.necrotic_radius()
+    assert np.count_nonzero(reference) > 10
+    np.testing.assert_allclose(fast, reference, rtol=1e-10, atol=1e-12)
