@@ -35,9 +35,15 @@ _FIG6_T_END = 500.0
 #: the speed-ups asked for: Fig. 6 at N = 400 in-process, and the whole N = 50 process
 GOALS = {"n400": 10.0, "process": 4.0}
 
+# runs in the measured checkout, which may be an earlier one (SpheroidParameters lived in
+# spheroid.discretization there)
 _CHILD = """
-import json, sys, time
-from spheroid.parameters import SpheroidParameters
+import json, os, sys, time
+import spheroid
+if os.path.exists(os.path.join(os.path.dirname(spheroid.__file__), "parameters.py")):
+    from spheroid.parameters import SpheroidParameters
+else:  # by the checkout's files: an import error could be answered by another installation
+    from spheroid.discretization import SpheroidParameters
 from spheroid.solver import simulate
 n = int(sys.argv[1])
 start = time.perf_counter()
