@@ -37,16 +37,14 @@ Choices, where the caption is silent or where the paper's model forces one:
   living cells only (resorbed cells are crushed remnants). They sit in the empty top of the
   size-control region, clear of the boundaries.
 * Undecided boundary points are drawn as their bracket so far (open circles joined by a bar), and
-  regions are filled only between rows whose three lines all converged. Measured in the paper
-  build (``N = 50``): for ``sigma* = -0.4`` the runs just above the unbounded line
-  (``chi = 0, 0.5``) and the survival line (``chi = 0.5, 1``) end ``undecided`` with a solver
-  failure between ``t = 180`` and ``5800`` (at ``chi = 0.5, mu* = 1.0807``: ``t = 553``) (``Required step size is less than spacing between numbers``). The failure is
-  the same at ``N = 25, 50, 100``. The whole shell is resorbed (``|G|`` at the resorption floor,
-  resorbed fraction 0.99999) and one central cell grows. The resorbed cells keep shearing at the
-  floor (``log gamma_R`` near -23, ``log gamma_theta`` near +1.4, ``|G|`` fixed) until the integrator
-  loses them. The boundary is reported undecided there, not guessed. Freezing the whole growth
-  tensor of resorbed cells would remove the drift; it is not done (it would change every run
-  with a resorbed cell).
+  regions are filled only between rows whose three lines all converged. In the paper build
+  (``N = 50``) for ``sigma* = -0.4`` the points at ``chi <= 1`` are undecided: the runs just
+  above the unbounded line and the survival line end with a solver failure (``Required step size
+  is less than spacing between numbers``). Dead tissue is inert (its growth tensor is frozen),
+  so the resorbed cells' drift once blamed for this is gone and the failure is not; at
+  ``N = 25`` the survival line is the unbounded line there (docs/numerics.md, "Dead tissue is
+  inert"). Points at ``chi = 9, 10`` are undecided too, not yet diagnosed. The boundary is
+  reported undecided there, not guessed.
 """
 
 from __future__ import annotations

@@ -193,7 +193,7 @@ class BoundarySweep:
 def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
                    cache: ResultCache | None = None, jobs: int = 1, executor=None,
                    progress: bool = False, survival: bool = False,
-                   strategy: str = "secant", chain: int = 6) -> BoundarySweep:
+                   strategy: str = "secant", chain: int = 1) -> BoundarySweep:
     """The boundaries for every ``chi`` (``problem.chi`` is replaced), in parallel: collapse and
     unbounded, and survival too if ``survival``.
 
@@ -206,6 +206,14 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     ``Client`` (given as ``executor`` or as ``jobs``). The chains do not depend on who runs them, so the results are identical
     whatever runs them; more chains (a smaller ``chain``) give more parallel tasks and more
     cold starts.
+
+    Warm starts are off by default (``chain = 1``). Where the long-time outcome is not monotone
+    in ``mu*`` there is more than one transition, and a verified bracket started from a
+    neighbour's offset can close on another one than the bracket started from the analytic
+    line: in the paper-quality Fig. 7B sweep (chains of 6 from ``chi = 0``) the survival point at
+    ``chi = 4`` closed on the unbounded line (2.77) instead of 0.94, after the points at
+    ``chi <= 1``, where the two lines meet. Use ``chain > 1`` only for a line known to be a
+    single transition over the swept range.
 
     Parameters
     ----------

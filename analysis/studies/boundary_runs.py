@@ -4,7 +4,7 @@ side by side in one process.
 Three ways of computing the same sweep (both boundaries at every ``chi``, the same ``tol``, no
 cache) are compared: plain bisection with every point started cold from the analytic
 ``sigma* = 0`` line (the previous implementation), the secant strategy started cold, and the
-secant strategy with warm starts along chains of neighbouring ``chi`` (the default of
+secant strategy with warm starts along chains of neighbouring ``chi`` (opt-in in
 :func:`analysis.phase.sweep.boundary_sweep`). Each point's bracket is verified by both of
 its end runs whatever the method, so the comparison is in runs at equal guarantee; the table
 also gives the largest distance between a method's boundary and bisection's, and at
