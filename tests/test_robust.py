@@ -302,20 +302,19 @@ def test_inputs_that_raised_runtime_warnings_are_refused(capsys, argv, name):
     assert "RuntimeWarning" not in err
 
 
-def test_a_read_only_cache_warns_once(tmp_path):
-    root = tmp_path / "ro"
-    root.mkdir()
-    os.chmod(root, 0o500)
-    if os.access(root, os.W_OK):  # root ignores permissions
-        pytest.skip("cannot make a read-only folder as this user")
-    try:
-        with pytest.warns(CacheWarning) as caught:
-            for _ in range(3):  # a sweep opens one cache object per task
-                cache = ResultCache(root)
-                cache.put("kind", {"x": 1}, {"y": 2})
-        assert len([w for w in caught if issubclass(w.category, CacheWarning)]) == 1
-    finally:
-        os.chmod(root, 0o700)
+def test_an_unwritable_cache_folder_warns_once(tmp_path, monkeypatch):
+    """A cache folder that cannot be created (its parent is a file: unwritable for every user,
+    root included, unlike a chmod'ed folder) warns once, however many cache objects use it."""
+    import analysis.runtime.cache as cache_module
+
+    monkeypatch.setattr(cache_module, "_WARNED_ROOTS", set())
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    with pytest.warns(CacheWarning) as caught:
+        for _ in range(3):  # a sweep opens one cache object per task
+            cache = ResultCache(blocker / "cache")
+            cache.put("kind", {"x": 1}, {"y": 2})
+    assert len([w for w in caught if issubclass(w.category, CacheWarning)]) == 1
 
 
 def test_a_failed_cache_write_warns_once_per_directory(tmp_path, monkeypatch):
