@@ -224,6 +224,26 @@ def classify(problem: BoundaryProblem, mu: float, cache: ResultCache | None = No
         t_end *= 4
 
 
+def _probe(run, x: float, tol: float, hi: RunRecord) -> RunRecord:
+    """The run at ``x``; if it is undecided (a probe on, or extremely near, the boundary
+    itself), the run once more a seventh of ``tol`` off it, inside the bracket."""
+    middle = run(x)
+    if middle.outcome == "undecided":
+        middle = run(x + tol / 7.0 if x + tol / 7.0 < hi.mu else x - tol / 7.0)
+    return middle
+
+
+def _narrowed(side: str, lo: RunRecord, hi: RunRecord, middle: RunRecord, check):
+    """The bracket ``(lo, hi)`` with ``middle`` replacing the end on its side (checked)."""
+    if _is_upper(side, middle):
+        hi = middle
+    else:
+        lo = middle
+    if check is not None:
+        check(lo, hi)
+    return lo, hi
+
+
 def _converged_message(lo: RunRecord, hi: RunRecord, tol: float) -> str:
     """Why a search ended converged: the bracket is within ``tol``, or it is two neighbouring
     floats (the resolution of ``mu*`` there)."""
@@ -388,18 +408,10 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     if check is not None:
         check(lo, hi)
     while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution
-        middle = run(0.5 * (lo.mu + hi.mu))
-        if middle.outcome == "undecided":
-            # a midpoint on (or extremely near) the boundary itself: move off it once
-            middle = run(0.5 * (lo.mu + hi.mu) + tol / 7.0)
+        middle = _probe(run, 0.5 * (lo.mu + hi.mu), tol, hi)
         if middle.outcome == "undecided":
             return finish("undecided", f"mu = {middle.mu:.6g}: {middle.reason}", lo, hi, hi)
-        if _is_upper(side, middle):
-            hi = middle
-        else:
-            lo = middle
-        if check is not None:
-            check(lo, hi)
+        lo, hi = _narrowed(side, lo, hi, middle, check)
     return finish("converged", _converged_message(lo, hi, tol), lo, hi, hi)
 
 
@@ -522,18 +534,11 @@ def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_ste
                 x = below if below - lo.mu >= hi.mu - above else above
         if not lo.mu < x < hi.mu:  # a probe rounded onto an end of the bracket
             x = 0.5 * (lo.mu + hi.mu)
-        middle = run(x)
-        if middle.outcome == "undecided":
-            middle = run(x + tol / 7.0 if x + tol / 7.0 < hi.mu else x - tol / 7.0)
+        middle = _probe(run, x, tol, hi)
         if middle.outcome == "undecided":
             return finish("undecided", f"mu = {middle.mu:.6g}: {middle.reason}", lo, hi, hi)
         classified(middle)
-        if _is_upper(side, middle):
-            hi = middle
-        else:
-            lo = middle
-        if check is not None:
-            check(lo, hi)
+        lo, hi = _narrowed(side, lo, hi, middle, check)
         widths.append(hi.mu - lo.mu)
         # safeguard: two steps that did not halve the bracket are followed by a bisection
         bisect = est is not None and len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
