@@ -27,6 +27,7 @@ from symbolic.errors import ParameterError
 
 from .discretization import LOG3, Discretization, Grid
 from .elastic import EquilibriumSolver
+from .grid_dependence import grid_dependence
 from .outcome import OutcomeOptions
 from .parameters import SpheroidParameters
 
@@ -474,6 +475,8 @@ class SpheroidRun:
             "n": self.n,
             "seconds": self.stats.seconds,
             "reason": self.reason,
+            "not_grid_converged": grid_dependence(self.params, outcome=self.outcome,
+                                                  resorbed_cells=final.resorbed_cells),
         }
 
     def plot(self, axes=None, *, snapshots: int = 5):

@@ -54,6 +54,11 @@ def _simulate(args) -> None:
                  f"resorbed core: {p['resorbed_cells']} cells, initial radius "
                  f"{p['resorbed_core_radius']:.4g}",
                  f"wall time: {p['seconds']:.3g} s"]
+        reasons: dict[str, list[str]] = {}
+        for name, why in p["not_grid_converged"].items():
+            reasons.setdefault(why, []).append(name)
+        for why, names in reasons.items():
+            lines.append(f"not grid-converged: {', '.join(names)}: {why}")
         if "plot" in p:
             lines.append(f"plot: {p['plot']}")
         if "save" in p:

@@ -1,0 +1,49 @@
+"""The flags of quantities that are not grid-converged (spheroid/grid_dependence.py)."""
+
+import pytest
+
+from spheroid.grid_dependence import grid_dependence
+from spheroid.parameters import SpheroidParameters
+from spheroid.solver import simulate
+
+
+def test_sigma_zero_flags_nothing():
+    flags = grid_dependence(SpheroidParameters(sigma=0.0), outcome="size_control",
+                            resorbed_cells=3)
+    assert flags == {}
+
+
+def test_paper_centre_is_flagged_without_resorption():
+    flags = grid_dependence(SpheroidParameters(), outcome="size_control", resorbed_cells=0)
+    assert set(flags) == {"radial_stress_centre", "unloaded.hoop_stress_centre"}
+
+
+def test_regular_centre_without_resorption_flags_nothing():
+    for params in (SpheroidParameters(core_radius=0.1),
+                   SpheroidParameters(anisotropy="current", ell=0.1)):
+        assert grid_dependence(params, outcome="size_control", resorbed_cells=0) == {}
+
+
+def test_long_time_and_finite_horizon_cores_differ():
+    long_time = grid_dependence(SpheroidParameters(), outcome="size_control", resorbed_cells=2)
+    horizon = grid_dependence(SpheroidParameters(), outcome="undecided", resorbed_cells=2)
+    assert "volume_ratio" in long_time and "volume_ratio" not in horizon
+    assert {"resorbed_fraction", "resorbed_core_radius"} <= set(horizon)
+    assert long_time["resorbed_fraction"] != horizon["resorbed_fraction"]
+    assert grid_dependence(SpheroidParameters(), outcome="collapse", resorbed_cells=50) == {}
+
+
+def test_flags_match_what_the_grid_does(compiled_kernels):
+    """Fig. 6 at N = 16, 32, 64: the flagged centre stress moves by more than the unflagged
+    edge hoop stress by orders of magnitude, and the edge stress's differences shrink ~4x."""
+    runs = [simulate(n=n, t_end=500.0) for n in (16, 32, 64)]
+    payloads = [r.as_dict() for r in runs]
+    for p in payloads:
+        assert "radial_stress_centre" in p["not_grid_converged"]
+        assert "hoop_stress_edge" not in p["not_grid_converged"]
+    centre = [p["radial_stress_centre"] for p in payloads]
+    edge = [p["hoop_stress_edge"] for p in payloads]
+    d_centre = [abs(b - a) for a, b in zip(centre, centre[1:])]
+    d_edge = [abs(b - a) for a, b in zip(edge, edge[1:])]
+    assert min(d_centre) > 100 * max(d_edge)
+    assert d_edge[0] / d_edge[1] == pytest.approx(4.0, rel=0.25)
