@@ -434,3 +434,11 @@ def test_load_refuses_what_is_not_a_run(tmp_path):
 def test_simulate_save_path_is_checked_first(capsys):
     refused(capsys, "simulate", "--save", "/proc/run.npz", name="--save")
     refused(capsys, "simulate", "--save", "run.txt", name="--save")
+
+
+def test_the_command_line_names_the_workers_interrupt_variable():
+    """The command line spells the variable without importing analysis.runtime (start-up)."""
+    import analysis.cli
+    from analysis.runtime.parallel import IGNORE_INTERRUPT_VARIABLE
+
+    assert analysis.cli._IGNORE_INTERRUPT_VARIABLE == IGNORE_INTERRUPT_VARIABLE

@@ -30,16 +30,22 @@ import sys
 import threading
 import warnings
 
-from . import convergence, figures, phase, reduced, simulate, studies
-from ._common import CommandLineError, Parser, error_argument
-
 # multiprocessing is looked up, not imported: a process that has not imported it has no workers,
-# and a worker (which imports the console script, hence this module) has it already
+# and a worker (which imports the console script, hence this module) has it already. This comes
+# before the imports below, which take a while in a worker of a loaded machine. Workers that do
+# not import this module (``python -m analysis.cli``) ignore SIGINT from their first call
+# (analysis.runtime.parallel.ignore_interrupt_if_asked, asked for by main below).
+#: analysis.runtime.parallel.IGNORE_INTERRUPT_VARIABLE (not imported here, for start-up time)
+_IGNORE_INTERRUPT_VARIABLE = "SIZECONTROL_WORKERS_IGNORE_SIGINT"
 _multiprocessing = sys.modules.get("multiprocessing")
-if _multiprocessing is not None and _multiprocessing.parent_process() is not None:
+if (_multiprocessing is not None and _multiprocessing.parent_process() is not None
+        and os.environ.get(_IGNORE_INTERRUPT_VARIABLE) == "1"):
     # a worker process started by a command: Ctrl-C is the parent's to handle, which then ends
     # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+from . import convergence, figures, phase, reduced, simulate, studies  # noqa: E402
+from ._common import CommandLineError, Parser, error_argument  # noqa: E402
 
 __all__ = ["main", "build_parser"]
 
@@ -93,9 +99,11 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
     previous = signal.getsignal(signal.SIGINT)
+    previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
     if (previous is signal.default_int_handler  # leave a handler installed by the caller alone
             and threading.current_thread() is threading.main_thread()):
         signal.signal(signal.SIGINT, _interrupt)
+        os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
@@ -125,4 +133,8 @@ def main(argv=None) -> int:
     finally:
         if signal.getsignal(signal.SIGINT) is _interrupt:
             signal.signal(signal.SIGINT, previous)
+            if previous_variable is None:
+                os.environ.pop(_IGNORE_INTERRUPT_VARIABLE, None)
+            else:
+                os.environ[_IGNORE_INTERRUPT_VARIABLE] = previous_variable
     return 0

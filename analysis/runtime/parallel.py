@@ -18,6 +18,8 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -156,7 +158,8 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
             return _submit_all(fn, items, executor, bar)
         context = multiprocessing.get_context("spawn")
         try:
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                     initializer=ignore_interrupt_if_asked) as pool:
                 return _submit_all(fn, items, pool, bar)
         except BrokenProcessPool as exc:
             raise SolverError(
@@ -186,6 +189,21 @@ def _submit_all(fn, items: list, executor: Executor, bar: ProgressBar) -> list:
         for future in futures:
             future.cancel()
         raise
+
+
+#: set (to "1") by a caller that ends its worker processes itself on SIGINT (the command line);
+#: inherited by the workers, which then ignore SIGINT: a worker interrupted while it starts or
+#: waits for work would print a traceback of its own
+IGNORE_INTERRUPT_VARIABLE = "SIZECONTROL_WORKERS_IGNORE_SIGINT"
+
+
+def ignore_interrupt_if_asked() -> None:
+    """First call of a worker process: ignore SIGINT if :data:`IGNORE_INTERRUPT_VARIABLE` is
+    set. Without it the worker keeps Python's default (KeyboardInterrupt ends the running task,
+    and the pool reports it)."""
+    if (os.environ.get(IGNORE_INTERRUPT_VARIABLE) == "1"
+            and threading.current_thread() is threading.main_thread()):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 # ----------------------------------------------------------------------------- time limits
@@ -359,6 +377,7 @@ _NO_TASK = object()
 def _limited_worker_main(conn, fn, warm_up) -> None:
     """Loop of a worker of :func:`run_with_time_limits`: warm up, then run the tasks received,
     sending ``ready``, ``partial``, ``done`` and ``error`` messages."""
+    ignore_interrupt_if_asked()
     if warm_up is not None:
         warm_up()
     conn.send(("ready", None))
