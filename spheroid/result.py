@@ -23,7 +23,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from symbolic.errors import ParameterError
+from symbolic.errors import ParameterError, check_real
 
 from .discretization import LOG3, Discretization, Grid
 from .elastic import EquilibriumSolver
@@ -212,6 +212,11 @@ class SpheroidRun:
         ``reason``); :attr:`success` is ``status == RunStatus.TERMINAL``.
     t_stop : time at which the integration stopped (by default the last recorded time; with
         ``t_eval`` the run may stop after it); also :attr:`t_final`.
+    observe_at : the observation time of a finite-horizon run (``simulate(observe_at=T)``), or
+        None; :meth:`horizon` reads the state there.
+    resorbed_at : time at which each cell was resorbed (``inf``: not resorbed), from the
+        accepted steps (:class:`spheroid.horizon.ResorptionClock`); None for an archive
+        written without it.
     """
 
     params: SpheroidParameters
@@ -229,6 +234,8 @@ class SpheroidRun:
     stats: object
     status: RunStatus | None = None
     t_stop: float | None = None
+    observe_at: float | None = None
+    resorbed_at: np.ndarray | None = None
 
     def __post_init__(self):
         status = RunStatus.of(self.outcome, self.reason) if self.status is None else self.status
@@ -245,7 +252,10 @@ class SpheroidRun:
                     "rtol": self.rtol, "atol": self.atol,
                     "outcome_options": asdict(self.outcome_options), "volume0": self.volume0,
                     "outcome": self.outcome, "reason": self.reason, "stats": asdict(self.stats),
-                    "status": int(self.status), "t_stop": self.t_stop}
+                    "status": int(self.status), "t_stop": self.t_stop,
+                    "observe_at": self.observe_at,
+                    "resorbed_at": None if self.resorbed_at is None else
+                    [None if math.isinf(v) else float(v) for v in self.resorbed_at]}
         return write_archive(path, {"t": self.t, "y": self.y, "z": self.z}, metadata)
 
     @classmethod
@@ -257,12 +267,16 @@ class SpheroidRun:
         try:
             known = {f.name for f in fields(SolverStats)}
             stats = SolverStats(**{k: v for k, v in meta["stats"].items() if k in known})
+            resorbed_at = meta.get("resorbed_at")
+            if resorbed_at is not None:
+                resorbed_at = np.array([np.inf if v is None else v for v in resorbed_at],
+                                       dtype=float)
             return cls(params=SpheroidParameters(**meta["params"]), grid=Grid(meta["n"]),
                        method=meta["method"], rtol=meta["rtol"], atol=meta["atol"],
                        outcome_options=OutcomeOptions(**meta["outcome_options"]),
                        volume0=meta["volume0"], outcome=meta["outcome"], reason=meta["reason"],
                        stats=stats, status=meta.get("status"), t_stop=meta.get("t_stop"),
-                       **arrays)
+                       observe_at=meta.get("observe_at"), resorbed_at=resorbed_at, **arrays)
         except ParameterError:
             raise
         except (ValueError, KeyError, TypeError) as exc:
@@ -291,6 +305,29 @@ class SpheroidRun:
     def volume_ratio(self) -> np.ndarray:
         """``V(t)/V(0)`` at every recorded time."""
         return np.exp(3.0 * self.z[:, -1]) / self.volume0
+
+    def horizon(self, observe_at: float | None = None):
+        """The finite-horizon state (:class:`spheroid.horizon.HorizonState`): resorbed
+        fraction, interpolated front and ``V/V0`` at the observation time.
+
+        ``observe_at`` defaults to the run's own (``simulate(observe_at=T)``), else its end
+        time; another value must not exceed the end time of a run that stopped at the end
+        time (the state after it is not known).
+        """
+        from .horizon import horizon_state
+
+        if observe_at is None:
+            observe_at = self.t_final if self.observe_at is None else self.observe_at
+        observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
+        if self.status != RunStatus.TERMINAL and observe_at > float(self.t[-1]):
+            raise ParameterError(f"`observe_at` = {observe_at:g} is after the last recorded "
+                                 f"state (t = {float(self.t[-1]):g}) of a run that was not "
+                                 "decided: its state there is not known")
+        if observe_at < float(self.t[-1]):
+            raise ParameterError(f"`observe_at` = {observe_at:g} is before the last recorded "
+                                 f"state (t = {float(self.t[-1]):g}): simulate with "
+                                 "observe_at to read an earlier state")
+        return horizon_state(self, observe_at)
 
     def _disc(self, load: float | None = None) -> Discretization:
         return Discretization(self.grid, self.params, load=load)

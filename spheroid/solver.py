@@ -39,6 +39,7 @@ from symbolic.errors import (
 from .dae import BDFDAE
 from .discretization import Discretization, Grid
 from .elastic import Equilibrium, EquilibriumSolver
+from .horizon import ResorptionClock
 from .initial import initial_growth
 from .kernel_layout import LOWER, UPPER, model_arrays
 from .limits import check_homogeneous_load
@@ -401,20 +402,20 @@ def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
 
 
 def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
-             t_end: float = 100.0, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
+             t_end: float | None = None, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
              y0: np.ndarray | None = None, z0: np.ndarray | None = None,
              method: str = "BDF-DAE", kernels: str = "auto", rtol: float | None = None,
              atol: float | None = None, accuracy: str | None = None,
              outcome: OutcomeOptions | None = None, max_steps: int = 200_000,
              max_records: int | None = None, t_eval=None, progress: bool = False,
-             raise_on_failure: bool = False):
+             raise_on_failure: bool = False, observe_at: float | None = None):
     """Simulate the growing spheroid until a terminal condition or ``t_end``.
 
     Parameters
     ----------
     params : physical parameters (default: the paper's Fig. 6 scenario).
     n : number of grid cells (``>= 8``; default from ``accuracy``).
-    t_end : end time (time of the tensor growth law).
+    t_end : end time (time of the tensor growth law; default 100, or ``observe_at``).
     g0, noise, seed : initial growth (see :func:`spheroid.initial.initial_growth`).
     y0 : explicit initial state ``(log gamma_R, log gamma_theta)`` per cell (overrides g0/noise).
     z0 : elastic state of ``y0`` (``SpheroidRun.z[-1]`` of the run that ended there), a warm
@@ -453,6 +454,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         a terminal).
     raise_on_failure : raise :class:`SolverError` instead of returning an ``undecided`` run
         when the integrator or the elastic solve fails.
+    observe_at : observation time ``T > 0`` of a finite-horizon run (:mod:`spheroid.horizon`):
+        the run ends at ``T`` (``t_end`` is ``T``; an explicit ``t_end`` must equal it, and
+        ``t_eval`` must end at it), or earlier at a terminal condition, and
+        :meth:`~spheroid.result.SpheroidRun.horizon` is its state at ``T``: the resorbed
+        fraction, the interpolated front and ``V/V0``. A run that reaches ``T`` is ``undecided``
+        (its long-time outcome is not known) with the reason ``observation time ... reached``.
 
     Returns
     -------
@@ -470,11 +477,20 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     rtol = settings.rtol if rtol is None else rtol
     atol = settings.atol if atol is None else atol
     grid = Grid(n)
-    t_end = check_real("t_end", t_end, lower=0.0, lower_open=True)
+    if observe_at is not None:
+        observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
+        if t_end is not None and check_real("t_end", t_end) != observe_at:
+            raise ParameterError(f"`observe_at` = {observe_at:g} is the end time of the run; "
+                                 f"`t_end` = {t_end:g} differs (give one of them)")
+        t_end = observe_at
+    t_end = check_real("t_end", 100.0 if t_end is None else t_end, lower=0.0, lower_open=True)
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
     t_eval = _check_t_eval(t_eval, t_end)
+    if observe_at is not None and t_eval is not None and t_eval[-1] != observe_at:
+        raise ParameterError(f"`t_eval` must end at `observe_at` = {observe_at:g} (the state "
+                             f"observed), got {t_eval[-1]:g}")
     if t_eval is not None and max_records is not None:
         raise ParameterError("`max_records` thins the accepted steps and has no meaning with "
                              "`t_eval` (the requested times are stored); give one or the other")
@@ -504,6 +520,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
     records = _Records(max_records, 0.0, y0, first.z)
     output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z, compiled)
+    clock = ResorptionClock(0.0, y0[:n] + 2 * y0[n:], math.log(outcome.resorbed_size))
     verdict_outcome, reason, status, steps = None, "", None, 0
     bar = progress_bar(total=t_end, unit="t", enabled=progress)
     while verdict_outcome is None:
@@ -522,10 +539,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
             break
         steps += 1
         stepper = run.stepper
+        state = stepper.state()
+        clock.update(stepper.t, state[0][:n] + 2 * state[0][n:])
         if output is None:
-            records.append(stepper.t, *stepper.state())
+            records.append(stepper.t, *state)
         else:
-            output.after_step(stepper.t, *stepper.state())
+            output.after_step(stepper.t, *state)
         if stepper.may_be_terminal(volume0, outcome, params.chi):
             rho_edge, rates, log_g = stepper.observed()
             asymptotic = rates - disc.penalty(log_g) - 0.5 * params.chi  # chi h(inf) = -chi/2
@@ -534,7 +553,9 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
             verdict_outcome, reason = verdict.outcome, verdict.reason
             status = None if verdict_outcome is None else RunStatus.TERMINAL
         if verdict_outcome is None and stepper.status == "finished":
-            verdict_outcome, reason = "undecided", f"end time t_end = {t_end:g} reached"
+            verdict_outcome, reason = "undecided", (
+                f"end time t_end = {t_end:g} reached" if observe_at is None
+                else f"observation time observe_at = {t_end:g} reached")
             status = RunStatus.END_TIME
         bar.update_to(min(stepper.t, t_end))
     bar.close()
@@ -551,7 +572,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
                       outcome_options=outcome, t=np.array(records.t, dtype=float),
                       y=states(records.y), z=states(records.z), volume0=volume0,
                       outcome=verdict_outcome, reason=reason, stats=stats, status=status,
-                      t_stop=t_stop)
+                      t_stop=t_stop, observe_at=observe_at, resorbed_at=clock.times.copy())
     notify_run(run, call)
     return run
 
