@@ -19,9 +19,19 @@ A quantity is ``converged`` if
 
 else ``not_converged``. A quantity that is not finite on some grid is ``not_converged``.
 
-Quantities: ``volume_ratio`` (V/V0), ``hoop_stress_edge``, ``radial_stress_centre`` (innermost
-living cell), ``resorbed_fraction`` (by initial volume), ``front_radius`` (initial radius of the
-outer edge of the resorbed core), all at the end of the run (a steady state, or ``t_end``).
+Quantities
+----------
+Long-time (:data:`QUANTITIES`, runs to ``t_end``): ``volume_ratio`` (V/V0),
+``hoop_stress_edge``, ``radial_stress_centre`` (innermost living cell), ``resorbed_fraction`` (by
+initial volume), ``front_radius`` (initial radius of the outer edge of the resorbed core), all
+at the end of the run (a steady state, or ``t_end``).
+
+Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.horizon`):
+``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
+times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
+core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``), all
+at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
+(:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
 """
 
 from __future__ import annotations
@@ -33,7 +43,7 @@ import numpy as np
 
 from .tradeoff.numerics import observed_order, richardson
 
-__all__ = ["QUANTITIES", "RATIO", "ConvergenceResult", "QuantityConvergence", "convergence",
+__all__ = ["QUANTITIES", "HORIZON_QUANTITIES", "RATIO", "ConvergenceResult", "QuantityConvergence", "convergence",
            "verdict"]
 
 #: the reported quantities and how each is read from a run
@@ -43,6 +53,15 @@ QUANTITIES = {
     "radial_stress_centre": lambda run, prof: prof.radial_stress_centre,
     "resorbed_fraction": lambda run, prof: prof.resorbed_fraction,
     "front_radius": lambda run, prof: prof.resorbed_core_radius,
+}
+
+#: the finite-horizon quantities (module docstring), read from ``run.horizon()``
+HORIZON_QUANTITIES = {
+    "volume_ratio": lambda run, state: state.volume_ratio,
+    "hoop_stress_edge": lambda run, state: run.profiles().hoop_stress_edge,
+    "resorbed_fraction": lambda run, state: state.resorbed_fraction,
+    "resorbed_fraction_cells": lambda run, state: state.resorbed_fraction_cells,
+    "front_radius": lambda run, state: state.front_radius,
 }
 
 #: smallest ratio of successive differences per doubling of ``N`` for ``converged``
@@ -86,15 +105,26 @@ class QuantityConvergence:
 
 @dataclass(frozen=True)
 class ConvergenceResult:
-    """The study: grids, the runs' outcomes and one :class:`QuantityConvergence` per quantity."""
+    """The study: grids, the runs' outcomes and one :class:`QuantityConvergence` per quantity.
+
+    ``observe_at`` is the observation time of a finite-horizon study (None: long-time), and
+    ``boundaries`` the finite-horizon boundary points per grid (``as_dict`` form) if asked for.
+    """
 
     n: tuple
     outcomes: tuple
     quantities: dict
+    observe_at: float | None = None
+    t_end: float | None = None
+    boundaries: tuple = ()
 
     def as_dict(self) -> dict:
-        return {"quantities": {k: q.as_dict() for k, q in self.quantities.items()},
-                "n": list(self.n), "outcomes": list(self.outcomes)}
+        data = {"quantities": {k: q.as_dict() for k, q in self.quantities.items()},
+                "n": list(self.n), "outcomes": list(self.outcomes),
+                "observe_at": self.observe_at, "t_end": self.t_end}
+        if self.boundaries:
+            data["boundaries"] = list(self.boundaries)
+        return data
 
 
 def _study(name, n, values, atol, rtol) -> QuantityConvergence:
@@ -109,7 +139,8 @@ def _study(name, n, values, atol, rtol) -> QuantityConvergence:
                                converged=verdict(n, values, atol=atol, rtol=rtol))
 
 
-def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float = 2000.0, *,
+def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | None = None, *,
+                observe_at: float | None = None, boundary: dict | None = None,
                 atol: float = 1e-9, rtol: float = 1e-7, **simulate_options) -> ConvergenceResult:
     """Run :func:`spheroid.solver.simulate` on each grid of ``n`` and judge each quantity.
 
@@ -117,29 +148,73 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float = 20
     ----------
     params : :class:`~spheroid.parameters.SpheroidParameters` (default: Fig. 6).
     n : grid sizes, increasing (at least two; three for an observed order).
-    quantities : names from :data:`QUANTITIES` (default: all).
-    t_end : end time of every run; quantities are read at the run's end.
+    quantities : names from :data:`QUANTITIES`, or :data:`HORIZON_QUANTITIES` with
+        ``observe_at`` (default: all).
+    t_end : end time of every long-time run (default 2000); quantities are read at the run's
+        end. Not with ``observe_at``.
+    observe_at : observation time ``T`` of a finite-horizon study: every run ends at ``T``
+        (``simulate(observe_at=T)``) and the quantities are those of its
+        :class:`~spheroid.horizon.HorizonState`.
+    boundary : with ``observe_at``, also the finite-horizon boundary in ``mu*`` at each grid:
+        keyword arguments of :func:`analysis.phase.horizon.find_horizon_boundary` (``tol``,
+        ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
+        reported as the quantity ``mu_resorbed`` (the midpoint of each verified bracket).
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
+    from spheroid.parameters import SpheroidParameters
     from spheroid.solver import simulate
-    from symbolic.errors import ParameterError
+    from symbolic.errors import ParameterError, check_real
 
     grids = tuple(int(k) for k in n)
     if len(grids) < 2 or any(b <= a for a, b in zip(grids, grids[1:])):
         raise ParameterError(f"`n` must hold at least two increasing grid sizes, got {list(n)}")
-    names = tuple(QUANTITIES) if quantities is None else tuple(quantities)
-    unknown = [q for q in names if q not in QUANTITIES]
+    if observe_at is not None:
+        if t_end is not None:
+            raise ParameterError("`observe_at` and `t_end`: give one (a finite-horizon study "
+                                 "ends every run at observe_at)")
+        observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
+        table = HORIZON_QUANTITIES
+    else:
+        if boundary is not None:
+            raise ParameterError("`boundary` is the finite-horizon boundary: it needs "
+                                 "`observe_at`")
+        t_end = 2000.0 if t_end is None else t_end
+        table = QUANTITIES
+    names = tuple(table) if quantities is None else tuple(quantities)
+    unknown = [q for q in names if q not in table]
     if unknown:
         raise ParameterError(f"`quantities`: unknown {unknown[0]!r}; choose from "
-                             f"{', '.join(QUANTITIES)}")
+                             f"{', '.join(table)}")
     values = {q: [] for q in names}
     outcomes = []
     for k in grids:
-        run = simulate(params, n=k, t_end=t_end, **simulate_options)
-        prof = run.profiles()
+        if observe_at is None:
+            run = simulate(params, n=k, t_end=t_end, **simulate_options)
+            read = run.profiles()
+        else:
+            run = simulate(params, n=k, observe_at=observe_at, **simulate_options)
+            read = run.horizon()
         outcomes.append(run.outcome)
         for q in names:
-            values[q].append(float(QUANTITIES[q](run, prof)))
+            values[q].append(float(table[q](run, read)))
     studies = {q: _study(q, grids, values[q], atol, rtol) for q in names}
-    return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies)
+    points = ()
+    if boundary is not None:
+        from analysis.phase.boundary import BoundaryProblem
+        from analysis.phase.horizon import find_horizon_boundary
+
+        p = SpheroidParameters() if params is None else params
+        options = dict(boundary)
+        found = []
+        for k in grids:
+            problem = BoundaryProblem(chi=p.chi, sigma=p.sigma, kappa=p.kappa, load=p.load, n=k,
+                                      core_radius=p.core_radius, anisotropy=p.anisotropy,
+                                      ell=p.ell)
+            found.append(find_horizon_boundary(problem, observe_at, **options))
+        points = tuple(point.as_dict() for point in found)
+        if all(point.mu is not None for point in found):
+            studies["mu_resorbed"] = _study("mu_resorbed", grids,
+                                            [point.mu for point in found], atol, rtol)
+    return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies,
+                             observe_at=observe_at, t_end=t_end, boundaries=points)
