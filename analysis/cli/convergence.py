@@ -5,7 +5,16 @@ from __future__ import annotations
 from spheroid.scenarios import FIG6
 from symbolic.errors import N_MAX
 
-from ._common import add_anisotropy, add_json, anisotropy_kwargs, count, emit
+from ._common import (
+    CommandLineError,
+    add_anisotropy,
+    add_cache,
+    add_json,
+    anisotropy_kwargs,
+    count,
+    emit,
+    positive,
+)
 
 __all__ = ["register"]
 
@@ -18,8 +27,32 @@ def _convergence(args) -> None:
                                 load=args.load, core_radius=args.core_radius,
                                 necrotic_floor=args.necrotic_floor,
                                 **anisotropy_kwargs(args))
-    result = convergence(params, n=args.n, t_end=args.t_end)
+    if args.observe_at is None:
+        extra = [flag for flag, given in (("--boundary", args.boundary),
+                                          ("--tol", args.tol is not None),
+                                          ("--resorbed-share", args.resorbed_share is not None))
+                 if given]
+        if extra:
+            raise CommandLineError(f"sizecontrol convergence: argument {extra[0]}: needs "
+                                   "--observe-at (the finite-horizon boundary)")
+    elif args.t_end is not None:
+        raise CommandLineError("sizecontrol convergence: argument --t-end: not with "
+                               "--observe-at (every run ends at the observation time)")
+    boundary = None
+    if args.boundary:
+        from analysis.runtime.cache import ResultCache
+        from symbolic.errors import check_real
+
+        share = 0.5 if args.resorbed_share is None else check_real(
+            "resorbed_share", args.resorbed_share, lower=0.0, upper=1.0, lower_open=True,
+            upper_open=True)
+        boundary = {"tol": 1e-3 if args.tol is None else args.tol, "share": share,
+                    "cache": ResultCache(args.cache_dir, enabled=not args.no_cache)}
+    result = convergence(params, n=args.n, t_end=args.t_end, observe_at=args.observe_at,
+                         boundary=boundary)
     payload = result.as_dict()
+    horizon = (f"observe_at = {args.observe_at:g}" if args.observe_at is not None
+               else f"t_end = {result.t_end:g}")
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
@@ -27,13 +60,20 @@ def _convergence(args) -> None:
                  f"necrotic_floor={args.necrotic_floor:g}, "
                  f"anisotropy={params.anisotropy}"
                  + (f" ell={params.ell:g}" if params.ell is not None else "") + ", "
-                 f"n = {p['n']}, t_end = {args.t_end:g}, outcomes {p['outcomes']}"]
+                 f"n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
             rich = "-" if q["richardson"] is None else f"{q['richardson']:.8g}"
             values = " / ".join(f"{v:.8g}" for v in q["values"])
             verdict = "converged" if q["converged"] else "not_converged"
             lines.append(f"{name}: {values}; order {order}; Richardson {rich}; {verdict}")
+        for point in p.get("boundaries", []):
+            lo, hi = point["bracket"]
+            where = ("undecided" if point["mu"] is None else
+                     f"{point['mu']:.6g} (bracket {lo:.6g} .. {hi:.6g})")
+            lines.append(f"boundary n={point['n']}: resorbed share {point['share']:g} at "
+                         f"T = {point['observe_at']:g}: mu* = {where}, {point['runs']} runs; "
+                         f"{point['reason']}")
         return "\n".join(lines)
 
     emit(payload, args.json, table)
@@ -61,7 +101,18 @@ def register(sub) -> None:
     add_anisotropy(p)
     p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],
                    help="grid sizes, increasing (default 25 50 100)")
-    p.add_argument("--t-end", type=float, default=2000.0, help="end time of every run "
-                   "(default 2000); quantities are read at the end")
+    p.add_argument("--t-end", type=float, default=None, help="end time of every run "
+                   "(default 2000); the long-time quantities are read at the end")
+    p.add_argument("--observe-at", type=positive, default=None, metavar="T",
+                   help="a finite-horizon study: every run ends at T and the quantities are its "
+                   "state there (interpolated resorbed fraction and front, V/V0)")
+    p.add_argument("--boundary", action="store_true", help="with --observe-at: also the "
+                   "finite-horizon boundary (mu* where the resorbed share at T is crossed) on "
+                   "every grid")
+    p.add_argument("--tol", type=positive, default=None,
+                   help="bracket width of --boundary in mu* (default 1e-3)")
+    p.add_argument("--resorbed-share", type=float, default=None,
+                   help="resorbed share of --boundary (default 0.5)")
+    add_cache(p)
     add_json(p)
     p.set_defaults(handler=_convergence)

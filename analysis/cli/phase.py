@@ -21,6 +21,7 @@ from ._common import (
     emit,
     fmt,
     output_file,
+    positive,
     save_figure,
     workers,
 )
@@ -35,6 +36,16 @@ def _boundary(args) -> None:
     from spheroid.outcome import OutcomeOptions
     from spheroid.presets import preset
 
+    if args.observe_at is None and args.resorbed_share is not None:
+        raise CommandLineError("sizecontrol boundary: argument --resorbed-share: needs "
+                               "--observe-at (the finite-horizon boundary)")
+    if args.observe_at is not None:
+        ignored = [flag for flag, value in (("--survival", args.survival), ("--plot", args.plot),
+                                            ("--method continuation",
+                                             args.method == "continuation")) if value]
+        if ignored:
+            raise CommandLineError(f"sizecontrol boundary: argument {ignored[0]}: not used with "
+                                   "--observe-at (the finite-horizon boundary)")
     if args.method == "continuation":
         ignored = [flag for flag, value in (("--survival", args.survival), ("--plot", args.plot),
                                             ("--tol", args.tol)) if value]
@@ -50,6 +61,8 @@ def _boundary(args) -> None:
                               rtol=settings.rtol, atol=settings.atol,
                               outcome=OutcomeOptions(steady_rate=settings.steady_rate))
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
+    if args.observe_at is not None:
+        return _horizon_boundary(args, problem, cache)
     with workers(args) as (jobs, executor):
         if args.method == "continuation":
             from analysis.phase.continuation import continuation_rows
@@ -80,6 +93,39 @@ def _boundary(args) -> None:
                 lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")
+        return "\n".join(lines)
+
+    emit(payload, args.json, table)
+
+
+def _horizon_boundary(args, problem, cache) -> None:
+    """``boundary --observe-at T``: the finite-horizon line (:mod:`analysis.phase.horizon`)."""
+    from analysis.phase.horizon import horizon_sweep
+    from symbolic.errors import check_real
+
+    share = 0.5 if args.resorbed_share is None else check_real(
+        "resorbed_share", args.resorbed_share, lower=0.0, upper=1.0, lower_open=True,
+        upper_open=True)
+    with workers(args) as (jobs, executor):
+        rows = horizon_sweep(problem, args.chi, args.observe_at, share=share, tol=args.tol,
+                             cache=cache, jobs=jobs, executor=executor, progress=not args.json)
+    payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
+               "tol": args.tol, "observe_at": args.observe_at, "resorbed_share": share,
+               "rows": rows}
+
+    def table(p):
+        lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']}: "
+                 f"resorbed share {p['resorbed_share']:g} at T = {p['observe_at']:g} "
+                 f"(tol {p['tol']:g})",
+                 f"{'chi':>8} {'mu_resorbed':>14} {'interpolated':>14} {'runs':>6} "
+                 f"{'seconds':>9}"]
+        for r in p["rows"]:
+            mu = "n/a" if r["mu"] is None else fmt(r["mu"])
+            root = "n/a" if r["mu_interpolated"] is None else fmt(r["mu_interpolated"])
+            lines.append(f"{r['chi']:>8g} {mu:>14} {root:>14} {r['runs']:>6} "
+                         f"{r['seconds']:>9.3g}")
+            if r["status"] != "converged":
+                lines.append(f"{'':>8} {r['status']}: {r['reason']}")
         return "\n".join(lines)
 
     emit(payload, args.json, table)
@@ -140,6 +186,12 @@ def register(sub) -> None:
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
+    p.add_argument("--observe-at", type=positive, default=None, metavar="T",
+                   help="the finite-horizon boundary instead: the mu* at which the resorbed "
+                   "share of the body at time T crosses --resorbed-share")
+    p.add_argument("--resorbed-share", type=float, default=None,
+                   help="with --observe-at: the resorbed share of the initial volume "
+                   "(default 0.5)")
     add_anisotropy(p)
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,

@@ -42,7 +42,7 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from symbolic.errors import TOL_RELATIVE_FLOOR, check_instance, check_int, check_real
 
-__all__ = ["HorizonRecord", "HorizonPoint", "observe", "find_horizon_boundary"]
+__all__ = ["HorizonRecord", "HorizonPoint", "observe", "find_horizon_boundary", "horizon_sweep"]
 
 
 @dataclass(frozen=True)
@@ -251,3 +251,34 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
         widths.append(hi.mu - lo.mu)
         bisect = root is not None and len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
     return finish("converged", _converged_message(lo, hi, tol), lo, hi)
+
+
+def _horizon_task(args) -> dict:
+    """Module-level worker of :func:`horizon_sweep`: one point, as plain data."""
+    problem, observe_at, share, tol, cache_root, use_cache = args
+    cache = ResultCache(cache_root, enabled=use_cache)
+    return find_horizon_boundary(problem, observe_at, share=share, tol=tol,
+                                 cache=cache).as_dict()
+
+
+def horizon_sweep(problem: BoundaryProblem, chis, observe_at: float, *, share: float = 0.5,
+                  tol: float = 1e-3, cache: ResultCache | None = None, jobs: int = 1,
+                  executor=None, progress: bool = False) -> list[dict]:
+    """:func:`find_horizon_boundary` at every ``chi`` of ``chis`` (``problem.chi`` replaced),
+    serially or in parallel (:func:`analysis.runtime.parallel.parallel_map`), as the
+    :meth:`HorizonPoint.as_dict` of each, in the order of ``chis``."""
+    from dataclasses import replace
+
+    from analysis.runtime.parallel import parallel_map, resolve_workers
+
+    check_instance("problem", problem, BoundaryProblem)
+    observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
+    share = check_real("share", share, lower=0.0, upper=1.0, lower_open=True, upper_open=True)
+    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    check_instance("cache", cache, ResultCache, allow_none=True)
+    cache = ResultCache(enabled=False) if cache is None else cache
+    jobs, executor = resolve_workers(jobs, executor)
+    tasks = [(replace(problem, chi=float(chi)), observe_at, share, tol, str(cache.root),
+              cache.enabled) for chi in chis]
+    return parallel_map(_horizon_task, tasks, jobs=jobs, executor=executor, progress=progress,
+                        label=f"resorbed share {share:g} at T = {observe_at:g}")

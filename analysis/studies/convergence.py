@@ -158,7 +158,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     boundary : with ``observe_at``, also the finite-horizon boundary in ``mu*`` at each grid:
         keyword arguments of :func:`analysis.phase.horizon.find_horizon_boundary` (``tol``,
         ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
-        reported as the quantity ``mu_resorbed`` (the midpoint of each verified bracket).
+        reported as the quantity ``mu_resorbed`` (the regula-falsi root inside each verified
+        bracket, more accurate than its midpoint; choose ``tol`` well below the differences).
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
@@ -205,6 +206,9 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         from analysis.phase.horizon import find_horizon_boundary
 
         p = SpheroidParameters() if params is None else params
+        if p.necrotic_floor != SpheroidParameters().necrotic_floor:
+            raise ParameterError("`boundary`: the boundary problem has the paper's resorption "
+                                 "floor only (`necrotic_floor` must be its default)")
         options = dict(boundary)
         found = []
         for k in grids:
@@ -215,6 +219,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         points = tuple(point.as_dict() for point in found)
         if all(point.mu is not None for point in found):
             studies["mu_resorbed"] = _study("mu_resorbed", grids,
-                                            [point.mu for point in found], atol, rtol)
+                                            [point.mu_interpolated for point in found], atol,
+                                            rtol)
     return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies,
                              observe_at=observe_at, t_end=t_end, boundaries=points)
