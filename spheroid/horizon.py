@@ -135,13 +135,11 @@ class HorizonState:
 def horizon_state(run, observe_at: float) -> HorizonState:
     """:class:`HorizonState` of the last recorded state of ``run`` (a
     :class:`~spheroid.result.SpheroidRun`), observed at ``observe_at``."""
-    from .result import RunStatus
-
     prof = run.profiles()
     n = run.n
     dead = ~prof.living
     status = {"collapse": "collapse", "unbounded": "unbounded", "size_control": "steady"}.get(
-        run.outcome, "observed" if run.status == RunStatus.END_TIME else "failed")
+        run.outcome, "observed" if run.status.name == "END_TIME" else "failed")
     t = float(run.t[-1])
     times = run.resorbed_at
     if times is None:  # whole cells, from the state
