@@ -311,22 +311,25 @@ class SpheroidRun:
         fraction, interpolated front and ``V/V0`` at the observation time.
 
         ``observe_at`` defaults to the run's own (``simulate(observe_at=T)``), else its end
-        time; another value must not exceed the end time of a run that stopped at the end
-        time (the state after it is not known).
+        time. Another value must not be before the last recorded state, nor after it when the
+        run stopped at its end time undecided (the state there is not known); a run that a
+        terminal condition decided, or that failed, is read at its last state (the state's
+        ``status`` says which).
         """
         from .horizon import horizon_state
 
         if observe_at is None:
             observe_at = self.t_final if self.observe_at is None else self.observe_at
         observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
-        if self.status != RunStatus.TERMINAL and observe_at > float(self.t[-1]):
+        last = float(self.t[-1])
+        if self.status == RunStatus.END_TIME and observe_at > last:
             raise ParameterError(f"`observe_at` = {observe_at:g} is after the last recorded "
-                                 f"state (t = {float(self.t[-1]):g}) of a run that was not "
-                                 "decided: its state there is not known")
-        if observe_at < float(self.t[-1]):
+                                 f"state (t = {last:g}) of a run that stopped undecided at its "
+                                 "end time: its state there is not known")
+        if observe_at < last:
             raise ParameterError(f"`observe_at` = {observe_at:g} is before the last recorded "
-                                 f"state (t = {float(self.t[-1]):g}): simulate with "
-                                 "observe_at to read an earlier state")
+                                 f"state (t = {last:g}): simulate with observe_at to read an "
+                                 "earlier state")
         return horizon_state(self, observe_at)
 
     def _disc(self, load: float | None = None) -> Discretization:

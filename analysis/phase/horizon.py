@@ -8,8 +8,11 @@ because the long-time resorbed core does. An experiment lasts a stated time: her
 resorbed fraction at ``T`` (by initial volume, interpolated between the cells' resorption times)
 crosses ``share`` (default 1/2): below it more than ``share`` is resorbed at ``T`` (the lower
 side), above it at most ``share``. A run that collapses completely before ``T`` is on the lower
-side (fraction 1), one that grows without bound before ``T`` is read at the time it was decided;
-a run that fails before ``T`` makes the point ``undecided``.
+side (fraction 1), one that grows without bound before ``T`` is read at the time it was decided.
+Resorption is irreversible (dead tissue is inert, docs/numerics.md) and the interpolated front
+never moves back, so a run that fails before ``T`` (solver failure, step limit) with more than
+``share`` already resorbed is on the lower side too; one that fails with less makes the point
+``undecided``.
 
 Search
 ------
@@ -19,7 +22,9 @@ bracket), reported once ``hi - lo <= tol``. The indicator ``f(mu) = fraction(mu,
 signed and continuous in ``mu*`` except for small jumps (a cell's resorption at ``T``,
 :mod:`spheroid.horizon`), so
 
-* the bracket search steps from the analytic ``sigma* = 0`` collapse line (or ``start``) by a
+* the bracket search starts at the analytic ``sigma* = 0`` collapse line plus 0.15 times the
+  analytic size-control interval (or ``start``: the measured lines lie near there, and runs
+  near complete collapse are the slowest, docs/numerics.md "Finite horizon") and steps by a
   secant through the two nearest runs when it points the right way and reaches no further than
   the geometric step (which doubles otherwise);
 * the refinement takes the regula-falsi root of the bracket's two ends and straddles it with a
@@ -149,7 +154,8 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
     cache : result cache (None: no caching).
     max_bracket_steps : runs allowed while searching for the bracket.
     check : optional ``check(lo_record, hi_record)`` called on every bracket (tests).
-    start, start_step : first ``mu*`` (default: the analytic ``sigma* = 0`` collapse line) and
+    start, start_step : first ``mu*`` (default: the analytic ``sigma* = 0`` collapse line plus
+        0.15 times the analytic size-control interval, module docstring) and
         first step of the bracket search (default: a twentieth of the analytic size-control
         interval, at least 0.1).
     """
@@ -162,8 +168,9 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
     cache = ResultCache(enabled=False) if cache is None else cache
     clock = time.perf_counter()
     analytic = problem.analytic()
-    step = max(0.05 * max(analytic[1] - analytic[0], 0.0), 0.1)
-    guess = analytic[0] if start is None else check_real("start", start)
+    width = max(analytic[1] - analytic[0], 0.0)
+    step = max(0.05 * width, 0.1)
+    guess = analytic[0] + 0.15 * width if start is None else check_real("start", start)
     if start_step is not None:
         step = check_real("start_step", start_step, lower=0.0, lower_open=True)
     records = []
@@ -175,6 +182,9 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
 
     def upper(record):
         return record.resorbed_fraction <= share
+
+    def unknown(record):  # failed before T with at most ``share`` resorbed: either side
+        return record.status == "failed" and upper(record)
 
     def finish(status, reason, lo=None, hi=None):
         done = status == "converged"
@@ -191,11 +201,13 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
             tol=tol, history=tuple((r.mu, r.resorbed_fraction, r.status) for r in records))
 
     def failed(record):
-        return f"mu = {record.mu:.6g}: the run failed before T = {observe_at:g} (t = {record.t:g})"
+        return (f"mu = {record.mu:.6g}: the run failed before T = {observe_at:g} (t = "
+                f"{record.t:g}) with the share {record.resorbed_fraction:.3g} <= {share:g} "
+                "resorbed")
 
     delta = 0.45 * tol
     current = run(guess)
-    if current.status == "failed":
+    if unknown(current):
         return finish("undecided", failed(current))
     previous = None  # the run before ``current`` on the same side
     lo = hi = None
@@ -210,7 +222,7 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
             x = current.mu + direction * step
             step *= 2.0
         candidate = run(x)
-        if candidate.status == "failed":
+        if unknown(candidate):
             return finish("undecided", failed(candidate))
         if upper(candidate) == upper(current):
             previous, current = current, candidate
@@ -240,7 +252,7 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
         if not lo.mu < x < hi.mu:
             x = 0.5 * (lo.mu + hi.mu)
         middle = run(x)
-        if middle.status == "failed":
+        if unknown(middle):
             return finish("undecided", failed(middle), lo, hi)
         if upper(middle):
             hi = middle
