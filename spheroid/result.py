@@ -495,10 +495,11 @@ class SpheroidRun:
 
     # ------------------------------------------------------------------ summaries
     def as_dict(self) -> dict:
-        """The JSON form of ``sizecontrol simulate`` (docs/design.md)."""
+        """The JSON form of ``sizecontrol simulate`` (docs/design.md); a finite-horizon run
+        (``observe_at``) has its :meth:`horizon` state under ``"horizon"`` too."""
         final = self.profiles()
         unloaded = self.unloaded()
-        return {
+        data = {
             "outcome": self.outcome,
             "t_final": self.t_final,
             "volume_ratio": float(self.volume_ratio[-1]),
@@ -515,6 +516,9 @@ class SpheroidRun:
             "seconds": self.stats.seconds,
             "reason": self.reason,
         }
+        if self.observe_at is not None:
+            data["horizon"] = self.horizon().as_dict()
+        return data
 
     def plot(self, axes=None, *, snapshots: int = 5):
         """Four panels as in the paper's Fig. 6: volume, |G| and |A|, stresses, unloaded stresses.

@@ -243,3 +243,22 @@ def test_cli_finite_horizon_bad_input_is_one_line(capsys, argv, name):
     status, out, err = _cli(capsys, *argv)
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and name in err and "Traceback" not in err
+
+
+def test_as_dict_has_the_horizon_of_a_finite_horizon_run(shell_run):
+    data = shell_run.as_dict()
+    assert data["horizon"] == shell_run.horizon().as_dict()
+    json.dumps(data, allow_nan=False)
+    assert "horizon" not in simulate(_params(), n=16, t_end=2.0).as_dict()
+
+
+def test_interpolated_front_converges_where_the_cell_count_cannot_tell():
+    """sigma* = -0.4, T = 50: the cell count puts the shell's inner edge at 0.92 on every grid
+    (on a node by chance); the interpolated front converges by the rule of
+    analysis.studies.convergence (differences shrinking at least 3x per doubling)."""
+    result = convergence(_params(), n=(50, 100, 200), observe_at=50.0,
+                         quantities=("front_radius", "resorbed_fraction"))
+    front = result.quantities["front_radius"]
+    assert front.converged and front.observed_order > 1.0
+    assert all(0.91 < v < 0.92 for v in front.values)
+    assert result.quantities["resorbed_fraction"].converged
