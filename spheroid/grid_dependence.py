@@ -15,9 +15,11 @@ below (each one backed by a table of docs/numerics.md, re-runnable with
   grow with ``N``.
 * ``sigma* != 0`` and a resorbed region at the end of a long-time run (an outcome was decided):
   ``V/V0`` and every measure of the resorbed region, and the centre stresses (the innermost living
-  cell sits at the grid's front). At a finite horizon (``undecided`` at ``t_end``) the front
-  converges, but quantised to the cell width (observed order 1 to 1.5): the resorbed measures
-  are flagged with that reason; ``V/V0`` at a fixed time converges (order 2.05 measured).
+  cell sits at the grid's front). At a finite horizon (``undecided`` at ``t_end``, or
+  ``simulate(observe_at=T)``) the whole-cell measures are quantised to the cell width, and
+  ``V/V0`` and the interpolated front of :meth:`spheroid.result.SpheroidRun.horizon` converge in
+  some cases and not in others (sigma* = -0.4, chi = 4, T = 200: front order 2.6, V/V0 order 1.2;
+  sigma* = 0.15, chi = 6.5, T = 50: neither): they are flagged with that reason.
 * A complete collapse is a converged statement; an unbounded run reports only the centre flags.
 
 What converges in every case measured: the edge hoop stress (second order), the unloaded edge
@@ -34,9 +36,10 @@ _CENTRE = ("the centre is singular for sigma* != 0 (stress ~ -r^(-3 sigma*), sym
            " the value is the innermost living cell's and grows with N")
 _LONG_TIME_CORE = ("the long-time extent of a resorbed region depends on N without limit "
                    "(docs/numerics.md); quote the state at a fixed time instead")
-_FINITE_HORIZON_CORE = ("the front at a fixed time converges, but slowly (observed order 1 to "
-                        "1.5: it is quantised to the cell width); check with "
-                        "`sizecontrol convergence`")
+_FINITE_HORIZON_CORE = ("at a fixed time the whole-cell measures are quantised to the cell width, "
+                        "and V/V0 and the interpolated front converge in some cases only "
+                        "(docs/numerics.md, Finite horizon); check with "
+                        "`sizecontrol convergence --observe-at T`")
 
 _RESORBED = ("resorbed_core_radius", "resorbed_fraction")
 
@@ -65,7 +68,6 @@ def grid_dependence(params, *, outcome: str, resorbed_cells: int) -> dict[str, s
         flags["unloaded.hoop_stress_centre"] = _CENTRE
     if resorbed_cells > 0 and outcome != "unbounded":
         core = _FINITE_HORIZON_CORE if outcome == "undecided" else _LONG_TIME_CORE
-        names = _RESORBED if outcome == "undecided" else ("volume_ratio",) + _RESORBED
-        for name in names:  # V/V0 contains the resorbed region's volume
+        for name in ("volume_ratio",) + _RESORBED:  # V/V0 contains the resorbed region's volume
             flags[name] = core
     return flags

@@ -24,11 +24,11 @@ def test_regular_centre_without_resorption_flags_nothing():
         assert grid_dependence(params, outcome="size_control", resorbed_cells=0) == {}
 
 
-def test_long_time_and_finite_horizon_cores_differ():
+def test_long_time_and_finite_horizon_reasons_differ():
     long_time = grid_dependence(SpheroidParameters(), outcome="size_control", resorbed_cells=2)
     horizon = grid_dependence(SpheroidParameters(), outcome="undecided", resorbed_cells=2)
-    assert "volume_ratio" in long_time and "volume_ratio" not in horizon
-    assert {"resorbed_fraction", "resorbed_core_radius"} <= set(horizon)
+    assert set(long_time) == set(horizon)
+    assert {"volume_ratio", "resorbed_fraction", "resorbed_core_radius"} <= set(horizon)
     assert long_time["resorbed_fraction"] != horizon["resorbed_fraction"]
     assert grid_dependence(SpheroidParameters(), outcome="collapse", resorbed_cells=50) == {}
 
