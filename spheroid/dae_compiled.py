@@ -286,8 +286,8 @@ def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
     for k in range(n):
         r_r, r_t = phi_eval[4 * k], phi_eval[4 * k + 1]
         log_g = x_eval[4 * k] + 2.0 * x_eval[4 * k + 1]
-        if log_g < thresholds[4] and max(r_r, r_t) < 0:
-            continue  # resorbed
+        if log_g < thresholds[4] and r_r + 2.0 * r_t < thresholds[3]:
+            continue  # resorbed: small and its volume not growing
         living += 1
         fastest = max(fastest, abs(r_r), abs(r_t))
         if certain:

@@ -15,8 +15,14 @@
   is a sufficient condition as long as the stress state keeps its sign (see the measurements in
   the documentation of :mod:`analysis.phase.boundary`).
 * ``size_control``: every living cell grows or shrinks slower than ``steady_rate``
-  (``max |d log gamma_i/dt|``). Cells whose ``|G|`` fell below ``resorbed_size`` while still
-  shrinking are *resorbed*: they no longer carry volume and are excluded from the steady test.
+  (``max |d log gamma_i/dt|``). Cells whose ``|G|`` fell below ``resorbed_size`` and whose
+  volume does not grow (``d log|G|/dt < steady_rate``, whatever the rates of their shape) are
+  *resorbed*: they no longer carry volume and are excluded from the steady test and from the
+  certain-growth test. (A test on both rates instead of ``d log|G|/dt`` counted the crushed
+  shell around a growing living core as living, since the core stretches it tangentially at a
+  constant volume: the certain-growth test never fired, and the core grew until the shell's
+  thickness was below round-off of the radii, where the integrators' step size collapsed;
+  docs/numerics.md, "Why the survival rows stay undecided".)
   The result reports how much of the body was resorbed and where (a core, a shell, or both), so
   a size-controlled body with a resorbed region is told apart from an intact one.
 * ``undecided``: none of the above by the end time, or the solver failed; ``reason`` says which.
@@ -79,10 +85,14 @@ def classify_state(volume_ratio: float, rates: np.ndarray, log_g: np.ndarray,
     log_g : ``log|G|`` per cell.
     asymptotic_rates : rates with ``chi h(|G|)`` replaced by ``chi h(inf)``, shape ``(2, n)``.
     """
-    # "not growing" includes a zero rate: below the floor of spheroid.discretization a shrinking
-    # cell's rates are damped to exactly 0 (a start below the floor, g0 = 1e-9, is such a cell)
-    shrinking = np.max(rates, axis=0) <= 0
-    resorbed = (log_g < np.log(options.resorbed_size)) & shrinking
+    # "not growing" is about the cell's volume, d log|G|/dt = rate_R + 2 rate_theta, below
+    # steady_rate (a rate the steady test takes for zero). It includes a zero rate: below the
+    # floor of spheroid.discretization a shrinking cell's rates are damped to exactly 0 (a start
+    # below the floor, g0 = 1e-9, is such a cell). The shape of a dead cell does not count: a
+    # crushed shell around a growing core is stretched tangentially (d log gamma_theta/dt > 0)
+    # at a constant volume and is still resorbed
+    not_growing = rates[0] + 2.0 * rates[1] < options.steady_rate
+    resorbed = (log_g < np.log(options.resorbed_size)) & not_growing
     living = ~resorbed
     if options.collapse_volume > 0 and volume_ratio < options.collapse_volume:
         return Verdict("collapse", f"volume fell below {options.collapse_volume:g} V0", resorbed)
