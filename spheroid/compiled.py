@@ -137,10 +137,10 @@ def _damping(log_g, raw_r, raw_t, par):
 @njit(cache=True)
 def _deviatoric(log_g, factor, par):
     """``f_d`` and its derivative (:meth:`~spheroid.discretization.Discretization.deviatoric_factor`)."""
-    if factor >= 1.0:
-        return 1.0, 0.0
     width = par[_FLOOR_WIDTH]
     xa = min(max(2.0 * (log_g - par[_LOG_FLOOR]) / width - 1.0, 0.0), 1.0)
+    if xa >= 1.0:
+        return 1.0, 0.0
     ddev = 12.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
     return xa * xa * (3.0 - 2.0 * xa), ddev
 
@@ -174,9 +174,9 @@ def _residual_from_cells(w, par, phi, scale):
         penalty = chi * _h(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         factor, _ = _damping(w[k, _LOG_G], raw_r, raw_t, par)
-        if factor < 1.0:
+        dev, _ = _deviatoric(w[k, _LOG_G], factor, par)
+        if factor < 1.0 or dev < 1.0:
             mean = (raw_r + 2.0 * raw_t) / 3.0
-            dev, _ = _deviatoric(w[k, _LOG_G], factor, par)
             phi[4 * k] = factor * mean + dev * (raw_r - mean)
             phi[4 * k + 1] = factor * mean + dev * (raw_t - mean)
         else:

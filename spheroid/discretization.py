@@ -88,9 +88,14 @@ so ``d log|G|/dt = 3 f bar F`` as before, while the anisotropy ``lR - lT`` moves
 (``x = (log|G| - log g_floor)/log 100``): it falls from 1 to 0 in the upper half of the band, and
 in the lower half a dead cell shrinks isotropically with its growth tensor's shape frozen (no
 drift of ``log gamma_R`` down and ``log gamma_theta`` up at the floor; both rates have the sign
-of the volumetric one there). The cell keeps at most ``1e-7``
-of its initial mass, it transmits the force of its neighbours as before, and it regrows normally
-if its volumetric rate turns positive. :mod:`spheroid.outcome` counts cells below ``1e-6`` as
+of the volumetric one there). ``f_d`` depends on ``|G|`` alone, not on whether the cell
+shrinks: ``f`` switches on with the sign of the volumetric rate, which is continuous across
+the switch (``f bar F`` and ``bar F`` both vanish there), but a deviatoric damping switched with
+it was not, and a dead cell whose volumetric rate hovered at 0 made the state slide along the
+switch with steps of ``1e-10`` (measured: ``sigma* = -0.4``, ``chi = 9``, ``mu* = -0.344``,
+``N = 50``, stuck at ``t = 4.0886`` until the step limit). The cell keeps at most ``1e-7``
+of its initial mass, it transmits the force of its neighbours as before, and it regrows if its
+volumetric rate turns positive (isotropically in the lower half of the band). :mod:`spheroid.outcome` counts cells below ``1e-6`` as
 resorbed, before this damping acts.
 
 The floor is ``params.necrotic_floor``: a high floor (``1e-3 ... 1e-1``) models necrotic tissue
@@ -407,12 +412,13 @@ class Discretization:
 
     def deviatoric_factor(self, log_g: np.ndarray, factor: np.ndarray):
         """The damping ``f_d`` of the deviatoric rate and its derivative with respect to
-        ``log|G|``: the smoothstep of ``2x - 1``, 0 in the lower half of the band (where
-        ``factor < 1``; 1 elsewhere)."""
+        ``log|G|``: the smoothstep of ``2x - 1``, 0 in the lower half of the band, 1 above it,
+        whether the cell shrinks or not (``factor`` is not used: a switch with the sign of the
+        volumetric rate made the rates discontinuous, see "Resorbed cells" above)."""
         x = 2.0 * (log_g - self.log_floor) / self.floor_width - 1.0
         xa = np.clip(x, 0.0, 1.0)
-        dev = np.where(factor < 1.0, xa * xa * (3.0 - 2.0 * xa), 1.0)
-        ddev = np.where((factor < 1.0) & (xa > 0.0) & (xa < 1.0), 12.0 * xa * (1.0 - xa), 0.0)
+        dev = xa * xa * (3.0 - 2.0 * xa)
+        ddev = np.where((xa > 0.0) & (xa < 1.0), 12.0 * xa * (1.0 - xa), 0.0)
         return dev, ddev / self.floor_width
 
     def mixing(self, lin: Linearization, raw: np.ndarray, factor: np.ndarray,
@@ -434,12 +440,15 @@ class Discretization:
         out = np.concatenate((lin.m_r + penalty, lin.m_theta + penalty))
         if np.min(lin.log_g) < self.log_floor + self.floor_width:  # damping may act
             n = self.n
-            active, factor, _ = self._floor(lin.log_g, out[:n], out[n:])
-            raw_r, raw_t = out[active], out[n + active]
+            active, f, _ = self._floor(lin.log_g, out[:n], out[n:])
+            band = np.flatnonzero(lin.log_g < self.log_floor + self.floor_width)
+            factor = np.ones(n)
+            factor[active] = f
+            raw_r, raw_t = out[band], out[n + band]
             mean = (raw_r + 2.0 * raw_t) / 3.0
-            dev, _ = self.deviatoric_factor(lin.log_g[active], factor)
-            out[active] = factor * mean + dev * (raw_r - mean)
-            out[n + active] = factor * mean + dev * (raw_t - mean)
+            dev, _ = self.deviatoric_factor(lin.log_g[band], factor[band])
+            out[band] = factor[band] * mean + dev * (raw_r - mean)
+            out[n + band] = factor[band] * mean + dev * (raw_t - mean)
         return out
 
     def rate_jacobians(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray]:
