@@ -6,7 +6,8 @@ transitions of the long-time outcome of :func:`spheroid.solver.simulate` as ``mu
 * ``mu_collapse``: below it the body collapses completely (every cell is resorbed), above it
   some living tissue remains;
 * ``mu_survival``: below it more than half of the body (by initial volume) is resorbed or the body
-  collapses, above it at least half survives;
+  collapses, above it at least half survives or growth is unbounded (so ``mu_survival <=
+  mu_unbounded``: where no bounded state keeps half of the body the two lines coincide);
 * ``mu_unbounded``: below it growth is bounded, above it it is unbounded.
 
 With ``sigma* = 0`` the body stays homogeneous and ``mu_collapse = mu_survival``. With
@@ -60,6 +61,21 @@ A run that ends ``undecided`` at ``t_end`` is repeated with ``t_end`` multiplied
 bracket so far, rather than guessed. Near a boundary the dynamics slows down (the passage past the
 fold near ``mu_collapse``, the huge final size ``~ sqrt(8 chi / (mu_unbounded - mu))`` near
 ``mu_unbounded``); docs/numerics.md has the measurements (``sizecontrol bench boundary``).
+
+Survival and unbounded growth
+-----------------------------
+Unbounded growth counts as the upper side of the survival line, whatever was resorbed: the
+resorbed fraction of an unbounded run is not final when the volume threshold stops it (measured,
+``sigma* = -0.4``, ``chi = 0.5``, ``N = 25``: the runs at ``mu* = 1.104 ... 1.106`` stop at
+``1e4 V0`` with a crushing front still running and 94 % ... 41 % resorbed). Where the bracket
+of the survival search has a bounded lower end and an unbounded upper end it contains the
+unbounded line, whose runs are undecidable (growth like ``t^(1/2)``, a final size
+``~ |mu - mu_u|^(-1/2)``); the search first narrows it on the unbounded outcome to ``tol``
+(:func:`_across_unbounded`). If the bounded end of that bracket has more than half of the body
+resorbed, the survival line *is* the unbounded line: a decided answer, reported converged with
+that reason (measured at ``sigma* = -0.4``, ``chi <= 1``, ``N = 25``: below the line all cells
+but the central one are resorbed, ``docs/numerics.md``, "Why the survival rows stay
+undecided"). Otherwise the search goes on below it, towards ``lo``.
 
 Resolution
 ----------
@@ -253,13 +269,48 @@ def _converged_message(lo: RunRecord, hi: RunRecord, tol: float) -> str:
     return f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*"
 
 
+def _across_unbounded(run, lo: RunRecord, hi: RunRecord, tol: float, check):
+    """The survival bracket ``(lo, hi)`` when its upper end is unbounded and its lower end
+    bounded: it contains the unbounded line, where runs grow too slowly to be decided (module
+    docstring, Survival and unbounded growth). The unbounded line is found inside it first (a
+    bracket of width ``<= tol``); then, if the bounded end of that bracket has more than half of
+    the body resorbed, the survival line *is* the unbounded line (decided), else the survival
+    search goes on below it, between ``lo`` and that bounded survivor.
+
+    Returns ``(lo, hi, reason, failure)``: the survival bracket, a reason if it is decided,
+    and the undecided run that stopped the search (else None)."""
+    if lo.outcome == "unbounded" or hi.outcome != "unbounded":
+        return lo, hi, None, None
+    below, above = lo, hi  # bounded / unbounded
+    while above.mu - below.mu > tol and below.mu < 0.5 * (below.mu + above.mu) < above.mu:
+        middle = _probe(run, 0.5 * (below.mu + above.mu), tol, above)
+        if middle.outcome == "undecided":
+            return lo, hi, None, middle
+        below, above = _narrowed("unbounded", below, above, middle, None)
+    if _is_upper("survival", below):  # a bounded survivor: the survival line lies below
+        hi = below
+        if check is not None:
+            check(lo, hi)
+        return lo, hi, None, None
+    if check is not None:
+        check(below, above)
+    fraction = ("every cell resorbed" if below.outcome == "collapse" else
+                f"a resorbed fraction {below.resorbed_fraction:.4g} > "
+                f"{SURVIVAL_RESORBED_FRACTION:g}")
+    return below, above, (f"the survival line is the unbounded line (bracket width "
+                          f"{above.mu - below.mu:.3g} <= tol {tol:g}): no bounded state with "
+                          f"at least half of the body alive below it ({fraction} at its "
+                          f"bounded end), unbounded growth above it"), None
+
+
 def _is_upper(side: str, record: RunRecord) -> bool:
     """Does the run lie on the upper (larger mu) side of the boundary ``side``?"""
     if side == "collapse":
         return record.outcome != "collapse"
-    if side == "survival":
-        return (record.outcome != "collapse"
-                and record.resorbed_fraction <= SURVIVAL_RESORBED_FRACTION)
+    if side == "survival":  # unbounded growth lies above the survival line, whatever resorbed
+        return record.outcome == "unbounded" or (
+            record.outcome == "size_control"
+            and record.resorbed_fraction <= SURVIVAL_RESORBED_FRACTION)
     return record.outcome == "unbounded"
 
 
@@ -407,6 +458,12 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
                       f"of the step from mu = {guess:.6g}")
     if check is not None:
         check(lo, hi)
+    if side == "survival":
+        lo, hi, decided, failure = _across_unbounded(run, lo, hi, tol, check)
+        if failure is not None:
+            return finish("undecided", f"mu = {failure.mu:.6g}: {failure.reason}", lo, hi, hi)
+        if decided is not None:
+            return finish("converged", decided, lo, hi, hi)
     while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution
         middle = _probe(run, 0.5 * (lo.mu + hi.mu), tol, hi)
         if middle.outcome == "undecided":
@@ -517,6 +574,12 @@ def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_ste
                       f"from mu = {first.mu:.6g}")
     if check is not None:
         check(lo, hi)
+    if side == "survival":
+        lo, hi, decided, failure = _across_unbounded(run, lo, hi, tol, check)
+        if failure is not None:
+            return finish("undecided", f"mu = {failure.mu:.6g}: {failure.reason}", lo, hi, hi)
+        if decided is not None:
+            return finish("converged", decided, lo, hi, hi)
     widths = [hi.mu - lo.mu]
     bisect = False
     while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution
