@@ -30,21 +30,21 @@ Choices, where the caption is silent or where the paper's model forces one:
   processes; paper: ``N = 50``, ``chi`` in ``{0, 0.5, 1, 2, ..., 10}``, tolerance ``1e-3``. Both
   use the result cache (``SIZECONTROL_CACHE`` or ``~/.cache/sizecontrol``), so a repeated build
   is instant.
-* Where the survival line lies beyond the unbounded line (small ``chi``: the body grows without
-  bound while more than half of it is already resorbed), there is no surviving size control and
-  the blue band is empty there.
+* Unbounded growth lies above the survival line whatever was resorbed; where no bounded state
+  keeps half of the body (small ``chi``, for ``sigma* = -0.4`` at ``chi <= 1``: below the
+  unbounded line all cells but the central one are resorbed) the survival line *is* the
+  unbounded line (:mod:`analysis.phase.boundary`, "Survival and unbounded growth"), there is no
+  surviving size control and the blue band is empty there.
 * The insets use ``N = 25`` (draft) / ``N = 100`` (paper) runs from a uniform start and show the
   living cells only (resorbed cells are crushed remnants). They sit in the empty top of the
   size-control region, clear of the boundaries.
 * Undecided boundary points are drawn as their bracket so far (open circles joined by a bar), and
-  regions are filled only between rows whose three lines all converged. In the paper build
-  (``N = 50``) for ``sigma* = -0.4`` the points at ``chi <= 1`` are undecided: the runs just
-  above the unbounded line and the survival line end with a solver failure (``Required step size
-  is less than spacing between numbers``). Dead tissue is inert (its growth tensor is frozen),
-  so the resorbed cells' drift once blamed for this is gone and the failure is not; at
-  ``N = 25`` the survival line is the unbounded line there (docs/numerics.md, "Dead tissue is
-  inert"). Points at ``chi = 9, 10`` are undecided too, not yet diagnosed. The boundary is
-  reported undecided there, not guessed.
+  regions are filled only between rows whose three lines all converged. The draft and the paper
+  build have none (docs/figures.md): the points at ``chi <= 1`` and ``chi = 9, 10`` of the
+  ``sigma* = -0.4`` panel that were undecided had three causes, a crushed shell counted as living
+  around a growing core, the survival search going on among unbounded runs, and a damping of
+  dead cells that switched with the sign of their volumetric rate (docs/numerics.md, "Why the
+  survival rows stayed undecided").
 """
 
 from __future__ import annotations
