@@ -22,7 +22,7 @@
   shell around a growing living core as living, since the core stretches it tangentially at a
   constant volume: the certain-growth test never fired, and the core grew until the shell's
   thickness was below round-off of the radii, where the integrators' step size collapsed;
-  docs/numerics.md, "Why the survival rows stay undecided".)
+  docs/numerics.md, "Why the survival rows stayed undecided".)
   The result reports how much of the body was resorbed and where (a core, a shell, or both), so
   a size-controlled body with a resorbed region is told apart from an intact one.
 * ``undecided``: none of the above by the end time, or the solver failed; ``reason`` says which.

@@ -74,8 +74,8 @@ unbounded line, whose runs are undecidable (growth like ``t^(1/2)``, a final siz
 (:func:`_across_unbounded`). If the bounded end of that bracket has more than half of the body
 resorbed, the survival line *is* the unbounded line: a decided answer, reported converged with
 that reason (measured at ``sigma* = -0.4``, ``chi <= 1``, ``N = 25``: below the line all cells
-but the central one are resorbed, ``docs/numerics.md``, "Why the survival rows stay
-undecided"). Otherwise the search goes on below it, towards ``lo``.
+but the central one are resorbed, ``docs/numerics.md``, "Why the survival rows
+stayed undecided"). Otherwise the search goes on below it, towards ``lo``.
 
 Resolution
 ----------
