@@ -101,6 +101,33 @@ resorbed, before this damping acts.
 The floor is ``params.necrotic_floor``: a high floor (``1e-3 ... 1e-1``) models necrotic tissue
 that keeps a finite volume; the band is then ``[g_floor, sqrt(g_floor)]`` (:attr:`floor_width`)
 and cells below its top count as resorbed (:attr:`Discretization.resorbed_size`).
+
+Gradient regularisation of the growth law
+-----------------------------------------
+With ``params.growth_gradient = ell_g > 0`` the free energy whose Eshelby stress drives growth
+(``eq:full-sphere-gamma-R``, ``-Theta``) gains a gradient energy of the growth tensor,
+``(ell_g^2/2) |Grad log G|^2`` per initial volume (shear modulus 1; the unit of time is that of
+the growth law). For ``log G = lR e_R e_R + lT (I - e_R e_R)`` in the initial configuration,
+``|Grad log G|^2 = lR'^2 + 2 lT'^2 + 4 (lR - lT)^2 / R^2`` (``Grad e_R = (I - e_R e_R)/R``),
+and the growth law, the gradient flow of that energy in the metric ``dlR^2 + 2 dlT^2`` of the
+three principal directions, gains the tensor Laplacian
+
+.. math:: \\dot l_R \\mathrel{+}= \\ell_g^2 \\Big(\\Delta l_R - \\frac{4 (l_R - l_T)}{R^2}\\Big),
+          \\qquad
+          \\dot l_T \\mathrel{+}= \\ell_g^2 \\Big(\\Delta l_T + \\frac{2 (l_R - l_T)}{R^2}\\Big),
+
+so ``log|G|`` diffuses (``Delta log|G|``) and the anisotropy ``d = lR - lT`` obeys
+``Delta d - 6 d / R^2``, which makes it vanish at the centre like ``R^2``: the centre of a
+smooth growth tensor field is isotropic. Discretely this is the exact gradient of the discrete
+energy ``sum_faces R_j^2 (Delta_j lR^2 + 2 Delta_j lT^2)/(2h) + sum_k 2 h d_k^2`` (``h = 1/N``;
+``h`` is the cell integral of ``R^2 / R^2``), divided by ``V0_k`` (and by 2 for ``lT``): a
+symmetric, dissipative, second-order finite-volume operator with no flux through ``R = 0`` and
+``R = 1`` (the natural boundary condition of the gradient energy). It is added to the damped
+rates damped by the volumetric factor ``f`` of "Resorbed cells" alone (a cell shrinks, and is
+damped, by its total volumetric rate): a cell at the floor is inert, and by the minimum principle
+of the Laplacian the term never drives ``log|G|`` below the lowest cell. It couples each
+cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``) only: offsets ``+-4`` in the per-cell
+ordering, inside the DAE band ``(4, 5)``. The compiled kernels do not implement it.
 """
 
 from __future__ import annotations
@@ -184,6 +211,7 @@ class Linearization:
     def __init__(self, y: np.ndarray, z: np.ndarray, disc: "Discretization"):
         n = disc.n
         l_r, l_t = y[:n], y[n:]
+        self.l_r, self.l_t = l_r, l_t
         self.q, self.rho = z[0::2], z[1::2]
         self.log_g = l_r + 2.0 * l_t
         self.rho_in = np.concatenate(([-np.inf], self.rho[:-1]))  # rho_{k-1}; r_0 = 0
@@ -276,6 +304,7 @@ class Discretization:
             self.sigma = params.sigma * smoothstep(grid.centroids / params.core_radius)
         else:
             self.sigma = np.full(grid.n, params.sigma)
+        self._gradient = self._gradient_operator() if params.growth_gradient > 0 else None
 
     @property
     def resorbed_size(self) -> float:
@@ -375,6 +404,76 @@ class Discretization:
         out[rows_kin, n + k] += 2.0 * dkin
         return out
 
+    # ------------------------------------------------------------------ gradient regularisation
+    def _gradient_operator(self):
+        """Coefficients of the tensor Laplacian (module docstring, "Gradient regularisation of
+        the growth law"), times ``ell_g^2``: ``(face, centre)`` with ``face[j] = ell_g^2
+        R_j^2 / (h V0_k)`` of the face between cells ``k = j-1`` and ``j`` (0-based; per cell
+        ``(inner, outer)``, shape ``(2, n)``, 0 at ``R = 0`` and ``R = 1``) and ``centre =
+        ell_g^2 h / V0_k``."""
+        n, h = self.n, 1.0 / self.n
+        d_coef = self.params.growth_gradient ** 2
+        nodes, volumes = self.grid.nodes, self.grid.volumes
+        area = nodes[1:-1] ** 2 / h  # interior faces j = 1..n-1
+        face = np.zeros((2, n))
+        face[0, 1:] = area  # inner face of cells 1..n-1
+        face[1, :-1] = area  # outer face of cells 0..n-2
+        face *= d_coef / volumes
+        return face, d_coef * h / volumes
+
+    def gradient_rates(self, lin: Linearization) -> np.ndarray:
+        """The regularisation's share of ``dy/dt`` (``(d lR/dt, d lT/dt)`` per cell, length
+        ``2n``; zeros without it)."""
+        if self._gradient is None:
+            return np.zeros(2 * self.n)
+        (inner, outer), centre = self._gradient
+
+        def lap(f):
+            out = np.zeros_like(f)
+            out[1:] += inner[1:] * (f[:-1] - f[1:])
+            out[:-1] += outer[:-1] * (f[1:] - f[:-1])
+            return out
+
+        d = lin.l_r - lin.l_t
+        return np.concatenate((lap(lin.l_r) - 4.0 * centre * d, lap(lin.l_t) + 2.0 * centre * d))
+
+    def _gradient_entries(self):
+        """``(row, col, value)`` of ``d gradient_rates / d y`` in the ``y`` ordering
+        ``(lR_1..lR_n, lT_1..lT_n)`` (constant: the operator is linear)."""
+        (inner, outer), centre = self._gradient
+        n = self.n
+        k = np.arange(n)
+        rows, cols, vals = [], [], []
+        for block, own in ((0, -4.0), (1, -2.0)):  # lR: -4 d, lT: +2 d = -2 (lT - lR)
+            base = block * n
+            rows += [base + k, base + k[1:], base + k[:-1], base + k]
+            cols += [base + k, base + k[:-1], base + k[1:], (1 - block) * n + k]
+            vals += [-(inner + outer) + own * centre, inner[1:], outer[:-1], -own * centre]
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+
+    def _damped_gradient_entries(self, lin: Linearization):
+        """``(row, col, value)`` of ``d (f g)/d y``, ``g`` the regularisation's rates and ``f``
+        the volumetric damping factor of the row's cell (1 where it does not act)."""
+        r, c, v = self._gradient_entries()
+        _, factor, dfactor = self.damping(lin)
+        n = self.n
+        grad = self.gradient_rates(lin)
+        k = np.arange(n)
+        own = np.concatenate((k, k))  # the cell of each rate row
+        rows = np.arange(2 * n)
+        return (np.concatenate((r, rows, rows)),
+                np.concatenate((c, own, n + own)),
+                np.concatenate((factor[r % n] * v, dfactor[own] * grad,
+                                2.0 * dfactor[own] * grad)))
+
+    def gradient_jacobian(self) -> np.ndarray:
+        """``d gradient_rates / d y``, dense ``2n x 2n`` (zeros without the regularisation)."""
+        out = np.zeros((2 * self.n, 2 * self.n))
+        if self._gradient is not None:
+            r, c, v = self._gradient_entries()
+            np.add.at(out, (r, c), v)
+        return out
+
     # ------------------------------------------------------------------ growth
     def growth_penalty(self, log_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``chi h(|G|)`` and its derivative with respect to ``log|G|``."""
@@ -406,7 +505,9 @@ class Discretization:
         penalty = self.penalty(lin.log_g)
         raw = np.stack((lin.m_r + penalty, lin.m_theta + penalty))
         factor, dfactor = np.ones(self.n), np.zeros(self.n)
-        active, f, df = self._floor(lin.log_g, raw[0], raw[1])
+        # with the gradient regularisation a cell shrinks by its total rate
+        test = raw if self._gradient is None else raw + self.gradient_rates(lin).reshape(2, -1)
+        active, f, df = self._floor(lin.log_g, test[0], test[1])
         factor[active], dfactor[active] = f, df
         return raw, factor, dfactor
 
@@ -438,9 +539,11 @@ class Discretization:
         with the resorption damping of resorbed, shrinking cells."""
         penalty = self.penalty(lin.log_g)
         out = np.concatenate((lin.m_r + penalty, lin.m_theta + penalty))
+        grad = None if self._gradient is None else self.gradient_rates(lin)
         if np.min(lin.log_g) < self.log_floor + self.floor_width:  # damping may act
             n = self.n
-            active, f, _ = self._floor(lin.log_g, out[:n], out[n:])
+            test = out if grad is None else out + grad  # a cell shrinks by its total rate
+            active, f, _ = self._floor(lin.log_g, test[:n], test[n:])
             band = np.flatnonzero(lin.log_g < self.log_floor + self.floor_width)
             factor = np.ones(n)
             factor[active] = f
@@ -449,6 +552,11 @@ class Discretization:
             dev, _ = self.deviatoric_factor(lin.log_g[band], factor[band])
             out[band] = factor[band] * mean + dev * (raw_r - mean)
             out[n + band] = factor[band] * mean + dev * (raw_t - mean)
+            if grad is not None:  # damped by the volumetric factor alone (module docstring)
+                grad[:n] *= factor
+                grad[n:] *= factor
+        if grad is not None:
+            out += grad
         return out
 
     def rate_jacobians(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray]:
@@ -473,6 +581,9 @@ class Discretization:
                 dm_ds = mix[block, 0] - 0.5 * mix[block, 1]
                 f_z[rows, 2 * k + 1] += dm_ds * lin.dsigma_out
                 f_z[rows[1:], 2 * k[1:] - 1] += (dm_ds * lin.dsigma_in)[1:]
+        if self._gradient is not None:
+            r, c, v = self._damped_gradient_entries(lin)
+            np.add.at(f_y, (r, c), v)
         return f_y, f_z
 
     def _damped_partials(self, lin: Linearization):
@@ -579,6 +690,9 @@ class Discretization:
         add(row[1:], rho[:-1], -lin.phi[1:])
         add(row, lr, dkin)
         add(row, lt, 2.0 * dkin)
+        if self._gradient is not None:  # y index block*n + k -> per-cell index 4k + block
+            gr, gc, gv = self._damped_gradient_entries(lin)
+            add(4 * (gr % n) + gr // n, 4 * (gc % n) + gc // n, gv)
         r = np.concatenate(rows)
         c = np.concatenate(cols)
         v = np.concatenate(vals)

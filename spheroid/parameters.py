@@ -55,6 +55,12 @@ class SpheroidParameters:
         (module docstring, "Anisotropy in the current configuration").
     ell : the length of ``anisotropy = "current"`` (current radius, in units of the initial
         radius; default :data:`ELL_DEFAULT`); must be ``None`` for the paper's model.
+    growth_gradient : the length ``ell_g >= 0`` of a gradient regularisation of the growth law
+        (initial radius): the free energy gains ``(ell_g^2 / 2) |Grad log G|^2`` per initial
+        volume, so the growth law ``eq:full-sphere-gamma-R``, ``-Theta`` gains the tensor
+        Laplacian ``ell_g^2 Lap(log G)`` (:mod:`spheroid.discretization`, "Gradient
+        regularisation of the growth law"). ``0`` (the default) is the paper's local law.
+        Only the numpy kernels implement it (:func:`spheroid.solver.simulate`).
     """
 
     mu: float = 2.0
@@ -66,6 +72,7 @@ class SpheroidParameters:
     necrotic_floor: float = 1e-9
     anisotropy: str = "paper"
     ell: float | None = None
+    growth_gradient: float = 0.0
 
     def __post_init__(self):
         big = MAGNITUDE_MAX  # valid ranges: symbolic.errors.VALID_RANGES
@@ -80,6 +87,9 @@ class SpheroidParameters:
         object.__setattr__(self, "necrotic_floor",
                            check_real("necrotic_floor", self.necrotic_floor, lower=0.0,
                                       lower_open=True, upper=0.5))
+        object.__setattr__(self, "growth_gradient",
+                           check_real("growth_gradient", self.growth_gradient, lower=0.0,
+                                      upper=1.0))
         check_choice("anisotropy", self.anisotropy, ANISOTROPY_MODELS)
         if self.anisotropy == "paper":
             if self.ell is not None:

@@ -1,0 +1,143 @@
+"""The gradient regularisation of the growth law (``growth_gradient = ell_g``): the operator
+(the tensor Laplacian of ``log G``), its Jacobian terms against central differences, the
+parameter, the kernels that run it, and the default that leaves the paper's model alone."""
+
+import numpy as np
+import pytest
+
+from spheroid.discretization import Discretization, Grid
+from spheroid.parameters import SpheroidParameters
+from spheroid.solver import simulate
+from symbolic.errors import ParameterError
+
+
+def _central(fun, x, j, h=1e-6):
+    up, down = x.copy(), x.copy()
+    up[j] += h
+    down[j] -= h
+    return (fun(up) - fun(down)) / (2 * h)
+
+
+def _dense_from_band(ab, upper, size):
+    dense = np.zeros((size, size))
+    for row_in_ab in range(ab.shape[0]):
+        offset = upper - row_in_ab
+        for col in range(max(0, offset), min(size, size + offset)):
+            dense[col - offset, col] = ab[row_in_ab, col]
+    return dense
+
+
+def test_parameter_is_validated():
+    assert SpheroidParameters().growth_gradient == 0.0
+    assert SpheroidParameters(growth_gradient=0.05).growth_gradient == 0.05
+    for bad in (-0.1, float("nan"), "0.1", 2.0):
+        with pytest.raises(ParameterError, match="`growth_gradient`"):
+            SpheroidParameters(growth_gradient=bad)
+
+
+def test_default_adds_nothing(rng):
+    disc = Discretization(Grid(12), SpheroidParameters())
+    y = 0.3 * rng.standard_normal(24)
+    lin = disc.linearize(y, disc.uniform_guess(y))
+    assert not np.any(disc.gradient_rates(lin))
+    assert not np.any(disc.gradient_jacobian())
+
+
+def _operator(n, ell):
+    """The regularisation's rates as a function of ``y`` alone (it does not depend on ``z``)."""
+    disc = Discretization(Grid(n), SpheroidParameters(growth_gradient=ell))
+    z = disc.uniform_guess(np.zeros(2 * n))
+    return disc, lambda y: disc.gradient_rates(disc.linearize(y, z))
+
+
+def test_operator_is_the_tensor_laplacian():
+    """Uniform isotropic growth is left alone; ``log|G|`` is conserved (no flux through
+    ``R = 0`` and ``R = 1``); the operator is symmetric and dissipative in the metric
+    ``V0 (dlR^2 + 2 dlT^2)``; on smooth fields it tends to ``Delta lR - 4 d/R^2``,
+    ``Delta lT + 2 d/R^2`` at second order away from the centre."""
+    disc, op = _operator(20, 0.3)
+    n = disc.n
+    assert np.max(np.abs(op(np.full(2 * n, 0.7)))) < 1e-12
+    rng = np.random.default_rng(3)
+    y = rng.standard_normal(2 * n)
+    rates = op(y)
+    v0 = disc.grid.volumes
+    assert abs(np.sum(v0 * (rates[:n] + 2 * rates[n:]))) < 1e-12
+    metric = np.concatenate((v0, 2 * v0))
+    a = metric[:, None] * disc.gradient_jacobian()
+    np.testing.assert_allclose(a, a.T, atol=1e-12 * np.max(np.abs(a)))
+    assert np.max(np.linalg.eigvalsh(a)) < 1e-12 * np.max(np.abs(a))
+    errors = []
+    for n in (20, 40, 80):
+        disc, op = _operator(n, 1.0)
+        R = 0.5 * (disc.grid.nodes[:-1] + disc.grid.nodes[1:])
+        # lR = cos(pi R), lT = lR - R^2 sin R, compared away from the centre and the edge
+        # (the edge has no flux, the fields do)
+        l_r = np.cos(np.pi * R)
+        d = R**2 * np.sin(R)
+        l_t = l_r - d
+        lap_lr = -np.pi**2 * np.cos(np.pi * R) - 2 * np.pi * np.sin(np.pi * R) / R
+        # the scalar Laplacian d'' + 2 d'/R of d = R^2 sin R
+        lap_d = (2 * np.sin(R) + 4 * R * np.cos(R) - R**2 * np.sin(R)
+                 + 2 / R * (2 * R * np.sin(R) + R**2 * np.cos(R)))
+        exact_r = lap_lr - 4 * d / R**2
+        exact_t = lap_lr - lap_d + 2 * d / R**2
+        rates = op(np.concatenate((l_r, l_t)))
+        inside = (R > 0.2) & (R < 0.8)
+        errors.append(max(np.max(np.abs(rates[:n] - exact_r)[inside]),
+                          np.max(np.abs(rates[n:] - exact_t)[inside])))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.8), (errors, orders)
+
+
+@pytest.mark.parametrize("anisotropy", ["paper", "current"])
+def test_jacobians_match_central_differences(rng, anisotropy):
+    """``dF/dy`` of the rates and the banded ``d Phi/d x`` of the combined system, with cells
+    in the resorption damping band (their rates are mixed by the damping, the regularisation's
+    are not)."""
+    n = 10
+    kw = {"ell": 0.3} if anisotropy == "current" else {}
+    params = SpheroidParameters(sigma=0.4, load=-0.7, kappa=2.0, growth_gradient=0.2,
+                                necrotic_floor=1e-3, anisotropy=anisotropy, **kw)
+    disc = Discretization(Grid(n), params)
+    y = 0.2 * rng.standard_normal(2 * n)
+    y[n + 1] -= 2.6  # cells 1 and 2 in the damping band of the floor 1e-3
+    y[n + 2] -= 2.9
+    z = disc.uniform_guess(y, 0.8) + 0.05 * rng.standard_normal(2 * n)
+    lin = disc.linearize(y, z)
+    raw, factor, _ = disc.damping(lin)
+    assert np.sum(factor < 1) >= 2  # the damping acts
+    f_y, f_z = disc.rate_jacobians(lin)
+    for analytic, fun, x in (
+        (f_y, lambda yy: disc.rates(disc.linearize(yy, z)), y),
+        (f_z, lambda zz: disc.rates(disc.linearize(y, zz)), z),
+    ):
+        numeric = np.column_stack([_central(fun, x, j) for j in range(x.size)])
+        np.testing.assert_allclose(analytic, numeric, atol=1e-7 * np.max(np.abs(analytic)))
+    xx = disc.combine(y, z)
+    phi = lambda v: disc.dae_residual(disc.linearize(*disc.split(v)))[0]  # noqa: E731
+    numeric = np.column_stack([_central(phi, xx, j) for j in range(xx.size)])
+    dense = _dense_from_band(disc.dae_jacobian_banded(lin), disc.DAE_UPPER, 4 * n)
+    np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
+
+
+def test_compiled_kernels_are_refused_and_auto_runs_numpy():
+    params = SpheroidParameters(growth_gradient=0.1)
+    for kernels in ("numba", "aot"):
+        with pytest.raises(ParameterError, match="growth_gradient"):
+            simulate(params, n=10, t_end=1.0, kernels=kernels)
+    auto = simulate(params, n=10, t_end=1.0)
+    ref = simulate(params, n=10, t_end=1.0, kernels="numpy")
+    np.testing.assert_array_equal(auto.y, ref.y)
+    np.testing.assert_array_equal(auto.t, ref.t)
+
+
+def test_regularisation_changes_the_centre_only_slightly_when_small():
+    """Fig. 6 at N = 25, a short run: ``ell_g = 0.02`` moves V/V0 by little, and the growth
+    anisotropy of the central cell is pulled towards 0 (isotropic centre)."""
+    base = simulate(SpheroidParameters(), n=25, t_end=20.0, kernels="numpy")
+    reg = simulate(SpheroidParameters(growth_gradient=0.02), n=25, t_end=20.0)
+    assert abs(reg.volume_ratio[-1] / base.volume_ratio[-1] - 1) < 1e-2
+    n = 25
+    aniso = lambda run: abs(run.y[-1, 0] - run.y[-1, n])  # noqa: E731
+    assert aniso(reg) < aniso(base)
