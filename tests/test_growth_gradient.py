@@ -141,3 +141,32 @@ def test_regularisation_changes_the_centre_only_slightly_when_small():
     n = 25
     aniso = lambda run: abs(run.y[-1, 0] - run.y[-1, n])  # noqa: E731
     assert aniso(reg) < aniso(base)
+
+
+def test_fig6_volume_converges_at_second_order():
+    """Fig. 6 with ``ell_g = 0.1`` resorbs nothing and its steady V/V0 converges at second
+    order (docs/wellposed_study.md; a tight steady threshold, else it limits the differences)."""
+    from spheroid.outcome import OutcomeOptions
+
+    values = []
+    for n in (25, 50, 100):
+        run = simulate(SpheroidParameters(growth_gradient=0.1), n=n, t_end=500.0, rtol=1e-8,
+                       outcome=OutcomeOptions(steady_rate=1e-10))
+        assert run.outcome == "size_control"
+        assert run.profiles().resorbed_fraction == 0.0
+        values.append(run.volume_ratio[-1])
+    d = np.diff(values)
+    assert 3.5 < d[0] / d[1] < 4.5, values
+
+
+def test_collapse_is_complete_and_dead_cells_are_inert():
+    """Below the collapse line the front crosses the body and the run ends ``collapse``: no
+    cell in the lower half of the damping band grows (the regularisation is damped with the
+    volumetric factor there), so every cell counts as resorbed."""
+    run = simulate(SpheroidParameters(mu=0.0, growth_gradient=0.05), n=25, t_end=200.0)
+    assert run.outcome == "collapse"
+    disc = Discretization(run.grid, run.params)
+    lin = disc.linearize(run.y[-1], run.z[-1])
+    dead = lin.log_g < disc.log_floor + 0.5 * disc.floor_width
+    rates = disc.rates(lin).reshape(2, -1)
+    assert np.any(dead) and not np.any(rates[:, dead] > 0)
