@@ -44,6 +44,8 @@ _LOG3 = math.log(3.0)
 
 _cell_values = njit(cache=True)(_scalar.cell_values)
 _cell_partials = njit(cache=True)(_scalar.cell_partials)
+_cell_values_exp = njit(cache=True)(_scalar.cell_values_exp)
+_cell_partials_exp = njit(cache=True)(_scalar.cell_partials_exp)
 _h = njit(cache=True)(_scalar.h_logistic)
 _log_slope = njit(cache=True)(_scalar.log_slope_logistic)
 
@@ -81,34 +83,85 @@ def _anisotropy(rho_in, rho, sigma, ell):
             slope * math.exp(3.0 * rho - cubes))
 
 
+# the linear-space form of a cell (:func:`_cells`) is taken where none of its powers can leave
+# the floating-point range: |q| and |2b| below _EXP_RANGE (so that |A|^2 alpha_theta^-4 stays
+# below e^600), |rho| below _RHO_RANGE (r^3 below e^600) and |log v| below _LOG_V_RANGE
+_EXP_RANGE = 150.0
+_HOOP_SQ_MIN, _HOOP_SQ_MAX = math.exp(-_EXP_RANGE), math.exp(_EXP_RANGE)
+_RHO_RANGE = 200.0
+_LOG_V_RANGE = 600.0
+
+
+@njit(cache=True)
+def _cell_in_logs(k, l_t, q, rho_in, rho, log_v, per_cell, par, w, full):
+    """Cell ``k`` in logarithms, for any state (``-inf`` for the centre's ``rho_in``): the
+    geometry by ``logaddexp`` and the stresses and rates by :func:`_scalar.cell_values`, the
+    same operations as the numpy reference."""
+    pair = _logaddexp(rho_in, rho)
+    b = pair - (_LOG2 + per_cell[1, k]) - l_t
+    outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
+    sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], par[_ELL])
+    t_r, t_t, m_r, m_t = _cell_values(q, b, par[_KAPPA], par[_MU], sigma)
+    w[k, _B] = b
+    w[k, _U] = math.exp(log_v - pair)
+    w[k, _R_SQ] = math.exp(2.0 * rho)
+    w[k, _KIN] = rho - outer / 3.0
+    w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
+    if full:
+        w[k, _THETA] = math.exp(rho_in - pair)
+        w[k, _PHI] = math.exp(3.0 * rho_in - outer)
+
+
 @njit(cache=True)
 def _cells(x, per_cell, par, w, full):
     """Fill ``w`` (shape ``(n, 12)``) with the cell quantities of
-    :class:`~spheroid.discretization.Linearization` at the state ``x`` (``theta`` and ``phi``,
-    which only the Jacobian needs, if ``full``)."""
+    :class:`~spheroid.discretization.Linearization` at the state ``x`` (``theta``, ``phi`` and
+    ``b``, which only the Jacobian needs, if ``full``).
+
+    The quantities are those of the reference, formed from the radii ``r = exp(rho)``, the
+    volume ``v = exp(log v)``, ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (from
+    ``r_{k-1} + r_k``, without its logarithm) by products and quotients: four exponentials and
+    one logarithm per cell where the logarithmic form takes thirteen. A cell whose values could leave
+    the floating-point range that way (see ``_EXP_RANGE``) is taken by :func:`_cell_in_logs`."""
     n = per_cell.shape[1]
-    kappa, mu = par[_KAPPA], par[_MU]
+    kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
     rho_in = -np.inf
+    r_in = cube_in = 0.0
+    in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
     for k in range(n):
         l_r, l_t, q, rho = x[4 * k], x[4 * k + 1], x[4 * k + 2], x[4 * k + 3]
         log_g = l_r + 2.0 * l_t
-        pair = _logaddexp(rho_in, rho)
-        b = pair - (_LOG2 + per_cell[1, k]) - l_t
         log_v = q + log_g + per_cell[0, k]
-        outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
-        sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], par[_ELL])
-        t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, sigma)
+        r = math.exp(rho)
+        sum_r = r_in + r
+        # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), per_cell[1] the log
+        # of the mean of the reference radii
+        hoop_sq = sum_r * sum_r * math.exp(-2.0 * (l_t + _LOG2 + per_cell[1, k]))
+        fast = (in_range and abs(rho) < _RHO_RANGE and abs(q) < _EXP_RANGE
+                and abs(log_v) < _LOG_V_RANGE and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX)
+        if fast:
+            v = math.exp(log_v)
+            outer = cube_in + 3.0 * v
+            if ell > 0.0:
+                sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], ell)
+            else:
+                sigma = per_cell[2, k]
+            t_r, t_t, m_r, m_t = _cell_values_exp(q, math.exp(q), hoop_sq, kappa, mu, sigma)
+            w[k, _U] = v / sum_r
+            w[k, _R_SQ] = r * r
+            w[k, _KIN] = rho - math.log(outer) / 3.0
+            w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
+            if full:
+                w[k, _B] = 0.5 * math.log(hoop_sq)
+                w[k, _THETA] = r_in / sum_r
+                w[k, _PHI] = cube_in / outer
+        else:
+            _cell_in_logs(k, l_t, q, rho_in, rho, log_v, per_cell, par, w, full)
         w[k, _LOG_G] = log_g
-        w[k, _B] = b
-        w[k, _U] = math.exp(log_v - pair)
-        w[k, _R_SQ] = math.exp(2.0 * rho)
-        w[k, _KIN] = rho - outer / 3.0
-        w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
-        if full:
-            w[k, _THETA] = math.exp(rho_in - pair)
-            w[k, _PHI] = math.exp(3.0 * rho_in - outer)
         w[k, _Q] = q
-        rho_in = rho
+        rho_in, r_in = rho, r
+        cube_in = r * r * r
+        in_range = abs(rho) < _RHO_RANGE
 
 
 @njit(cache=True)
@@ -214,8 +267,12 @@ def dae_jacobian(x, per_cell, par, w, ab):
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
     for k in range(n):
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
-        dtr_dq, dtr_db, dtt_dq, dtt_db, dmr_dq, dmr_db, dmt_dq, dmt_db = _cell_partials(
-            w[k, _Q], w[k, _B], kappa)
+        q_k, b_k = w[k, _Q], w[k, _B]
+        if abs(q_k) < _EXP_RANGE and abs(2.0 * b_k) < _EXP_RANGE:
+            partials = _cell_partials_exp(q_k, math.exp(q_k), math.exp(2.0 * b_k), kappa)
+        else:
+            partials = _cell_partials(q_k, b_k, kappa)
+        dtr_dq, dtr_db, dtt_dq, dtt_db, dmr_dq, dmr_db, dmt_dq, dmt_db = partials
         d = w[k, _T_T] - w[k, _T_R]
         dd_dq, dd_db = dtt_dq - dtr_dq, dtt_db - dtr_db
         th, r_sq, log_g = w[k, _THETA], w[k, _R_SQ], w[k, _LOG_G]

@@ -10,7 +10,10 @@ checks that the committed file is identical, so the file cannot drift from the d
 The cell kernels of the spheroid (and the growth penalty ``h``) are written a second time, to
 ``symbolic/_generated_scalar.py``, as scalar functions of :mod:`math` that return tuples: the form
 the compiled kernels of :mod:`spheroid.compiled` hand to ``numba.njit``. Both files come from the
-same expressions.
+same expressions. The scalar module also holds the cell kernels rewritten in the two exponentials
+``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (:func:`in_exponentials`): every other
+exponential of ``eq:constitutive-law`` and of the growth rates is a product of integer powers of
+these two, so a cell costs two exponentials instead of seven.
 
 Regenerate with ``python -m symbolic.codegen``.
 """
@@ -33,6 +36,12 @@ GENERATED_PATH = Path(__file__).with_name("_generated.py")
 SCALAR_PATH = Path(__file__).with_name("_generated_scalar.py")
 #: the functions that the compiled spheroid kernels evaluate per cell
 SCALAR_NAMES = ("h_logistic", "log_slope_logistic", "cell_values", "cell_partials")
+#: the cell kernels of :data:`SCALAR_NAMES` also written in ``exp(q)`` and ``exp(2 b)``
+#: (:func:`in_exponentials`), under these names
+EXPONENTIAL_NAMES = {"cell_values": "cell_values_exp", "cell_partials": "cell_partials_exp"}
+#: ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)``, the arguments of those functions
+DET_A = sp.Symbol("det_a", positive=True)
+HOOP_SQ = sp.Symbol("hoop_sq", positive=True)
 
 
 @dataclass(frozen=True)
@@ -113,6 +122,38 @@ def all_specs() -> tuple[list[Constant], list[Spec]]:
     return constants + list(more_constants), specs + more_specs
 
 
+def in_exponentials(expr: sp.Expr) -> sp.Expr:
+    """``expr`` with every ``exp(m q + n b)`` written as ``det_a**m * hoop_sq**(n/2)``
+    (:data:`DET_A` ``= exp(q)``, :data:`HOOP_SQ` ``= exp(2 b)``); raises if an exponent is not
+    of that form with integers ``m`` and ``n/2``."""
+    q, b = spheroid_kernels.q, spheroid_kernels.b
+
+    def power(arg):
+        arg = sp.expand(arg)
+        m, n = arg.coeff(q), arg.coeff(b)
+        if sp.expand(arg - m * q - n * b) != 0 or not (m.is_integer and (n / 2).is_integer):
+            raise ValueError(f"exp({arg}) is not a product of integer powers of exp(q), exp(2b)")
+        return DET_A**m * HOOP_SQ**(n / 2)
+
+    out = expr.replace(sp.exp, power)
+    if out.has(sp.exp):
+        raise ValueError(f"an exponential is left in {out}")
+    return out
+
+
+def _exponential_spec(spec: Spec) -> Spec:
+    """``spec`` rewritten by :func:`in_exponentials`, with arguments ``(q, det_a, hoop_sq)`` in
+    place of ``(q, b)``."""
+    b = spheroid_kernels.b
+    if spec.args[1] != b:
+        raise ValueError(f"{spec.name}: expected arguments (q, b, ...)")
+    args = (spec.args[0], DET_A, HOOP_SQ) + spec.args[2:]
+    expr = [in_exponentials(e) for e in spec.expr]
+    doc = (f"{spec.doc}; in q, det_a = exp(q) and hoop_sq = exp(2 b), same values as "
+           f"{spec.name}")
+    return Spec(EXPONENTIAL_NAMES[spec.name], args, expr, doc)
+
+
 def _function_source(spec: Spec, module: str = "numpy") -> tuple[str, set[str]]:
     """Lambdify one spec and return its source, renamed, and the names it uses from ``module``
     (``"numpy"``: list-valued functions of arrays; ``"math"``: tuple-valued scalar functions)."""
@@ -163,9 +204,11 @@ def build_scalar_source() -> str:
     :data:`SCALAR_NAMES` as scalar :mod:`math` code."""
     _, specs = all_specs()
     by_name = {spec.name: spec for spec in specs}
+    chosen = [by_name[name] for name in SCALAR_NAMES]
+    chosen += [_exponential_spec(by_name[name]) for name in EXPONENTIAL_NAMES]
     functions, names = [], set()
-    for name in SCALAR_NAMES:
-        text, used = _function_source(by_name[name], module="math")
+    for spec in chosen:
+        text, used = _function_source(spec, module="math")
         functions.append(text)
         names |= used
     lines = [
@@ -180,7 +223,7 @@ def build_scalar_source() -> str:
         "# ruff: noqa",
         f"from math import {', '.join(sorted(names))}",
         "",
-        f"__all__ = {list(SCALAR_NAMES)!r}",
+        f"__all__ = {[spec.name for spec in chosen]!r}",
         "",
     ]
     return "\n".join(lines) + "\n\n" + "\n\n".join(functions)
