@@ -37,7 +37,7 @@ from symbolic import _generated_scalar as _scalar
 from .kernel_layout import LOWER, UPPER, model_arrays
 
 __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
-           "LOWER", "UPPER"]
+           "band_factor_columns", "band_solve_columns", "BAND_ROWS", "LOWER", "UPPER"]
 
 _LOG2 = math.log(2.0)
 _LOG3 = math.log(3.0)
@@ -400,3 +400,88 @@ def band_solve(lu, piv, kl, ku, b):
         bj = b[j]
         for i in range(max(0, j - kv), j):
             b[i] -= lu[kv + i - j, j] * bj
+
+
+# the banded LU of the BDF-DAE's iteration matrix, bandwidths (LOWER, UPPER) fixed so that the
+# inner loops have constant length, in "column-major" band storage: row j of ``lut`` is column
+# j of the LAPACK band array of band_factor (``lut[j, KV + r - j] = A[r, j]``, KV = LOWER +
+# UPPER), so that every loop runs over contiguous memory
+_KV = LOWER + UPPER
+#: columns of the column-major band storage
+BAND_ROWS = 2 * LOWER + UPPER + 1
+
+
+@njit(cache=True)
+def band_factor_columns(lut, piv):
+    """:func:`band_factor` for ``(kl, ku) = (LOWER, UPPER)`` in column-major band storage
+    (``lut`` of shape ``(n, BAND_ROWS)``, its first ``LOWER`` columns zero on entry); the same
+    pivots, with the multipliers formed by the pivot's reciprocal, which is stored in place of
+    the pivot (for :func:`band_solve_columns`). Returns 0 or the 1-based index of the first zero
+    pivot."""
+    n = lut.shape[0]
+    ju = 0
+    info = 0
+    for j in range(n):
+        km = min(LOWER, n - 1 - j)
+        jp = 0
+        big = abs(lut[j, _KV])
+        for i in range(1, km + 1):
+            if abs(lut[j, _KV + i]) > big:
+                big, jp = abs(lut[j, _KV + i]), i
+        piv[j] = j + jp
+        if lut[j, _KV + jp] == 0.0:
+            if info == 0:
+                info = j + 1
+            continue
+        ju = max(ju, min(j + UPPER + jp, n - 1))
+        if jp != 0:
+            for c in range(j, ju + 1):
+                a, b = _KV + j - c, _KV + j + jp - c
+                lut[c, a], lut[c, b] = lut[c, b], lut[c, a]
+        inverse = 1.0 / lut[j, _KV]
+        lut[j, _KV] = inverse
+        if km == LOWER:
+            for i in range(1, LOWER + 1):
+                lut[j, _KV + i] *= inverse
+            for c in range(j + 1, ju + 1):
+                top = lut[c, _KV + j - c]
+                if top != 0.0:
+                    base = _KV + j - c
+                    for i in range(1, LOWER + 1):
+                        lut[c, base + i] -= lut[j, _KV + i] * top
+        else:
+            for i in range(1, km + 1):
+                lut[j, _KV + i] *= inverse
+            for c in range(j + 1, ju + 1):
+                top = lut[c, _KV + j - c]
+                if top != 0.0:
+                    base = _KV + j - c
+                    for i in range(1, km + 1):
+                        lut[c, base + i] -= lut[j, _KV + i] * top
+    return info
+
+
+@njit(cache=True)
+def band_solve_columns(lut, piv, b):
+    """Solve ``A x = b`` in place with the factors of :func:`band_factor_columns`."""
+    n = lut.shape[0]
+    for j in range(n - 1):
+        p = piv[j]
+        if p != j:
+            b[p], b[j] = b[j], b[p]
+        bj = b[j]
+        if j + LOWER < n:
+            for i in range(1, LOWER + 1):
+                b[j + i] -= lut[j, _KV + i] * bj
+        else:
+            for i in range(1, n - j):
+                b[j + i] -= lut[j, _KV + i] * bj
+    for j in range(n - 1, -1, -1):
+        bj = b[j] * lut[j, _KV]
+        b[j] = bj
+        if j >= _KV:
+            for i in range(1, _KV + 1):
+                b[j - i] -= lut[j, _KV - i] * bj
+        else:
+            for i in range(1, j + 1):
+                b[j - i] -= lut[j, _KV - i] * bj

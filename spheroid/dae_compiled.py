@@ -21,7 +21,15 @@ import numpy as np
 from numba import njit
 
 from . import compiled
-from .compiled import LOWER, UPPER, band_factor, band_solve, dae_jacobian, dae_residual
+from .compiled import (
+    LOWER,
+    UPPER,
+    band_factor,
+    band_factor_columns,
+    band_solve_columns,
+    dae_jacobian,
+    dae_residual,
+)
 from .dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
 from .kernel_layout import (
     _ATOL,
@@ -116,7 +124,7 @@ def _newton(x_pred, psi, c, scale, fs, ist, lu, piv, per_cell, par, w, phi, rows
         phi_eval[:] = phi
         for i in range(size):
             step[i] = c * phi[i] - psi[i] - d[i] if i % 4 < 2 else -phi[i]
-        band_solve(lu, piv, LOWER, UPPER, step)
+        band_solve_columns(lu, piv, step)
         ist[_NEWTON] += 1
         total = 0.0
         for i in range(size):
@@ -157,12 +165,33 @@ def _iteration_matrix(jac, c, lu, piv):
 
 
 @njit(cache=True)
+def _iteration_matrix_columns(jac, c, lut, piv):
+    """:func:`_iteration_matrix` into the column-major band storage of
+    :func:`spheroid.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
+    size = jac.shape[1]
+    bands = jac.shape[0]
+    for j in range(size):
+        for i in range(LOWER):
+            lut[j, i] = 0.0
+        for i in range(bands):
+            if (j + i - UPPER) % 4 < 2:
+                lut[j, LOWER + i] = -c * jac[i, j]
+            else:
+                lut[j, LOWER + i] = jac[i, j]
+        if j % 4 < 2:
+            lut[j, LOWER + UPPER] += 1.0
+    return band_factor_columns(lut, piv)
+
+
+@njit(cache=True)
 def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_eval, phi_eval):
     """Advance by one accepted step; a transcription of :meth:`spheroid.dae.BDFDAE.step`.
 
     ``fs = (t, h, t_bound, rtol, atol, newton_tol)`` and ``ist = (order, equal steps,
     Jacobian current, LU valid, nfev, njev, nlu, Newton iterations)`` are updated in place, as are
-    the state ``x``, the differences ``dd``, the Jacobian ``jac`` and its factors ``lu, piv``.
+    the state ``x``, the differences ``dd``, the Jacobian ``jac`` and the factors ``lu, piv`` of
+    the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
+    :func:`spheroid.compiled.band_factor_columns`).
     ``x_eval, phi_eval`` receive the last evaluated Newton iterate and its ``Phi``. Returns
     ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
@@ -204,7 +233,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
         while not converged:
             if ist[_LU_VALID] == 0:
                 ist[_NLU] += 1
-                if _iteration_matrix(jac, c, lu, piv) != 0:
+                if _iteration_matrix_columns(jac, c, lu, piv) != 0:
                     return SINGULAR
                 ist[_LU_VALID] = 1
             converged, n_iter = _newton(x_pred, psi, c, scale, fs, ist, lu, piv, per_cell, par,

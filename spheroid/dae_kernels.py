@@ -97,7 +97,8 @@ class CompiledBDFDAE(Stepper):
         self._w = np.empty((disc.n, 12))
         self._phi = np.empty(size)
         self._rowscale = np.empty(size)
-        self._lu_work = np.zeros((2 * LOWER + UPPER + 1, size))
+        # the iteration matrix's factors, column-major (spheroid.compiled.band_factor_columns)
+        self._lu_work = np.zeros((size, 2 * LOWER + UPPER + 1))
         self._piv = np.zeros(size, dtype=np.int64)
         self._fs = np.array([start.t, start.h, start.t_bound, rtol, atol, start.newton_tol])
         self._ist = np.array([start.order, 0, 1, 0, start.nfev, start.njev, start.nlu, 0],

@@ -73,6 +73,31 @@ def test_band_lu_matches_lapack(rng):
     np.testing.assert_allclose(x, solve_banded((kl, ku), ab, b), rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("pivoting", [False, True])
+def test_column_band_lu_matches_lapack(rng, pivoting):
+    """The BDF-DAE's LU in column-major band storage (bandwidths fixed to LOWER, UPPER) against
+    LAPACK, on an odd size (the short last columns) with and without row exchanges."""
+    from scipy.linalg import solve_banded
+
+    kl, ku = compiled.LOWER, compiled.UPPER
+    size = 43
+    ab = rng.normal(size=(kl + ku + 1, size))
+    ab[ku] += 0.1 if pivoting else 20.0
+    lut = np.zeros((size, compiled.BAND_ROWS))
+    lut[:, kl:] = ab.T
+    piv = np.zeros(size, dtype=np.int64)
+    assert compiled.band_factor_columns(lut, piv) == 0
+    assert np.any(piv != np.arange(size)) == pivoting
+    b = rng.normal(size=size)
+    x = b.copy()
+    compiled.band_solve_columns(lut, piv, x)
+    np.testing.assert_allclose(x, solve_banded((kl, ku), ab, b), rtol=1e-10, atol=1e-12)
+    singular = np.zeros((size, compiled.BAND_ROWS))
+    singular[:, kl:] = ab.T
+    singular[5, kl:] = 0.0  # column 5 is zero
+    assert compiled.band_factor_columns(singular, piv) == 6
+
+
 def test_compiled_run_matches_numpy_run():
     params = SpheroidParameters()
     runs = [simulate(params, n=12, t_end=60.0, kernels=k) for k in ("numpy", "numba")]
