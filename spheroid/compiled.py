@@ -463,25 +463,76 @@ def band_factor_columns(lut, piv):
 
 @njit(cache=True)
 def band_solve_columns(lut, piv, b):
-    """Solve ``A x = b`` in place with the factors of :func:`band_factor_columns`."""
+    """Solve ``A x = b`` in place with the factors of :func:`band_factor_columns`.
+
+    The same operations as :func:`band_solve`, in the same order; the entries that the next
+    columns update are carried in local variables (the row exchange by selects), so that the
+    recurrence does not wait on memory."""
     n = lut.shape[0]
-    for j in range(n - 1):
+    if n < 2 * _KV:
+        _forward_columns(lut, piv, b, 0)
+        _backward_columns(lut, b, n - 1)
+        return
+    # forward elimination, w0..w4 = b[j..j+4]
+    w0, w1, w2, w3, w4 = b[0], b[1], b[2], b[3], b[4]
+    for j in range(n - LOWER - 1):
+        jp = piv[j] - j
+        t = w1 if jp == 1 else w0
+        t = w2 if jp == 2 else t
+        t = w3 if jp == 3 else t
+        t = w4 if jp == 4 else t
+        w1 = w0 if jp == 1 else w1
+        w2 = w0 if jp == 2 else w2
+        w3 = w0 if jp == 3 else w3
+        w4 = w0 if jp == 4 else w4
+        b[j] = t
+        w0 = w1 - lut[j, _KV + 1] * t
+        w1 = w2 - lut[j, _KV + 2] * t
+        w2 = w3 - lut[j, _KV + 3] * t
+        w3 = w4 - lut[j, _KV + 4] * t
+        w4 = b[j + LOWER + 1]
+    j = n - LOWER - 1
+    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4] = w0, w1, w2, w3, w4
+    _forward_columns(lut, piv, b, j)
+    # back substitution, a0..a9 = b[j], b[j-1], .., b[j-9]
+    a0, a1, a2, a3, a4 = b[n - 1], b[n - 2], b[n - 3], b[n - 4], b[n - 5]
+    a5, a6, a7, a8, a9 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10]
+    for j in range(n - 1, _KV, -1):
+        x = a0 * lut[j, _KV]
+        b[j] = x
+        a0 = a1 - lut[j, _KV - 1] * x
+        a1 = a2 - lut[j, _KV - 2] * x
+        a2 = a3 - lut[j, _KV - 3] * x
+        a3 = a4 - lut[j, _KV - 4] * x
+        a4 = a5 - lut[j, _KV - 5] * x
+        a5 = a6 - lut[j, _KV - 6] * x
+        a6 = a7 - lut[j, _KV - 7] * x
+        a7 = a8 - lut[j, _KV - 8] * x
+        a8 = a9 - lut[j, _KV - 9] * x
+        a9 = b[j - _KV - 1]
+    b[_KV], b[_KV - 1], b[_KV - 2], b[_KV - 3], b[_KV - 4] = a0, a1, a2, a3, a4
+    b[_KV - 5], b[_KV - 6], b[_KV - 7], b[_KV - 8], b[_KV - 9] = a5, a6, a7, a8, a9
+    _backward_columns(lut, b, _KV)
+
+
+@njit(cache=True)
+def _forward_columns(lut, piv, b, first):
+    """Forward elimination of :func:`band_solve_columns` over the columns ``j >= first``."""
+    n = lut.shape[0]
+    for j in range(first, n - 1):
         p = piv[j]
         if p != j:
             b[p], b[j] = b[j], b[p]
         bj = b[j]
-        if j + LOWER < n:
-            for i in range(1, LOWER + 1):
-                b[j + i] -= lut[j, _KV + i] * bj
-        else:
-            for i in range(1, n - j):
-                b[j + i] -= lut[j, _KV + i] * bj
-    for j in range(n - 1, -1, -1):
+        for i in range(1, min(LOWER, n - 1 - j) + 1):
+            b[j + i] -= lut[j, _KV + i] * bj
+
+
+@njit(cache=True)
+def _backward_columns(lut, b, last):
+    """Back substitution of :func:`band_solve_columns` over the columns ``j <= last``."""
+    for j in range(last, -1, -1):
         bj = b[j] * lut[j, _KV]
         b[j] = bj
-        if j >= _KV:
-            for i in range(1, _KV + 1):
-                b[j - i] -= lut[j, _KV - i] * bj
-        else:
-            for i in range(1, j + 1):
-                b[j - i] -= lut[j, _KV - i] * bj
+        for i in range(1, min(_KV, j) + 1):
+            b[j - i] -= lut[j, _KV - i] * bj

@@ -84,69 +84,86 @@ def _change_step(dd, order, factor):
             for m in range(k):
                 s += r[i, m] * u[m, j]
             transform[i, j] = s
-    old = dd[:k].copy()
-    for i in range(k):
-        for c in range(dd.shape[1]):
+    old = np.empty(k)
+    for c in range(dd.shape[1]):  # column by column, each entry read once
+        for m in range(k):
+            old[m] = dd[m, c]
+        for i in range(k):
             s = 0.0
             for m in range(k):
-                s += transform[m, i] * old[m, c]
+                s += transform[m, i] * old[m]
             dd[i, c] = s
 
 
 @njit(cache=True)
-def _norm_growth(v, scale):
-    """RMS of ``v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
+def _norm_growth(factor, v, scale):
+    """RMS of ``factor v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
     total = 0.0
-    count = 0
-    for i in range(v.size):
-        if i % 4 < 2:
-            total += (v[i] / scale[i]) ** 2
-            count += 1
-    return math.sqrt(total / count)
+    for i in range(0, v.size, 4):
+        total += (factor * v[i] / scale[i]) ** 2 + (factor * v[i + 1] / scale[i + 1]) ** 2
+    return math.sqrt(total / (v.size // 2))
 
 
 @njit(cache=True)
-def _newton(x_pred, psi, c, scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
+def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
             x, d, step, x_eval, phi_eval):
     """One simplified Newton iteration (:meth:`spheroid.dae.BDFDAE._newton`); returns
-    ``(converged, iterations)``, the solution in ``x`` and ``x - x_pred`` in ``d``."""
+    ``(converged, iterations)``, the solution in ``x`` and ``x - x_pred`` in ``d``, and, if it
+    converged, the last evaluated iterate and its ``Phi`` in ``x_eval``, ``phi_eval`` (the
+    state the outcome checks look at; a failed iteration leaves them). ``inv_scale`` holds
+    ``1 / scale``."""
     newton_tol = fs[_NEWTON_TOL]
     size = x.size
-    x[:] = x_pred
-    d[:] = 0.0
+    for i in range(size):
+        x[i] = x_pred[i]
+        d[i] = 0.0
     norm_old = -1.0
     rate = -1.0
     for k in range(NEWTON_MAXITER):
         ist[_NFEV] += 1
         if not dae_residual(x, per_cell, par, w, phi, rowscale):
             return False, k + 1
-        x_eval[:] = x
-        phi_eval[:] = phi
-        for i in range(size):
-            step[i] = c * phi[i] - psi[i] - d[i] if i % 4 < 2 else -phi[i]
+        for i in range(0, size, 4):  # growth rows 4k, 4k+1; equilibrium rows 4k+2, 4k+3
+            step[i] = c * phi[i] - psi[i] - d[i]
+            step[i + 1] = c * phi[i + 1] - psi[i + 1] - d[i + 1]
+            step[i + 2] = -phi[i + 2]
+            step[i + 3] = -phi[i + 3]
         band_solve_columns(lu, piv, step)
         ist[_NEWTON] += 1
         total = 0.0
         for i in range(size):
-            if not math.isfinite(step[i]):
-                return False, k + 1
-            total += (step[i] / scale[i]) ** 2
+            total += (step[i] * inv_scale[i]) ** 2
+        if not math.isfinite(total):
+            for i in range(size):
+                if not math.isfinite(step[i]):
+                    return False, k + 1
         norm = math.sqrt(total / size)
         if norm <= 1e-3 * newton_tol:
-            x += step
-            d += step
+            _converged(x, d, step, phi, x_eval, phi_eval)
             return True, k + 1
         if norm_old >= 0.0:
             rate = norm / norm_old
         if rate >= 0.0 and (rate >= 1.0 or
                             rate ** (NEWTON_MAXITER - k) / (1 - rate) * norm > newton_tol):
             return False, k + 1
-        x += step
-        d += step
         if norm == 0.0 or (rate >= 0.0 and rate / (1 - rate) * norm < newton_tol):
+            _converged(x, d, step, phi, x_eval, phi_eval)
             return True, k + 1
+        for i in range(size):
+            x[i] += step[i]
+            d[i] += step[i]
         norm_old = norm
     return False, NEWTON_MAXITER
+
+
+@njit(cache=True)
+def _converged(x, d, step, phi, x_eval, phi_eval):
+    """The last Newton update of a converged iteration, the evaluated iterate kept."""
+    for i in range(x.size):
+        x_eval[i] = x[i]
+        phi_eval[i] = phi[i]
+        x[i] += step[i]
+        d[i] += step[i]
 
 
 @njit(cache=True)
@@ -192,7 +209,8 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     the state ``x``, the differences ``dd``, the Jacobian ``jac`` and the factors ``lu, piv`` of
     the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
     :func:`spheroid.compiled.band_factor_columns`).
-    ``x_eval, phi_eval`` receive the last evaluated Newton iterate and its ``Phi``. Returns
+    ``x_eval, phi_eval`` receive the last evaluated iterate of the converged Newton iteration
+    and its ``Phi``. Returns
     ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
     size = x.size
@@ -207,6 +225,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     x_pred = np.empty(size)
     psi = np.empty(size)
     scale = np.empty(size)
+    inv_scale = np.empty(size)
     x_new = np.empty(size)
     d = np.empty(size)
     step = np.empty(size)
@@ -223,7 +242,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             for j in range(order + 1):
                 s += dd[j, i]
             x_pred[i] = s
-            scale[i] = atol + rtol * abs(s)
+            inv_scale[i] = 1.0 / (atol + rtol * abs(s))
             p = 0.0
             for j in range(1, order + 1):
                 p += dd[j, i] * _GAMMA[j]
@@ -236,7 +255,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
                 if _iteration_matrix_columns(jac, c, lu, piv) != 0:
                     return SINGULAR
                 ist[_LU_VALID] = 1
-            converged, n_iter = _newton(x_pred, psi, c, scale, fs, ist, lu, piv, per_cell, par,
+            converged, n_iter = _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par,
                                         w, phi, rowscale, x_new, d, step, x_eval, phi_eval)
             if not converged:
                 if ist[_JAC_CURRENT] == 1:
@@ -259,7 +278,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             continue
         for i in range(size):
             scale[i] = atol + rtol * abs(x_new[i])
-        error_norm = _norm_growth(_ERROR_CONST[order] * d, scale)
+        error_norm = _norm_growth(_ERROR_CONST[order], d, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
         if error_norm > 1.0:
             factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
@@ -284,9 +303,9 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     # order selection from the error estimates of orders order-1, order, order+1
     norms = np.array([np.inf, error_norm, np.inf])
     if order > 1:
-        norms[0] = _norm_growth(_ERROR_CONST[order - 1] * dd[order], scale)
+        norms[0] = _norm_growth(_ERROR_CONST[order - 1], dd[order], scale)
     if order < MAX_ORDER:
-        norms[2] = _norm_growth(_ERROR_CONST[order + 1] * dd[order + 2], scale)
+        norms[2] = _norm_growth(_ERROR_CONST[order + 1], dd[order + 2], scale)
     best, best_factor = 0, -1.0
     for i in range(3):
         f = 0.0 if norms[i] == np.inf else (np.inf if norms[i] == 0.0

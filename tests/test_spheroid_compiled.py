@@ -73,14 +73,15 @@ def test_band_lu_matches_lapack(rng):
     np.testing.assert_allclose(x, solve_banded((kl, ku), ab, b), rtol=1e-10, atol=1e-12)
 
 
+@pytest.mark.parametrize("size", [43, 12])
 @pytest.mark.parametrize("pivoting", [False, True])
-def test_column_band_lu_matches_lapack(rng, pivoting):
+def test_column_band_lu_matches_lapack(rng, pivoting, size):
     """The BDF-DAE's LU in column-major band storage (bandwidths fixed to LOWER, UPPER) against
-    LAPACK, on an odd size (the short last columns) with and without row exchanges."""
+    LAPACK, with and without row exchanges, on an odd size (the short last columns) and on one
+    too small for the solve's unrolled loops."""
     from scipy.linalg import solve_banded
 
     kl, ku = compiled.LOWER, compiled.UPPER
-    size = 43
     ab = rng.normal(size=(kl + ku + 1, size))
     ab[ku] += 0.1 if pivoting else 20.0
     lut = np.zeros((size, compiled.BAND_ROWS))
