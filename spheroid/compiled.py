@@ -93,74 +93,79 @@ _LOG_V_RANGE = 600.0
 
 
 @njit(cache=True)
-def _cell_in_logs(k, l_t, q, rho_in, rho, log_v, per_cell, par, w, full):
-    """Cell ``k`` in logarithms, for any state (``-inf`` for the centre's ``rho_in``): the
+def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
+    """:func:`_cell`'s values for any state (``-inf`` for the centre's ``rho_in``): the
     geometry by ``logaddexp`` and the stresses and rates by :func:`_scalar.cell_values`, the
     same operations as the numpy reference."""
     pair = _logaddexp(rho_in, rho)
-    b = pair - (_LOG2 + per_cell[1, k]) - l_t
+    b = pair - (_LOG2 + log_mean) - l_t
     outer = _logaddexp(3.0 * rho_in, _LOG3 + log_v)
-    sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], par[_ELL])
-    t_r, t_t, m_r, m_t = _cell_values(q, b, par[_KAPPA], par[_MU], sigma)
-    w[k, _B] = b
-    w[k, _U] = math.exp(log_v - pair)
-    w[k, _R_SQ] = math.exp(2.0 * rho)
-    w[k, _KIN] = rho - outer / 3.0
-    w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
-    if full:
-        w[k, _THETA] = math.exp(rho_in - pair)
-        w[k, _PHI] = math.exp(3.0 * rho_in - outer)
+    sigma, _, _ = _anisotropy(rho_in, rho, sigma0, ell)
+    t_r, t_t, m_r, m_t = _cell_values(q, b, kappa, mu, sigma)
+    return (b, math.exp(log_v - pair), math.exp(2.0 * rho), rho - outer / 3.0, t_r, t_t, m_r,
+            m_t, math.exp(rho_in - pair), math.exp(3.0 * rho_in - outer))
 
 
 @njit(cache=True)
-def _cells(x, per_cell, par, w, full):
-    """Fill ``w`` (shape ``(n, 12)``) with the cell quantities of
-    :class:`~spheroid.discretization.Linearization` at the state ``x`` (``theta``, ``phi`` and
-    ``b``, which only the Jacobian needs, if ``full``).
+def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, log_mean, sigma0, kappa,
+          mu, ell, full):
+    """The quantities of a cell of :class:`~spheroid.discretization.Linearization`,
+    ``(log|G|, b, U, r_k^2, kinematic residual, T_R, T_theta, m_R, m_theta, theta, phi, r_k)``
+    (``b``, ``theta`` and ``phi``, which only the Jacobian needs, if ``full``, else zeros),
+    from its state ``(lR, lT, q, rho)``, ``rho_{k-1}`` and, if ``in_range``, ``r_{k-1}`` and its
+    cube, its constants (:func:`model_arrays`) and the parameters (scalar arguments only: a
+    call per cell passes no array).
 
-    The quantities are those of the reference, formed from the radii ``r = exp(rho)``, the
-    volume ``v = exp(log v)``, ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (from
-    ``r_{k-1} + r_k``, without its logarithm) by products and quotients: four exponentials and
-    one logarithm per cell where the logarithmic form takes thirteen. A cell whose values could leave
-    the floating-point range that way (see ``_EXP_RANGE``) is taken by :func:`_cell_in_logs`."""
+    They are formed from the radii ``r = exp(rho)``, the volume ``v = exp(log v)``,
+    ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (from ``r_{k-1} + r_k``, without its
+    logarithm) by products and quotients: four exponentials and one logarithm per cell where
+    the logarithmic form takes thirteen. A cell whose values could leave the floating-point
+    range that way (see ``_EXP_RANGE``) is taken by :func:`_cell_in_logs`."""
+    log_g = l_r + 2.0 * l_t
+    log_v = q + log_g + log_v0
+    r = math.exp(rho)
+    sum_r = r_in + r
+    # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), per_cell[1] the log of
+    # the mean of the reference radii
+    hoop_sq = sum_r * sum_r * math.exp(-2.0 * (l_t + _LOG2 + log_mean))
+    if not (in_range and abs(rho) < _RHO_RANGE and abs(q) < _EXP_RANGE
+            and abs(log_v) < _LOG_V_RANGE and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX):
+        b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi = _cell_in_logs(
+            l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell)
+        return log_g, b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi, r
+    v = math.exp(log_v)
+    outer = cube_in + 3.0 * v
+    if ell > 0.0:
+        sigma, _, _ = _anisotropy(rho_in, rho, sigma0, ell)
+    else:
+        sigma = sigma0
+    t_r, t_t, m_r, m_t = _cell_values_exp(q, math.exp(q), hoop_sq, kappa, mu, sigma)
+    b = theta = phi = 0.0
+    if full:
+        b = 0.5 * math.log(hoop_sq)
+        theta = r_in / sum_r
+        phi = cube_in / outer
+    return (log_g, b, v / sum_r, r * r, rho - math.log(outer) / 3.0, t_r, t_t, m_r, m_t, theta,
+            phi, r)
+
+
+@njit(cache=True)
+def _cells(x, per_cell, par, w):
+    """Fill ``w`` (shape ``(n, 12)``) with the quantities of every cell (:func:`_cell`) at the
+    state ``x``, for the Jacobian."""
     n = per_cell.shape[1]
     kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
     rho_in = -np.inf
     r_in = cube_in = 0.0
     in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
     for k in range(n):
-        l_r, l_t, q, rho = x[4 * k], x[4 * k + 1], x[4 * k + 2], x[4 * k + 3]
-        log_g = l_r + 2.0 * l_t
-        log_v = q + log_g + per_cell[0, k]
-        r = math.exp(rho)
-        sum_r = r_in + r
-        # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), per_cell[1] the log
-        # of the mean of the reference radii
-        hoop_sq = sum_r * sum_r * math.exp(-2.0 * (l_t + _LOG2 + per_cell[1, k]))
-        fast = (in_range and abs(rho) < _RHO_RANGE and abs(q) < _EXP_RANGE
-                and abs(log_v) < _LOG_V_RANGE and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX)
-        if fast:
-            v = math.exp(log_v)
-            outer = cube_in + 3.0 * v
-            if ell > 0.0:
-                sigma, _, _ = _anisotropy(rho_in, rho, per_cell[2, k], ell)
-            else:
-                sigma = per_cell[2, k]
-            t_r, t_t, m_r, m_t = _cell_values_exp(q, math.exp(q), hoop_sq, kappa, mu, sigma)
-            w[k, _U] = v / sum_r
-            w[k, _R_SQ] = r * r
-            w[k, _KIN] = rho - math.log(outer) / 3.0
-            w[k, _T_R], w[k, _T_T], w[k, _M_R], w[k, _M_T] = t_r, t_t, m_r, m_t
-            if full:
-                w[k, _B] = 0.5 * math.log(hoop_sq)
-                w[k, _THETA] = r_in / sum_r
-                w[k, _PHI] = cube_in / outer
-        else:
-            _cell_in_logs(k, l_t, q, rho_in, rho, log_v, per_cell, par, w, full)
-        w[k, _LOG_G] = log_g
-        w[k, _Q] = q
-        rho_in, r_in = rho, r
-        cube_in = r * r * r
+        rho = x[4 * k + 3]
+        (w[k, _LOG_G], w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R], w[k, _T_T],
+         w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
+            x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
+            per_cell[0, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, True)
+        w[k, _Q] = x[4 * k + 2]
+        rho_in, r_in, cube_in = rho, r, r * r * r
         in_range = abs(rho) < _RHO_RANGE
 
 
@@ -176,10 +181,9 @@ def _logistic(log_g):
 
 
 @njit(cache=True)
-def _damping(log_g, raw_r, raw_t, par):
+def _damping(log_g, raw_r, raw_t, log_floor, width):
     """Resorption damping factor of a cell and its derivative with respect to ``log|G|``."""
-    width = par[_FLOOR_WIDTH]
-    xf = (log_g - par[_LOG_FLOOR]) / width
+    xf = (log_g - log_floor) / width
     if xf < 1.0 and raw_r + 2.0 * raw_t < 0:
         xa = min(max(xf, 0.0), 1.0)
         dfactor = 6.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
@@ -188,10 +192,9 @@ def _damping(log_g, raw_r, raw_t, par):
 
 
 @njit(cache=True)
-def _deviatoric(log_g, factor, par):
+def _deviatoric(log_g, factor, log_floor, width):
     """``f_d`` and its derivative (:meth:`~spheroid.discretization.Discretization.deviatoric_factor`)."""
-    width = par[_FLOOR_WIDTH]
-    xa = min(max(2.0 * (log_g - par[_LOG_FLOOR]) / width - 1.0, 0.0), 1.0)
+    xa = min(max(2.0 * (log_g - log_floor) / width - 1.0, 0.0), 1.0)
     if xa >= 1.0:
         return 1.0, 0.0
     ddev = 12.0 * xa * (1.0 - xa) / width if 0.0 < xa < 1.0 else 0.0
@@ -199,10 +202,10 @@ def _deviatoric(log_g, factor, par):
 
 
 @njit(cache=True)
-def _mix(log_g, factor, dfactor, raw_r, raw_t, par):
+def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
     """The damped rates as ``P raw`` (:meth:`~spheroid.discretization.Discretization.mixing`):
     ``(P_RR, P_RT, P_TR, P_TT, G_R, G_T)``."""
-    dev, ddev = _deviatoric(log_g, factor, par)
+    dev, ddev = _deviatoric(log_g, factor, log_floor, width)
     a, c = dev, (factor - dev) / 3.0
     da, dc = ddev, (dfactor - ddev) / 3.0
     return (a + c, 2.0 * c, c, a + 2.0 * c,
@@ -210,46 +213,62 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, par):
 
 
 @njit(cache=True)
-def _residual_from_cells(w, par, phi, scale):
-    n = w.shape[0]
-    chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
-    const = 1.0 + kappa + abs(load)
-    hoop_next = 0.0
-    for k in range(n - 1, -1, -1):  # from the edge inwards: cell k+1's hoop term is known
-        hoop = 2.0 * (w[k, _T_T] - w[k, _T_R]) * w[k, _U]
-        outer_stress = w[k + 1, _T_R] if k < n - 1 else load
-        r_sq = w[k, _R_SQ]
-        phi[4 * k + 2] = r_sq * (w[k, _T_R] - outer_stress) + hoop + hoop_next
-        scale[4 * k + 2] = (r_sq * (abs(w[k, _T_R]) + abs(outer_stress) + const)
-                            + abs(hoop) + abs(hoop_next))
-        phi[4 * k + 3] = w[k, _KIN]
-        s, sc = _logistic(w[k, _LOG_G])
-        penalty = chi * _h(s, sc)
-        raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
-        factor, _ = _damping(w[k, _LOG_G], raw_r, raw_t, par)
-        dev, _ = _deviatoric(w[k, _LOG_G], factor, par)
-        if factor < 1.0 or dev < 1.0:
-            mean = (raw_r + 2.0 * raw_t) / 3.0
-            phi[4 * k] = factor * mean + dev * (raw_r - mean)
-            phi[4 * k + 1] = factor * mean + dev * (raw_t - mean)
-        else:
-            phi[4 * k] = raw_r
-            phi[4 * k + 1] = raw_t
-        scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
-        hoop_next = hoop
+def _growth_rows(log_g, m_r, m_t, chi, log_floor, width):
+    """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|`` and its
+    mechanical rates (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``)."""
+    s, sc = _logistic(log_g)
+    penalty = chi * _h(s, sc)
+    raw_r, raw_t = m_r + penalty, m_t + penalty
+    factor, _ = _damping(log_g, raw_r, raw_t, log_floor, width)
+    dev, _ = _deviatoric(log_g, factor, log_floor, width)
+    if factor < 1.0 or dev < 1.0:
+        mean = (raw_r + 2.0 * raw_t) / 3.0
+        return factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean)
+    return raw_r, raw_t
 
 
 @njit(cache=True)
 def dae_residual(x, per_cell, par, w, phi, scale):
-    """``Phi(x)`` and its row scales into ``phi`` and ``scale`` (cell data left in ``w``);
-    returns whether every entry of ``phi`` is finite. Same values as
-    :meth:`~spheroid.discretization.Discretization.dae_residual`."""
-    _cells(x, per_cell, par, w, False)
-    _residual_from_cells(w, par, phi, scale)
-    for i in range(phi.size):
-        if not math.isfinite(phi[i]):
-            return False
-    return True
+    """``Phi(x)`` and its row scales into ``phi`` and ``scale``; returns whether every entry of
+    ``phi`` is finite. Same values as
+    :meth:`~spheroid.discretization.Discretization.dae_residual`, in one pass from the centre
+    outwards: the force balance of cell ``k`` (``eq:full-sphere-stress-balance``, row
+    ``4k+2``) is written once cell ``k+1`` is known. ``w`` is not used (it is the Jacobian's
+    work array, in the signature so that both kernels take the same arguments)."""
+    n = per_cell.shape[1]
+    load, chi, log_floor, width = par[_LOAD], par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH]
+    kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
+    const = 1.0 + kappa + abs(load)
+    rho_in = -np.inf
+    r_in = cube_in = 0.0
+    in_range = True
+    nonfinite = 0.0  # stays 0 while every entry is finite (v - v is NaN for inf and NaN)
+    hoop_in = t_r_in = r_sq_in = 0.0  # of cell k-1
+    for k in range(n):
+        rho = x[4 * k + 3]
+        log_g, _, u, r_sq, kin, t_r, t_t, m_r, m_t, _, _, r = _cell(
+            x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
+            per_cell[0, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False)
+        rate_r, rate_t = _growth_rows(log_g, m_r, m_t, chi, log_floor, width)
+        phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
+        scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
+        nonfinite += (rate_r - rate_r) + (rate_t - rate_t) + (kin - kin)
+        hoop = 2.0 * (t_t - t_r) * u
+        if k > 0:  # the force balance of cell k-1, whose outer neighbour is cell k
+            balance = r_sq_in * (t_r_in - t_r) + hoop_in + hoop
+            phi[4 * k - 2] = balance
+            scale[4 * k - 2] = (r_sq_in * (abs(t_r_in) + abs(t_r) + const)
+                                + abs(hoop_in) + abs(hoop))
+            nonfinite += balance - balance
+        hoop_in, t_r_in, r_sq_in = hoop, t_r, r_sq
+        rho_in, r_in, cube_in = rho, r, r * r * r
+        in_range = abs(rho) < _RHO_RANGE
+    # the edge: outer stress p_ext, no outer neighbour
+    balance = r_sq_in * (t_r_in - load) + hoop_in + 0.0
+    phi[4 * n - 2] = balance
+    scale[4 * n - 2] = r_sq_in * (abs(t_r_in) + abs(load) + const) + abs(hoop_in) + 0.0
+    nonfinite += balance - balance
+    return nonfinite == 0.0
 
 
 @njit(cache=True)
@@ -262,9 +281,10 @@ def dae_jacobian(x, per_cell, par, w, ab):
     """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
     finite. Same values as :meth:`~spheroid.discretization.Discretization.dae_jacobian_banded`."""
     n = per_cell.shape[1]
-    _cells(x, per_cell, par, w, True)
+    _cells(x, per_cell, par, w)
     ab[:, :] = 0.0
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
+    log_floor, width = par[_LOG_FLOOR], par[_FLOOR_WIDTH]
     for k in range(n):
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
         q_k, b_k = w[k, _Q], w[k, _B]
@@ -279,8 +299,9 @@ def dae_jacobian(x, per_cell, par, w, ab):
         s, sc = _logistic(log_g)
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
-        factor, dfactor = _damping(log_g, raw_r, raw_t, par)
-        p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, par)
+        factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
+        p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
+                                                width)
         rho_prev = x[4 * k - 1] if k > 0 else -np.inf
         _, ds_in, ds_out = _anisotropy(rho_prev, x[rho], per_cell[2, k], par[_ELL])
         # growth rates of cell k
