@@ -83,13 +83,15 @@ def _anisotropy(rho_in, rho, sigma, ell):
             slope * math.exp(3.0 * rho - cubes))
 
 
-# the linear-space form of a cell (:func:`_cells`) is taken where none of its powers can leave
-# the floating-point range: |q| and |2b| below _EXP_RANGE (so that |A|^2 alpha_theta^-4 stays
-# below e^600), |rho| below _RHO_RANGE (r^3 below e^600) and |log v| below _LOG_V_RANGE
+# the linear-space form of a cell (:func:`_cell`) is taken where none of its products can leave
+# the range of normal floating-point numbers: |q| and |2b| below _EXP_RANGE (so that
+# |A|^2 alpha_theta^-4 stays below e^600), |rho| below _RHO_RANGE (r^3 below e^600), |log v|
+# and |log(|G| V0)| below _LOG_V_RANGE, |log|G|| below _LOG_G_RANGE
 _EXP_RANGE = 150.0
 _HOOP_SQ_MIN, _HOOP_SQ_MAX = math.exp(-_EXP_RANGE), math.exp(_EXP_RANGE)
 _RHO_RANGE = 200.0
 _LOG_V_RANGE = 600.0
+_LOG_G_RANGE = 700.0
 
 
 @njit(cache=True)
@@ -107,46 +109,73 @@ def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
 
 
 @njit(cache=True)
-def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, log_mean, sigma0, kappa,
-          mu, ell, full):
+def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mean, sigma0,
+          kappa, mu, ell, full):
     """The quantities of a cell of :class:`~spheroid.discretization.Linearization`,
-    ``(log|G|, b, U, r_k^2, kinematic residual, T_R, T_theta, m_R, m_theta, theta, phi, r_k)``
+    ``(log|G|, s, sc, b, U, r_k^2, kinematic residual, T_R, T_theta, m_R, m_theta, theta, phi,
+    r_k)`` (``s, sc`` of :func:`_logistic`)
     (``b``, ``theta`` and ``phi``, which only the Jacobian needs, if ``full``, else zeros),
     from its state ``(lR, lT, q, rho)``, ``rho_{k-1}`` and, if ``in_range``, ``r_{k-1}`` and its
     cube, its constants (:func:`model_arrays`) and the parameters (scalar arguments only: a
     call per cell passes no array).
 
-    They are formed from the radii ``r = exp(rho)``, the volume ``v = exp(log v)``,
-    ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (from ``r_{k-1} + r_k``, without its
-    logarithm) by products and quotients: four exponentials and one logarithm per cell where
-    the logarithmic form takes thirteen. A cell whose values could leave the floating-point
+    They are formed from the radii ``r = exp(rho)``, ``|A| = exp(q)``, ``alpha_theta^2 =
+    exp(2 b)`` (from ``r_{k-1} + r_k``, without its logarithm) and ``exp(-|log|G||)`` (which
+    also gives the volume ``v = |A| |G| V0``) by products and quotients: four exponentials per
+    cell (and a logarithm where
+    the kinematic recurrence is far from satisfied, :func:`_kinematic`) where the logarithmic
+    form takes thirteen. A cell whose values could leave the floating-point
     range that way (see ``_EXP_RANGE``) is taken by :func:`_cell_in_logs`."""
     log_g = l_r + 2.0 * l_t
     log_v = q + log_g + log_v0
     r = math.exp(rho)
+    e = math.exp(-abs(log_g))
     sum_r = r_in + r
     # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), per_cell[1] the log of
     # the mean of the reference radii
     hoop_sq = sum_r * sum_r * math.exp(-2.0 * (l_t + _LOG2 + log_mean))
+    if log_g > 0:  # as _logistic
+        s, sc, growth = 1.0 / (1.0 + e), e / (1.0 + e), 1.0 / e
+    else:
+        s, sc, growth = e / (1.0 + e), 1.0 / (1.0 + e), e
     if not (in_range and abs(rho) < _RHO_RANGE and abs(q) < _EXP_RANGE
-            and abs(log_v) < _LOG_V_RANGE and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX):
+            and abs(log_v) < _LOG_V_RANGE and abs(log_g) < _LOG_G_RANGE
+            and abs(log_g + log_v0) < _LOG_V_RANGE
+            and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX):
         b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi = _cell_in_logs(
             l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell)
-        return log_g, b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi, r
-    v = math.exp(log_v)
+        return log_g, s, sc, b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi, r
+    det_a = math.exp(q)
+    v = det_a * (growth * v0)
     outer = cube_in + 3.0 * v
     if ell > 0.0:
         sigma, _, _ = _anisotropy(rho_in, rho, sigma0, ell)
     else:
         sigma = sigma0
-    t_r, t_t, m_r, m_t = _cell_values_exp(q, math.exp(q), hoop_sq, kappa, mu, sigma)
+    t_r, t_t, m_r, m_t = _cell_values_exp(q, det_a, hoop_sq, kappa, mu, sigma)
     b = theta = phi = 0.0
     if full:
         b = 0.5 * math.log(hoop_sq)
         theta = r_in / sum_r
         phi = cube_in / outer
-    return (log_g, b, v / sum_r, r * r, rho - math.log(outer) / 3.0, t_r, t_t, m_r, m_t, theta,
-            phi, r)
+    return (log_g, s, sc, b, v / sum_r, r * r, _kinematic(rho, r, outer), t_r, t_t, m_r, m_t,
+            theta, phi, r)
+
+
+@njit(cache=True)
+def _kinematic(rho, r, outer):
+    """The kinematic residual ``rho_k - log(r_{k-1}^3 + 3 v_k) / 3`` from ``outer = r_{k-1}^3 +
+    3 v_k`` and ``r = r_k = exp(rho_k)``. Near a solution ``outer / r^3 = 1 + t`` with small
+    ``t``, and the residual is ``-log(1 + t) / 3 = -(2/3) atanh(t / (2 + t))``, summed here as
+    its series to ``z^9`` (the next term is below ``1e-22`` relative for ``|t| < 1e-2``); the
+    logarithm otherwise."""
+    t = outer / (r * r * r) - 1.0
+    if abs(t) < 1e-2:
+        z = t / (2.0 + t)
+        z2 = z * z
+        return (-2.0 / 3.0) * z * (1.0 + z2 * (1.0 / 3.0 + z2 * (0.2 + z2 * (1.0 / 7.0
+                                                                        + z2 / 9.0))))
+    return rho - math.log(outer) / 3.0
 
 
 @njit(cache=True)
@@ -160,10 +189,10 @@ def _cells(x, per_cell, par, w):
     in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
     for k in range(n):
         rho = x[4 * k + 3]
-        (w[k, _LOG_G], w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R], w[k, _T_T],
-         w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
+        (w[k, _LOG_G], _, _, w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R],
+         w[k, _T_T], w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
             x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
-            per_cell[0, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, True)
+            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, True)
         w[k, _Q] = x[4 * k + 2]
         rho_in, r_in, cube_in = rho, r, r * r * r
         in_range = abs(rho) < _RHO_RANGE
@@ -213,10 +242,10 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
 
 
 @njit(cache=True)
-def _growth_rows(log_g, m_r, m_t, chi, log_floor, width):
-    """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|`` and its
-    mechanical rates (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``)."""
-    s, sc = _logistic(log_g)
+def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
+    """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|``, its logistic
+    ``s, sc`` and its mechanical rates (``eq:full-sphere-gamma-R``,
+    ``eq:full-sphere-gamma-Theta``)."""
     penalty = chi * _h(s, sc)
     raw_r, raw_t = m_r + penalty, m_t + penalty
     factor, _ = _damping(log_g, raw_r, raw_t, log_floor, width)
@@ -246,10 +275,10 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     hoop_in = t_r_in = r_sq_in = 0.0  # of cell k-1
     for k in range(n):
         rho = x[4 * k + 3]
-        log_g, _, u, r_sq, kin, t_r, t_t, m_r, m_t, _, _, r = _cell(
+        log_g, s, sc, _, u, r_sq, kin, t_r, t_t, m_r, m_t, _, _, r = _cell(
             x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
-            per_cell[0, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False)
-        rate_r, rate_t = _growth_rows(log_g, m_r, m_t, chi, log_floor, width)
+            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False)
+        rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
         phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
         nonfinite += (rate_r - rate_r) + (rate_t - rate_t) + (kin - kin)

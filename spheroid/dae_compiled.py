@@ -71,6 +71,10 @@ def _rescale_matrix(order, factor):
     return m
 
 
+#: columns of the differences transformed at a time by _change_step
+_CHUNK = 128
+
+
 @njit(cache=True)
 def _change_step(dd, order, factor):
     # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
@@ -84,15 +88,20 @@ def _change_step(dd, order, factor):
             for m in range(k):
                 s += r[i, m] * u[m, j]
             transform[i, j] = s
-    old = np.empty(k)
-    for c in range(dd.shape[1]):  # column by column, each entry read once
+    size = dd.shape[1]
+    old = np.empty((k, _CHUNK))
+    for start in range(0, size, _CHUNK):  # by blocks of columns, contiguous inner loops
+        stop = min(start + _CHUNK, size)
         for m in range(k):
-            old[m] = dd[m, c]
+            for c in range(start, stop):
+                old[m, c - start] = dd[m, c]
         for i in range(k):
-            s = 0.0
+            for c in range(start, stop):
+                dd[i, c] = 0.0
             for m in range(k):
-                s += transform[m, i] * old[m]
-            dd[i, c] = s
+                tmi = transform[m, i]
+                for c in range(start, stop):
+                    dd[i, c] += tmi * old[m, c - start]
 
 
 @njit(cache=True)
@@ -186,15 +195,13 @@ def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
     :func:`spheroid.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
     size = jac.shape[1]
-    bands = jac.shape[0]
+    neg_c = -c
     for j in range(size):
         for i in range(LOWER):
             lut[j, i] = 0.0
-        for i in range(bands):
-            if (j + i - UPPER) % 4 < 2:
-                lut[j, LOWER + i] = -c * jac[i, j]
-            else:
-                lut[j, LOWER + i] = jac[i, j]
+        first = (j - UPPER) % 4  # row j - UPPER + i of A is a growth row if (first + i) % 4 < 2
+        for i in range(LOWER + UPPER + 1):
+            lut[j, LOWER + i] = (neg_c if (first + i) % 4 < 2 else 1.0) * jac[i, j]
         if j % 4 < 2:
             lut[j, LOWER + UPPER] += 1.0
     return band_factor_columns(lut, piv)
@@ -237,16 +244,19 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             return STEP_TOO_SMALL
         order = ist[_ORDER]
         t_new = t + h
+        # the sums of the differences row by row (contiguous), in the reference's order
         for i in range(size):
-            s = 0.0
-            for j in range(order + 1):
-                s += dd[j, i]
-            x_pred[i] = s
-            inv_scale[i] = 1.0 / (atol + rtol * abs(s))
-            p = 0.0
-            for j in range(1, order + 1):
-                p += dd[j, i] * _GAMMA[j]
-            psi[i] = p / _ALPHA[order]
+            x_pred[i] = 0.0 + dd[0, i]
+            psi[i] = 0.0
+        for j in range(1, order + 1):
+            gamma = _GAMMA[j]
+            for i in range(size):
+                x_pred[i] += dd[j, i]
+                psi[i] += dd[j, i] * gamma
+        alpha = _ALPHA[order]
+        for i in range(size):
+            inv_scale[i] = 1.0 / (atol + rtol * abs(x_pred[i]))
+            psi[i] /= alpha
         c = h / _ALPHA[order]
         converged = False
         while not converged:
@@ -289,12 +299,14 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
         break
     # accept
     fs[_T] = t_new
-    x[:] = x_new
     ist[_JAC_CURRENT] = 0
-    dd[order + 2] = d - dd[order + 1]
-    dd[order + 1] = d
-    for i in range(order, -1, -1):
-        dd[i] += dd[i + 1]
+    for i in range(size):
+        x[i] = x_new[i]
+        dd[order + 2, i] = d[i] - dd[order + 1, i]
+        dd[order + 1, i] = d[i]
+    for j in range(order, -1, -1):
+        for i in range(size):
+            dd[j, i] += dd[j + 1, i]
     if t_new >= fs[_T_BOUND]:
         return FINISHED
     ist[_N_EQUAL] += 1
