@@ -108,16 +108,18 @@ def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
             m_t, math.exp(rho_in - pair), math.exp(3.0 * rho_in - outer))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mean, sigma0,
-          kappa, mu, ell, full):
+          kappa, mu, ell, full, r, e, hoop_exp, det_a):
     """The quantities of a cell of :class:`~spheroid.discretization.Linearization`,
     ``(log|G|, s, sc, b, U, r_k^2, kinematic residual, T_R, T_theta, m_R, m_theta, theta, phi,
     r_k)`` (``s, sc`` of :func:`_logistic`)
     (``b``, ``theta`` and ``phi``, which only the Jacobian needs, if ``full``, else zeros),
     from its state ``(lR, lT, q, rho)``, ``rho_{k-1}`` and, if ``in_range``, ``r_{k-1}`` and its
-    cube, its constants (:func:`model_arrays`) and the parameters (scalar arguments only: a
-    call per cell passes no array).
+    cube, its constants (:func:`model_arrays`), the parameters (scalar arguments only: a call
+    per cell passes no array) and the exponentials of :func:`_exponents` (``r = exp(rho)``,
+    ``e = exp(-|log|G||)``, ``hoop_exp``, ``det_a = exp(q)``), which need only be right where
+    the arguments are in the range of the linear-space form.
 
     They are formed from the radii ``r = exp(rho)``, ``|A| = exp(q)``, ``alpha_theta^2 =
     exp(2 b)`` (from ``r_{k-1} + r_k``, without its logarithm) and ``exp(-|log|G||)`` (which
@@ -128,24 +130,22 @@ def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mea
     range that way (see ``_EXP_RANGE``) is taken by :func:`_cell_in_logs`."""
     log_g = l_r + 2.0 * l_t
     log_v = q + log_g + log_v0
-    r = math.exp(rho)
-    e = math.exp(-abs(log_g))
     sum_r = r_in + r
-    # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), per_cell[1] the log of
-    # the mean of the reference radii
-    hoop_sq = sum_r * sum_r * math.exp(-2.0 * (l_t + _LOG2 + log_mean))
-    if log_g > 0:  # as _logistic
-        s, sc, growth = 1.0 / (1.0 + e), e / (1.0 + e), 1.0 / e
-    else:
-        s, sc, growth = e / (1.0 + e), 1.0 / (1.0 + e), e
+    # alpha_theta^2 = ((r_{k-1} + r_k) / (R_{k-1} + R_k))^2 exp(-2 lT), log_mean the log of the
+    # mean of the reference radii
+    hoop_sq = sum_r * sum_r * hoop_exp
     if not (in_range and abs(rho) < _RHO_RANGE and abs(q) < _EXP_RANGE
             and abs(log_v) < _LOG_V_RANGE and abs(log_g) < _LOG_G_RANGE
             and abs(log_g + log_v0) < _LOG_V_RANGE
             and _HOOP_SQ_MIN < hoop_sq < _HOOP_SQ_MAX):
         b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi = _cell_in_logs(
             l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell)
-        return log_g, s, sc, b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi, r
-    det_a = math.exp(q)
+        s, sc = _logistic(log_g)
+        return log_g, s, sc, b, u, r_sq, kin, t_r, t_t, m_r, m_t, theta, phi, math.exp(rho)
+    if log_g > 0:  # as _logistic
+        s, sc, growth = 1.0 / (1.0 + e), e / (1.0 + e), 1.0 / e
+    else:
+        s, sc, growth = e / (1.0 + e), 1.0 / (1.0 + e), e
     v = det_a * (growth * v0)
     outer = cube_in + 3.0 * v
     if ell > 0.0:
@@ -178,6 +178,66 @@ def _kinematic(rho, r, outer):
     return rho - math.log(outer) / 3.0
 
 
+# exp(x) = 2^k exp(r), x = k log 2 + r with |r| <= log(2)/2 (log 2 in two parts, Cody and Waite)
+# and exp(r) by its Taylor polynomial to r^13 (remainder below 4e-18 relative)
+_INV_LN2 = 1.0 / math.log(2.0)
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_EXP_CLAMP = 700.0
+
+
+@njit(cache=True)
+def _exp_block(v):
+    """``v <- exp(v)`` in place, within an ulp or so of :func:`math.exp` for ``|v| <= 700``
+    (arguments beyond are clamped to +-700, NaN gives NaN or a finite value: the callers use
+    only the values of arguments in range). Plain arithmetic that the compiler vectorises, where
+    a loop of :func:`math.exp` calls is not."""
+    n = v.size
+    bits = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        a = v[i]
+        a = -_EXP_CLAMP if a < -_EXP_CLAMP else a
+        a = _EXP_CLAMP if a > _EXP_CLAMP else a
+        k = math.floor(a * _INV_LN2 + 0.5)
+        r = (a - k * _LN2_HI) - k * _LN2_LO
+        p = 1.0 / 6227020800.0
+        p = p * r + 1.0 / 479001600.0
+        p = p * r + 1.0 / 39916800.0
+        p = p * r + 1.0 / 3628800.0
+        p = p * r + 1.0 / 362880.0
+        p = p * r + 1.0 / 40320.0
+        p = p * r + 1.0 / 5040.0
+        p = p * r + 1.0 / 720.0
+        p = p * r + 1.0 / 120.0
+        p = p * r + 1.0 / 24.0
+        p = p * r + 1.0 / 6.0
+        p = p * r + 0.5
+        p = p * r + 1.0
+        p = p * r + 1.0
+        v[i] = p
+        bits[i] = (np.int64(k) + 1023) << 52  # 2^k
+    scale = bits.view(np.float64)
+    for i in range(n):
+        v[i] *= scale[i]
+
+
+@njit(cache=True)
+def _exponents(x, per_cell):
+    """The four exponentials of every cell that :func:`_cell` takes, in one array of ``4n``:
+    ``exp(rho_k)``, ``exp(-|log|G_k||)``, ``exp(-2 (lT_k + log(R_{k-1} + R_k)))`` and
+    ``exp(q_k)``, by :func:`_exp_block`."""
+    n = per_cell.shape[1]
+    ex = np.empty(4 * n)
+    for k in range(n):
+        l_r, l_t = x[4 * k], x[4 * k + 1]
+        ex[k] = x[4 * k + 3]
+        ex[n + k] = -abs(l_r + 2.0 * l_t)
+        ex[2 * n + k] = -2.0 * (l_t + _LOG2 + per_cell[1, k])
+        ex[3 * n + k] = x[4 * k + 2]
+    _exp_block(ex)
+    return ex
+
+
 @njit(cache=True)
 def _cells(x, per_cell, par, w):
     """Fill ``w`` (shape ``(n, 12)``) with the quantities of every cell (:func:`_cell`) at the
@@ -189,10 +249,13 @@ def _cells(x, per_cell, par, w):
     in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
     for k in range(n):
         rho = x[4 * k + 3]
+        l_r, l_t, q = x[4 * k], x[4 * k + 1], x[4 * k + 2]
         (w[k, _LOG_G], _, _, w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R],
          w[k, _T_T], w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
-            x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
-            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, True)
+            l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, per_cell[0, k], per_cell[3, k],
+            per_cell[1, k], per_cell[2, k], kappa, mu, ell, True, math.exp(rho),
+            math.exp(-abs(l_r + 2.0 * l_t)), math.exp(-2.0 * (l_t + _LOG2 + per_cell[1, k])),
+            math.exp(q))
         w[k, _Q] = x[4 * k + 2]
         rho_in, r_in, cube_in = rho, r, r * r * r
         in_range = abs(rho) < _RHO_RANGE
@@ -273,11 +336,13 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     in_range = True
     nonfinite = 0.0  # stays 0 while every entry is finite (v - v is NaN for inf and NaN)
     hoop_in = t_r_in = r_sq_in = 0.0  # of cell k-1
+    ex = _exponents(x, per_cell)
     for k in range(n):
         rho = x[4 * k + 3]
         log_g, s, sc, _, u, r_sq, kin, t_r, t_t, m_r, m_t, _, _, r = _cell(
             x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
-            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False)
+            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False,
+            ex[k], ex[n + k], ex[2 * n + k], ex[3 * n + k])
         rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
         phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
