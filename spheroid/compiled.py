@@ -184,6 +184,8 @@ _INV_LN2 = 1.0 / math.log(2.0)
 _LN2_HI = 6.93147180369123816490e-01
 _LN2_LO = 1.90821492927058770002e-10
 _EXP_CLAMP = 700.0
+_ROUND_SHIFT = 1.5 * 2.0**52  # x + this - this is x rounded to an integer, for |x| < 2^51
+_ROUND_SHIFT_BITS = int(np.array(_ROUND_SHIFT).view(np.int64))
 
 
 @njit(cache=True)
@@ -191,14 +193,17 @@ def _exp_block(v):
     """``v <- exp(v)`` in place, within an ulp or so of :func:`math.exp` for ``|v| <= 700``
     (arguments beyond are clamped to +-700, NaN gives NaN or a finite value: the callers use
     only the values of arguments in range). Plain arithmetic that the compiler vectorises, where
-    a loop of :func:`math.exp` calls is not."""
+    a loop of :func:`math.exp` calls is not: ``k`` is rounded by adding and subtracting
+    ``1.5 * 2^52``, whose last bits are then ``k`` itself, so that ``2^k`` is formed by integer
+    operations on that bit pattern (no rounding function, no conversion to an integer)."""
     n = v.size
-    bits = np.empty(n, dtype=np.int64)
+    shifted = np.empty(n)
     for i in range(n):
         a = v[i]
         a = -_EXP_CLAMP if a < -_EXP_CLAMP else a
         a = _EXP_CLAMP if a > _EXP_CLAMP else a
-        k = math.floor(a * _INV_LN2 + 0.5)
+        t = a * _INV_LN2 + _ROUND_SHIFT
+        k = t - _ROUND_SHIFT
         r = (a - k * _LN2_HI) - k * _LN2_LO
         p = 1.0 / 6227020800.0
         p = p * r + 1.0 / 479001600.0
@@ -215,10 +220,12 @@ def _exp_block(v):
         p = p * r + 1.0
         p = p * r + 1.0
         v[i] = p
-        bits[i] = (np.int64(k) + 1023) << 52  # 2^k
-    scale = bits.view(np.float64)
+        shifted[i] = t
+    bits = shifted.view(np.int64)
     for i in range(n):
-        v[i] *= scale[i]
+        bits[i] = (bits[i] - _ROUND_SHIFT_BITS + 1023) << 52  # 2^k
+    for i in range(n):
+        v[i] *= shifted[i]
 
 
 @njit(cache=True)

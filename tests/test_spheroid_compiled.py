@@ -57,6 +57,31 @@ def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anis
         assert damped > 0  # the resorption damping was exercised
 
 
+def test_cells_beyond_the_linear_range_agree_with_numpy(rng):
+    """A cell whose |A| (q = 160) or node radius (rho = 210, and so its outer neighbour) is
+    beyond the range of the linear-space form is taken in logarithms, with the same values."""
+    disc = Discretization(Grid(12), SpheroidParameters(sigma=0.3, mu=-1.0))
+    per_cell, par = compiled.model_arrays(disc)
+    n = disc.n
+    y, z = _state(disc, rng, False)
+    z[2 * 3] = 160.0
+    z[2 * 7 + 1] = 210.0
+    x = disc.combine(y, z)
+    with np.errstate(all="ignore"):
+        lin = disc.linearize(y, z)
+        phi, scale = disc.dae_residual(lin)
+        ab = disc.dae_jacobian_banded(lin)
+    w, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
+    ab_c = np.empty((10, 4 * n))
+    assert compiled.dae_residual(x, per_cell, par, w, phi_c, scale_c)
+    assert compiled.dae_jacobian(x, per_cell, par, w, ab_c)
+    assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))
+    np.testing.assert_allclose(scale_c, scale, rtol=1e-12)
+    # column by column, relative to the largest entry of the column
+    tol = 1e-12 * np.max(np.abs(ab), axis=0)
+    assert np.all(np.abs(ab_c - ab) <= tol)
+
+
 def test_band_lu_matches_lapack(rng):
     from scipy.linalg import solve_banded
 
@@ -97,6 +122,32 @@ def test_column_band_lu_matches_lapack(rng, pivoting, size):
     singular[:, kl:] = ab.T
     singular[5, kl:] = 0.0  # column 5 is zero
     assert compiled.band_factor_columns(singular, piv) == 6
+
+
+def test_block_exponential_matches_math_exp(rng):
+    """The vectorised exponential of the residual within an ulp or so of math.exp over the
+    range it is used in (|x| <= 700), including exact powers of two and the ends."""
+    import math
+
+    x = np.concatenate((rng.uniform(-700.0, 700.0, 20000), rng.uniform(-1.0, 1.0, 2000),
+                        [0.0, -700.0, 700.0, math.log(2.0), -math.log(2.0), 1e-300]))
+    v = x.copy()
+    compiled._exp_block(v)
+    reference = np.array([math.exp(t) for t in x])
+    np.testing.assert_allclose(v, reference, rtol=5e-16, atol=0.0)
+
+
+def test_kinematic_residual_series_matches_the_logarithm():
+    """The kinematic residual near a solution (its series in t = outer / r^3 - 1, |t| < 1e-2)
+    and away from one (the logarithm) against rho - log(outer) / 3."""
+    import math
+
+    for rho in (-4.0, -0.3, 0.0, 1.5):
+        r = math.exp(rho)
+        for t in (-0.5, -1.1e-2, -9e-3, -1e-6, 0.0, 3e-9, 1e-4, 9.9e-3, 0.02, 3.0):
+            outer = r**3 * (1.0 + t)
+            expected = rho - math.log(outer) / 3.0
+            assert abs(compiled._kinematic(rho, r, outer) - expected) <= 4e-16 * (1.0 + abs(rho))
 
 
 def test_compiled_run_matches_numpy_run():
