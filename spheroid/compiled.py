@@ -547,9 +547,16 @@ def band_factor_columns(lut, piv):
         km = min(LOWER, n - 1 - j)
         jp = 0
         big = abs(lut[j, _KV])
-        for i in range(1, km + 1):
-            if abs(lut[j, _KV + i]) > big:
-                big, jp = abs(lut[j, _KV + i]), i
+        if km == LOWER:  # the first largest entry by selects, without a branch per entry
+            for i in range(1, LOWER + 1):
+                a = abs(lut[j, _KV + i])
+                larger = a > big
+                jp = i if larger else jp
+                big = a if larger else big
+        else:
+            for i in range(1, km + 1):
+                if abs(lut[j, _KV + i]) > big:
+                    big, jp = abs(lut[j, _KV + i]), i
         piv[j] = j + jp
         if lut[j, _KV + jp] == 0.0:
             if info == 0:
@@ -562,15 +569,20 @@ def band_factor_columns(lut, piv):
                 lut[c, a], lut[c, b] = lut[c, b], lut[c, a]
         inverse = 1.0 / lut[j, _KV]
         lut[j, _KV] = inverse
-        if km == LOWER:
-            for i in range(1, LOWER + 1):
-                lut[j, _KV + i] *= inverse
+        if km == LOWER:  # the multipliers in local variables
+            l1 = lut[j, _KV + 1] * inverse
+            l2 = lut[j, _KV + 2] * inverse
+            l3 = lut[j, _KV + 3] * inverse
+            l4 = lut[j, _KV + 4] * inverse
+            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3], lut[j, _KV + 4] = l1, l2, l3, l4
             for c in range(j + 1, ju + 1):
-                top = lut[c, _KV + j - c]
+                base = _KV + j - c
+                top = lut[c, base]
                 if top != 0.0:
-                    base = _KV + j - c
-                    for i in range(1, LOWER + 1):
-                        lut[c, base + i] -= lut[j, _KV + i] * top
+                    lut[c, base + 1] -= l1 * top
+                    lut[c, base + 2] -= l2 * top
+                    lut[c, base + 3] -= l3 * top
+                    lut[c, base + 4] -= l4 * top
         else:
             for i in range(1, km + 1):
                 lut[j, _KV + i] *= inverse
