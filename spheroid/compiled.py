@@ -10,11 +10,19 @@ evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
 * :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
 * :func:`band_factor` / :func:`band_solve`: a banded LU with partial pivoting (the algorithm of
   LAPACK ``dgbtf2``/``dgbtrs``, same storage, same pivots), so that a whole Newton iteration of
-  the integrator runs without returning to Python.
+  the integrator runs without returning to Python;
+* :func:`band_factor_columns` / :func:`band_solve_columns`: the same LU for the BDF-DAE's
+  iteration matrix, bandwidths fixed to ``(LOWER, UPPER)``, in column-major band storage (each
+  column of the band contiguous) with reciprocal pivots.
 
 The per-cell model (stresses, mechanical growth rates, their partial derivatives, the growth
 penalty ``h``) is not written here: it is the generated :mod:`symbolic._generated_scalar`,
-compiled as is. ``tests/test_spheroid_compiled.py`` checks that both paths agree to ``1e-12``.
+compiled as is, in the form that takes ``exp(q)`` and ``exp(2b)`` (``cell_values_exp``,
+``cell_partials_exp``), with the logarithmic form for cells beyond the range where the products
+of exponentials are safe. A cell's geometry is taken from the node radii ``exp(rho)`` by sums
+and quotients, and the four exponentials of every cell are evaluated in one vectorised block
+(:func:`_exp_block`). ``tests/test_spheroid_compiled.py`` checks that both paths agree to
+``1e-12``.
 
 Compiled code is cached on disk (``cache=True``). Numba writes the cache next to this file, or,
 where the package directory is read-only, in its user-wide cache directory; ``NUMBA_CACHE_DIR``

@@ -217,8 +217,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
     :func:`spheroid.compiled.band_factor_columns`).
     ``x_eval, phi_eval`` receive the last evaluated iterate of the converged Newton iteration
-    and its ``Phi``. Returns
-    ``RUNNING``, ``FINISHED`` or a negative failure code.
+    and its ``Phi``. Returns ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
     size = x.size
     t, order = fs[_T], ist[_ORDER]
