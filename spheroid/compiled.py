@@ -256,9 +256,10 @@ def _exponents(x, per_cell):
 @njit(cache=True)
 def _cells(x, per_cell, par, w):
     """Fill ``w`` (shape ``(n, 12)``) with the quantities of every cell (:func:`_cell`) at the
-    state ``x``, for the Jacobian."""
+    state ``x``, for the Jacobian; returns the exponentials of :func:`_exponents`."""
     n = per_cell.shape[1]
     kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
+    ex = _exponents(x, per_cell)
     rho_in = -np.inf
     r_in = cube_in = 0.0
     in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
@@ -268,12 +269,12 @@ def _cells(x, per_cell, par, w):
         (w[k, _LOG_G], _, _, w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R],
          w[k, _T_T], w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
             l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, per_cell[0, k], per_cell[3, k],
-            per_cell[1, k], per_cell[2, k], kappa, mu, ell, True, math.exp(rho),
-            math.exp(-abs(l_r + 2.0 * l_t)), math.exp(-2.0 * (l_t + _LOG2 + per_cell[1, k])),
-            math.exp(q))
-        w[k, _Q] = x[4 * k + 2]
+            per_cell[1, k], per_cell[2, k], kappa, mu, ell, True, ex[k], ex[n + k],
+            ex[2 * n + k], ex[3 * n + k])
+        w[k, _Q] = q
         rho_in, r_in, cube_in = rho, r, r * r * r
         in_range = abs(rho) < _RHO_RANGE
+    return ex
 
 
 @njit(cache=True)
@@ -390,7 +391,7 @@ def dae_jacobian(x, per_cell, par, w, ab):
     """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
     finite. Same values as :meth:`~spheroid.discretization.Discretization.dae_jacobian_banded`."""
     n = per_cell.shape[1]
-    _cells(x, per_cell, par, w)
+    ex = _cells(x, per_cell, par, w)
     ab[:, :] = 0.0
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
     log_floor, width = par[_LOG_FLOOR], par[_FLOOR_WIDTH]
@@ -398,7 +399,7 @@ def dae_jacobian(x, per_cell, par, w, ab):
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
         q_k, b_k = w[k, _Q], w[k, _B]
         if abs(q_k) < _EXP_RANGE and abs(2.0 * b_k) < _EXP_RANGE:
-            partials = _cell_partials_exp(q_k, math.exp(q_k), math.exp(2.0 * b_k), kappa)
+            partials = _cell_partials_exp(q_k, ex[3 * n + k], math.exp(2.0 * b_k), kappa)
         else:
             partials = _cell_partials(q_k, b_k, kappa)
         dtr_dq, dtr_db, dtt_dq, dtt_db, dmr_dq, dmr_db, dmt_dq, dmt_db = partials
