@@ -101,15 +101,16 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from analysis.phase import STRATEGIES
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
-from analysis.phase import STRATEGIES
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
+from spheroid.discretization import Discretization, Grid
 from spheroid.outcome import OutcomeOptions
 from spheroid.parameters import SpheroidParameters
 from spheroid.solver import METHODS, simulate
@@ -117,6 +118,7 @@ from symbolic.errors import (
     ATOL_MIN,
     N_MAX,
     TOL_RELATIVE_FLOOR,
+    ParameterError,
     check_choice,
     check_instance,
     check_int,
@@ -145,9 +147,15 @@ class BoundaryProblem:
     core_radius : regularisation of the centre (0: the paper's model).
     anisotropy, ell : the model of the deviatoric homeostatic stress
         (:class:`~spheroid.parameters.SpheroidParameters`).
+    necrotic_floor, growth_gradient : the resorption floor ``|G|_min`` and the length of the
+        growth law's gradient regularisation (0: the paper's model), as in
+        :class:`~spheroid.parameters.SpheroidParameters`.
     method, rtol, atol : integrator and tolerances.
     t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
-    outcome : terminal conditions of the runs.
+    outcome : terminal conditions of the runs. Its ``resorbed_size`` must reach the top of the
+        resorption floor's damping band (:attr:`spheroid.discretization.Discretization.
+        resorbed_size`; above ``1e-6`` only for a high ``necrotic_floor``): the default is raised
+        to it, an explicit ``outcome`` below it is refused.
     """
 
     chi: float
@@ -159,19 +167,29 @@ class BoundaryProblem:
     core_radius: float = 0.0
     anisotropy: str = "paper"
     ell: float | None = None
+    necrotic_floor: float = 1e-9
+    growth_gradient: float = 0.0
     method: str = "BDF-DAE"
     rtol: float = 1e-6
     atol: float = 1e-9
     t_end: float = 500.0
     max_t_end: float = 32000.0
-    outcome: OutcomeOptions = field(default_factory=OutcomeOptions)
+    outcome: OutcomeOptions | None = None
 
     def __post_init__(self):
-        self.params(0.0)  # chi, sigma, kappa, load, core_radius in their valid ranges
+        self.params(0.0)  # the model's parameters in their valid ranges
         check_int("n", self.n, lower=8, upper=N_MAX)
         check_real("rtol", self.rtol, lower=1e-13, upper=0.1)
         check_real("atol", self.atol, lower=ATOL_MIN, upper=1.0)
+        resorbed = Discretization(Grid(self.n), self.params(0.0)).resorbed_size
+        if self.outcome is None:
+            object.__setattr__(self, "outcome", OutcomeOptions(resorbed_size=resorbed))
         check_instance("outcome", self.outcome, OutcomeOptions)
+        if self.outcome.resorbed_size < resorbed:
+            raise ParameterError(
+                f"`outcome.resorbed_size` = {self.outcome.resorbed_size:g} is below the top of "
+                f"the damping band of `necrotic_floor` = {self.necrotic_floor:g} ({resorbed:g}): "
+                "cells parked in the band would count as living")
         check_real("g0", self.g0, lower=0.0, lower_open=True)
         check_real("t_end", self.t_end, lower=0.0, lower_open=True)
         check_real("max_t_end", self.max_t_end, lower=self.t_end)
@@ -180,7 +198,9 @@ class BoundaryProblem:
     def params(self, mu: float) -> SpheroidParameters:
         return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
                                   load=self.load, core_radius=self.core_radius,
-                                  anisotropy=self.anisotropy, ell=self.ell)
+                                  anisotropy=self.anisotropy, ell=self.ell,
+                                  necrotic_floor=self.necrotic_floor,
+                                  growth_gradient=self.growth_gradient)
 
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""

@@ -1,10 +1,10 @@
-"""Regenerates the tables of docs/wellposed_study.md (run from the repository root).
+"""The study of docs/wellposed_study.md: models of the resorbed centre compared on grids.
 
-    python docs/wellposed_study.py grids MODEL SCENARIO [--n 50 100 200 400] [--steady-rate 1e-10]
-    python docs/wellposed_study.py boundary MODEL SIGMA CHI [--n ...] [--tol 1e-5] [--sides ...]
+    python -m analysis.studies.wellposed grids MODEL SCENARIO [--n 50 100 200 400] [--steady-rate 1e-10]
+    python -m analysis.studies.wellposed boundary MODEL SIGMA CHI [--n ...] [--tol 1e-5] [--sides ...]
         [--steady-rate 1e-6] [--unbounded-volume 1e4]
-    python docs/wellposed_study.py band MODEL SIGMA CHI LO HI [--n ...] [--count 12]
-    python docs/wellposed_study.py table FILE.jsonl [FILE.jsonl ...]
+    python -m analysis.studies.wellposed band MODEL SIGMA CHI LO HI [--n ...] [--count 12]
+    python -m analysis.studies.wellposed table FILE.jsonl [FILE.jsonl ...]
 
 MODEL is a name of ``MODELS`` (``SpheroidParameters`` keywords), SCENARIO one of ``SCENARIOS``.
 ``grids`` and ``boundary`` print one JSON object per line; ``table`` turns such lines into the
@@ -26,7 +26,6 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -101,26 +100,13 @@ def grids(args) -> None:
         print(json.dumps(row), flush=True)
 
 
-@dataclass(frozen=True)
-class _Problem(BoundaryProblem):
-    """:class:`BoundaryProblem` with every model parameter of the study."""
-
-    growth_gradient: float = 0.0
-    necrotic_floor: float = 1e-9
-
-    def params(self, mu: float) -> SpheroidParameters:
-        return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
-                                  load=self.load, core_radius=self.core_radius,
-                                  anisotropy=self.anisotropy, ell=self.ell,
-                                  growth_gradient=self.growth_gradient,
-                                  necrotic_floor=self.necrotic_floor)
-
-
 def boundary(args) -> None:
     for n in args.n:
+        params = SpheroidParameters(**MODELS[args.model])
         outcome = OutcomeOptions(steady_rate=args.steady_rate,
-                                 unbounded_volume=args.unbounded_volume)
-        problem = _Problem(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
+                                 unbounded_volume=args.unbounded_volume,
+                                 resorbed_size=Discretization(Grid(n), params).resorbed_size)
+        problem = BoundaryProblem(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
                            **MODELS[args.model])
         for side in args.sides:
             point = find_boundary(problem, side, tol=args.tol)
