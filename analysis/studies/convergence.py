@@ -108,7 +108,9 @@ class ConvergenceResult:
     """The study: grids, the runs' outcomes and one :class:`QuantityConvergence` per quantity.
 
     ``observe_at`` is the observation time of a finite-horizon study (None: long-time), and
-    ``boundaries`` the finite-horizon boundary points per grid (``as_dict`` form) if asked for.
+    ``boundaries`` the boundary points per grid if asked for: the finite-horizon ones
+    (``as_dict`` form), or the long-time ``lines`` (``side``, ``n``, ``status``, ``mu``,
+    ``bracket``, ``reason``, ``runs``).
     """
 
     n: tuple
@@ -141,6 +143,8 @@ def _study(name, n, values, atol, rtol) -> QuantityConvergence:
 
 def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | None = None, *,
                 observe_at: float | None = None, boundary: dict | None = None,
+                lines: tuple = (), line_tol: float = 1e-3, steady_rate: float | None = None,
+                unbounded_volume: float | None = None, cache=None,
                 atol: float = 1e-9, rtol: float = 1e-7, **simulate_options) -> ConvergenceResult:
     """Run :func:`spheroid.solver.simulate` on each grid of ``n`` and judge each quantity.
 
@@ -160,6 +164,17 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
         reported as the quantity ``mu_resorbed`` (the regula-falsi root inside each verified
         bracket, more accurate than its midpoint; choose ``tol`` well below the differences).
+    lines : long-time phase lines to judge too, any of ``"collapse"``, ``"survival"``,
+        ``"unbounded"`` (:func:`analysis.phase.boundary.find_boundary` at each grid, bracket
+        width ``line_tol``; ``params`` gives everything but ``mu*``); reported as the quantities
+        ``mu_collapse``, ... (the midpoint of each verified bracket; an undecided point is not
+        finite, hence ``not_converged``). Choose ``line_tol`` well below the differences.
+    steady_rate, unbounded_volume : thresholds of the outcome test
+        (:class:`~spheroid.outcome.OutcomeOptions`) for the runs and the lines (None: the
+        defaults). The default steady threshold ``1e-6`` leaves a steady ``V/V0`` about
+        ``1e-6 / lambda`` from the steady state, which is the size of the grid differences of a
+        converging model at ``N = 400``; the volume cap ``1e4 V0`` decides ``unbounded``.
+    cache : result cache of the lines (:class:`analysis.runtime.cache.ResultCache` or None).
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
@@ -187,6 +202,21 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     if unknown:
         raise ParameterError(f"`quantities`: unknown {unknown[0]!r}; choose from "
                              f"{', '.join(table)}")
+    lines = tuple(lines)
+    from analysis.phase.boundary import SIDES
+
+    unknown = [side for side in lines if side not in SIDES]
+    if unknown:
+        raise ParameterError(f"`lines`: unknown {unknown[0]!r}; choose from {', '.join(SIDES)}")
+    if lines and observe_at is not None:
+        raise ParameterError("`lines` are long-time phase lines; with `observe_at` ask for the "
+                             "finite-horizon `boundary`")
+    p = SpheroidParameters() if params is None else params
+    outcome = _outcome_options(p, grids[0], steady_rate, unbounded_volume)
+    if outcome is not None:
+        if "outcome" in simulate_options:
+            raise ParameterError("`outcome` and `steady_rate`/`unbounded_volume`: give one")
+        simulate_options["outcome"] = outcome
     values = {q: [] for q in names}
     outcomes = []
     for k in grids:
@@ -202,24 +232,66 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     studies = {q: _study(q, grids, values[q], atol, rtol) for q in names}
     points = ()
     if boundary is not None:
-        from analysis.phase.boundary import BoundaryProblem
         from analysis.phase.horizon import find_horizon_boundary
 
-        p = SpheroidParameters() if params is None else params
-        if p.necrotic_floor != SpheroidParameters().necrotic_floor:
-            raise ParameterError("`boundary`: the boundary problem has the paper's resorption "
-                                 "floor only (`necrotic_floor` must be its default)")
         options = dict(boundary)
         found = []
         for k in grids:
-            problem = BoundaryProblem(chi=p.chi, sigma=p.sigma, kappa=p.kappa, load=p.load, n=k,
-                                      core_radius=p.core_radius, anisotropy=p.anisotropy,
-                                      ell=p.ell)
+            problem = _boundary_problem(p, k, outcome)
             found.append(find_horizon_boundary(problem, observe_at, **options))
         points = tuple(point.as_dict() for point in found)
         if all(point.mu is not None for point in found):
             studies["mu_resorbed"] = _study("mu_resorbed", grids,
                                             [point.mu_interpolated for point in found], atol,
                                             rtol)
+    if lines:
+        from analysis.phase.boundary import find_boundary
+
+        found = {side: [] for side in lines}
+        for k in grids:
+            problem = _boundary_problem(p, k, outcome)
+            for side in lines:
+                found[side].append(find_boundary(problem, side, tol=line_tol, cache=cache))
+        for side, side_points in found.items():
+            name = f"mu_{side}"
+            mus = [math.nan if point.mu is None else float(point.mu) for point in side_points]
+            studies[name] = _study(name, grids, mus, atol, rtol)
+        points = points + tuple({"side": side, "n": k, **_point_summary(point)}
+                                for side, side_points in found.items()
+                                for k, point in zip(grids, side_points))
     return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies,
                              observe_at=observe_at, t_end=t_end, boundaries=points)
+
+
+def _outcome_options(params, n: int, steady_rate, unbounded_volume):
+    """The outcome test with the thresholds asked for (None if none is), its ``resorbed_size``
+    at the top of the floor's damping band (as :func:`spheroid.solver.simulate` chooses it)."""
+    if steady_rate is None and unbounded_volume is None:
+        return None
+    from spheroid.discretization import Discretization, Grid
+    from spheroid.outcome import OutcomeOptions
+
+    chosen = {}
+    if steady_rate is not None:
+        chosen["steady_rate"] = steady_rate
+    if unbounded_volume is not None:
+        chosen["unbounded_volume"] = unbounded_volume
+    resorbed = Discretization(Grid(n), params).resorbed_size
+    return OutcomeOptions(resorbed_size=resorbed, **chosen)
+
+
+def _boundary_problem(params, n: int, outcome):
+    """The boundary problem of ``params`` (all but ``mu*``) on ``n`` cells."""
+    from analysis.phase.boundary import BoundaryProblem
+
+    return BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+                           load=params.load, n=n, core_radius=params.core_radius,
+                           anisotropy=params.anisotropy, ell=params.ell,
+                           necrotic_floor=params.necrotic_floor,
+                           growth_gradient=params.growth_gradient, outcome=outcome)
+
+
+def _point_summary(point) -> dict:
+    """The JSON form of a long-time boundary point, as ``sizecontrol boundary`` reports it."""
+    return {"status": point.status, "mu": point.mu, "bracket": list(point.bracket),
+            "reason": point.reason, "runs": point.runs}
