@@ -56,3 +56,42 @@ def test_current_anisotropy_converges_without_resorption_and_not_past_it():
     q = convergence(params, n=(50, 100, 200), t_end=2000.0).as_dict()["quantities"]
     fraction = q["resorbed_fraction"]
     assert not fraction["converged"] and fraction["values"][2] > 2 * fraction["values"][1] > 0
+
+
+def test_long_time_lines_at_sigma_zero_match_the_homogeneous_sphere():
+    """sigma* = 0: uniform growth is exact on every grid, so each line is the analytic one
+    within its bracket and does not move with N."""
+    from analysis.phase.boundary import BoundaryProblem
+
+    result = convergence(SpheroidParameters(sigma=0.0, chi=6.5), n=(16, 32),
+                         lines=("collapse", "unbounded"), line_tol=1e-3)
+    collapse, unbounded = BoundaryProblem(chi=6.5, sigma=0.0).analytic()
+    q = result.quantities
+    for name, exact in (("mu_collapse", collapse), ("mu_unbounded", unbounded)):
+        assert q[name].converged
+        assert all(abs(v - exact) < 1e-3 for v in q[name].values)
+    sides = [(b["side"], b["n"], b["status"]) for b in result.boundaries]
+    assert sides == [("collapse", 16, "converged"), ("collapse", 32, "converged"),
+                     ("unbounded", 16, "converged"), ("unbounded", 32, "converged")]
+
+
+def test_lines_and_thresholds_are_checked():
+    from symbolic.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="`lines`"):
+        convergence(n=(16, 32), lines=("sideways",))
+    with pytest.raises(ParameterError, match="`lines`"):
+        convergence(n=(16, 32), lines=("collapse",), observe_at=10.0)
+
+
+def test_boundary_problem_outcome_follows_the_floor():
+    from analysis.phase.boundary import BoundaryProblem
+    from spheroid.outcome import OutcomeOptions
+    from symbolic.errors import ParameterError
+
+    problem = BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2)
+    assert problem.outcome.resorbed_size > 1e-6  # the top of the floor's damping band
+    assert BoundaryProblem(chi=6.5, sigma=0.15, n=16).outcome == OutcomeOptions()
+    with pytest.raises(ParameterError, match="`outcome.resorbed_size`"):
+        BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2,
+                        outcome=OutcomeOptions())
