@@ -27,17 +27,16 @@ The module is a cache, never part of the installed package (which may be read-on
 
 from __future__ import annotations
 
-import logging
 import os
 import sys
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
+
+if TYPE_CHECKING:
+    from pathlib import Path
 
 __all__ = ["Kernels", "SIGNATURES", "MODULE_NAME", "cache_key", "cache_folder", "build",
            "load", "loaded", "kernels", "status"]
-
-_LOG = logging.getLogger(__name__)
 
 MODULE_NAME = "_sizecontrol_kernels"
 
@@ -83,6 +82,9 @@ class Kernels:
 
 
 _state = {"module": None, "loaded_key": None, "reason": "not looked up yet"}
+#: what this process looked up once: numba's version, and the last cache key with the
+#: ``os.stat`` of the sources it was computed from
+_memo: dict = {}
 
 
 def loaded() -> Kernels | None:
@@ -95,18 +97,36 @@ def status() -> str:
     return _state["reason"]
 
 
-def _root() -> Path:
-    return Path(__file__).resolve().parents[1]
+def _debug(message: str) -> None:
+    """A debug message of the ``spheroid.aot`` logger (logging is imported only then)."""
+    import logging
+
+    logging.getLogger(__name__).debug(message)
+
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+
+
+def _root() -> str:
+    """The folder that holds the packages (``spheroid/``, ``symbolic/``)."""
+    return _ROOT
 
 
 def _numba_version() -> str | None:
-    """numba's version from its distribution folder, without importing it (None: absent)."""
+    """numba's version from its distribution folder, without importing it (None: absent);
+    looked up once per process."""
+    if "numba_version" not in _memo:
+        _memo["numba_version"] = _find_numba_version()
+    return _memo["numba_version"]
+
+
+def _find_numba_version() -> str | None:
     import importlib.util
 
     spec = importlib.util.find_spec("numba")
     if spec is None or not spec.origin:
         return None
-    site = Path(spec.origin).parent.parent
+    site = os.path.dirname(os.path.dirname(spec.origin))
     try:
         names = os.listdir(site)
     except OSError:
@@ -117,44 +137,84 @@ def _numba_version() -> str | None:
     return "unknown"
 
 
+def _extension_suffix() -> str:
+    """The file suffix of this interpreter's own extension modules (``sysconfig``'s
+    ``EXT_SUFFIX``, which ``numba.pycc`` gives the module; the import system lists it first)."""
+    import importlib.machinery
+
+    return importlib.machinery.EXTENSION_SUFFIXES[0]
+
+
+def _sha256():
+    """A new sha256 hash object. The builtin implementation (the one :mod:`hashlib` falls back
+    to) serves: importing hashlib loads OpenSSL, which takes longer than hashing these sources."""
+    try:
+        from _sha2 import sha256  # Python >= 3.12
+    except ImportError:
+        try:
+            from _sha256 import sha256
+        except ImportError:
+            from hashlib import sha256
+    return sha256()
+
+
 def cache_key() -> str | None:
     """The sha256 (hex, first 24 digits) that names the module of these sources and versions;
-    None without numba (nothing can be built, and nothing built elsewhere is trusted)."""
-    import hashlib
-    import sysconfig
+    None without numba (nothing can be built, and nothing built elsewhere is trusted).
 
-    import numpy
-
+    The digest is computed once per process and again only when a source's ``os.stat``
+    (size, modification and change times) differs from the one it was computed from."""
     numba_version = _numba_version()
     if numba_version is None:
         return None
-    digest = hashlib.sha256()
     root = _root()
+    stamp = [os.fspath(root), numba_version]
+    for name in _SOURCES:
+        info = os.stat(os.path.join(root, name))
+        stamp.append((info.st_size, info.st_mtime_ns, info.st_ctime_ns, info.st_ino))
+    if _memo.get("key_stamp") == stamp:
+        return _memo["key"]
+    import numpy
+
+    digest = _sha256()
     for name in _SOURCES:
         digest.update(name.encode())
-        digest.update((root / name).read_bytes())
+        with open(os.path.join(root, name), "rb") as source:
+            digest.update(source.read())
     for part in (numba_version, numpy.__version__, sys.implementation.cache_tag,
-                 str(sysconfig.get_config_var("EXT_SUFFIX")), sys.platform):
+                 _extension_suffix(), sys.platform):
         digest.update(b"\0" + str(part).encode())
-    return digest.hexdigest()[:24]
+    _memo["key_stamp"], _memo["key"] = stamp, digest.hexdigest()[:24]
+    return _memo["key"]
 
 
 def cache_folder() -> Path:
     """``$SIZECONTROL_KERNELS`` if that variable is set (and not empty), else ``aot/`` in the
     per-user cache folder of :func:`platformdirs.user_cache_dir`."""
+    from pathlib import Path
+
+    return Path(_folder())
+
+
+def _folder() -> str:
+    """:func:`cache_folder` as a string (loading the kernels needs no :mod:`pathlib`)."""
     explicit = os.environ.get("SIZECONTROL_KERNELS")
     if explicit:
-        return Path(explicit).expanduser()
+        return os.path.expanduser(explicit)
     import platformdirs
 
-    return Path(platformdirs.user_cache_dir("sizecontrol", appauthor=False)) / "aot"
+    return os.path.join(platformdirs.user_cache_dir("sizecontrol", appauthor=False), "aot")
+
+
+def _module_path(folder) -> str | None:
+    """The module's file in ``folder`` if it is there."""
+    path = os.path.join(folder, MODULE_NAME + _extension_suffix())
+    return path if os.path.isfile(path) else None
 
 
 def _module_file(folder: Path) -> Path | None:
-    import sysconfig
-
-    path = folder / (MODULE_NAME + str(sysconfig.get_config_var("EXT_SUFFIX")))
-    return path if path.is_file() else None
+    path = _module_path(folder)
+    return None if path is None else folder / os.path.basename(path)
 
 
 def _compile_into(folder: Path) -> None:
@@ -193,6 +253,7 @@ def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path
     import shutil
     import subprocess
     import tempfile
+    from pathlib import Path
 
     key = cache_key()
     if key is None:
@@ -232,7 +293,7 @@ def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path
     return _module_file(final)
 
 
-def _import_module(path: Path):
+def _import_module(path):
     import importlib.machinery
     import importlib.util
 
@@ -256,20 +317,20 @@ def load(*, build_missing: bool = True, folder: Path | None = None):
     key = cache_key()
     if key is None:
         raise RuntimeError("numba is not installed, so no ahead-of-time module is trusted")
-    base = cache_folder() if folder is None else Path(folder)
-    if _state["loaded_key"] == (str(base), key):
+    base = _folder() if folder is None else os.fspath(folder)
+    if _state["loaded_key"] == (base, key):
         return _state["module"]
-    path = _module_file(base / key)
+    path = _module_path(os.path.join(base, key))
     if path is None:
         if not build_missing:
-            raise RuntimeError(f"no ahead-of-time module in {base / key}")
-        path = build(base)
+            raise RuntimeError(f"no ahead-of-time module in {os.path.join(base, key)}")
+        path = build(cache_folder() if folder is None else folder)
     try:
         module = _import_module(path)
     except ImportError as exc:
         raise RuntimeError(f"the ahead-of-time module {path} does not load: {exc}") from None
     found = Kernels("aot", *(getattr(module, name) for name in SIGNATURES))
-    _state["module"], _state["loaded_key"] = found, (str(base), key)
+    _state["module"], _state["loaded_key"] = found, (base, key)
     return found
 
 
@@ -295,7 +356,7 @@ def kernels(choice: str = "auto") -> Kernels | None:
     if choice in ("auto", "aot"):
         try:
             found = load()
-            _state["reason"] = "ahead-of-time kernels from " + str(cache_folder())
+            _state["reason"] = "ahead-of-time kernels from " + _folder()
             return found
         except (RuntimeError, OSError) as exc:
             if choice == "aot":
@@ -309,15 +370,17 @@ def kernels(choice: str = "auto") -> Kernels | None:
         if choice == "numba":
             raise
         _state["reason"] = reason + "; numba is not installed: numpy kernels"
-        _LOG.debug(_state["reason"])
+        _debug(_state["reason"])
         return None
     _state["reason"] = reason + ("; numba's just-in-time kernels" if choice == "auto" else "")
-    _LOG.debug(_state["reason"])
+    _debug(_state["reason"])
     return found
 
 
 def _main(argv: list[str]) -> int:
     if len(argv) == 2 and argv[0] == "compile":
+        from pathlib import Path
+
         _compile_into(Path(argv[1]))
         return 0
     if argv in ([], ["build"]):

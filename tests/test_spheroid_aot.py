@@ -33,7 +33,7 @@ def aot_on(monkeypatch, tmp_path):
 def _copy_sources(root):
     for name in aot._SOURCES:
         (root / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(aot._root() / name, root / name)
+        shutil.copy(os.path.join(aot._root(), name), root / name)
 
 
 def test_cache_key_follows_the_compiled_sources(tmp_path, monkeypatch):

@@ -16,13 +16,19 @@ to see one). With ``--json`` an error also prints one JSON object ``{"error": ..
 ...}`` on stdout (``argument`` the name of the argument at fault, or null). A warning is one line
 ``warning: ...`` on stderr. Ctrl-C (SIGINT) stops every command at once: worker processes are
 killed (they ignore SIGINT themselves, so that they print nothing), one line is printed and the
-exit status is 130; the result cache keeps only complete entries, so it stays valid. Heavy modules are imported inside the handler that needs them, so that the analytic
-commands start fast. The command line is the package's top: it may import every layer, including
-:mod:`paper_figs` (for ``figures``).
+exit status is 130; the result cache keeps only complete entries, so it stays valid.
+
+A process runs one command, so :func:`main` imports only the module of that command's group
+(``sizecontrol --help``, an unknown command or a flag before the command imports them all), and
+heavy modules are imported inside the handler that needs them: ``sizecontrol simulate`` imports
+neither scipy nor sympy, matplotlib or numba (``tests/test_cli.py`` checks its import closure).
+The command line is the package's top: it may import every layer, including :mod:`paper_figs`
+(for ``figures``).
 """
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import signal
@@ -44,21 +50,26 @@ if (_multiprocessing is not None and _multiprocessing.parent_process() is not No
     # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-from . import convergence, figures, phase, reduced, simulate, studies  # noqa: E402
 from ._common import CommandLineError, Parser, error_argument  # noqa: E402
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "GROUPS"]
 
-#: the command groups, in the order ``sizecontrol --help`` lists them
-_GROUPS = (reduced, simulate, phase, figures, studies, convergence)
+#: the command groups (modules of this package) and the subcommands each registers, in the order
+#: ``sizecontrol --help`` lists them
+GROUPS = {"reduced": ("regions", "fixed-points", "diagrams"), "simulate": ("simulate",),
+          "phase": ("boundary", "stability-map"), "figures": ("figures",),
+          "studies": ("bench", "tradeoff"), "convergence": ("convergence",)}
 
 
-def build_parser() -> Parser:
-    """The parser of ``sizecontrol`` with every subcommand."""
+def build_parser(command: str | None = None) -> Parser:
+    """The parser of ``sizecontrol``: with every subcommand, or, when ``command`` is one of
+    :data:`GROUPS`, with the subcommands of its group only (the other groups' modules are not
+    imported)."""
     parser = Parser(prog="sizecontrol", description="The ``sizecontrol`` command line.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for group in _GROUPS:
-        group.register(sub)
+    groups = [name for name, commands in GROUPS.items() if command in commands] or list(GROUPS)
+    for name in groups:
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
@@ -107,7 +118,8 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            args = build_parser().parse_args(argv)
+            # the command is the first token (the top level has no option but --help)
+            args = build_parser(argv[0] if argv else None).parse_args(argv)
             args.handler(args)
     except CommandLineError as exc:
         return _fail(str(exc), 2, as_json)

@@ -17,7 +17,6 @@ import json
 import os
 import re
 import sys
-import tempfile
 
 from spheroid.presets import PRESETS
 
@@ -104,6 +103,8 @@ def positive(text: str) -> float:
 
 def _probe_writable(folder: str) -> str | None:
     """None if a file can be created in ``folder``, else why not."""
+    import tempfile
+
     try:
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".sizecontrol-probe-"):
             pass
