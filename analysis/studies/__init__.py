@@ -1,6 +1,11 @@
 """Studies of the software itself: what it costs and how accurate it is.
 
 * :mod:`analysis.studies.bench` -- benchmarks (``sizecontrol bench``), never run as timed tests;
+* :mod:`analysis.studies.speed` -- the solver before and after the compiled kernels, and the
+  whole ``sizecontrol simulate`` process against an earlier checkout (``sizecontrol bench
+  speed``, docs/speed.md);
+* :mod:`analysis.studies.end_to_end` -- the Fig. 7B sweep and the figure builds against an
+  earlier checkout (``sizecontrol bench end-to-end``);
 * :mod:`analysis.studies.boundary_runs` -- runs per boundary point of the bracket strategies
   (``python -m analysis.studies.boundary_runs``, the table of docs/boundaries.md);
 * :mod:`analysis.studies.tradeoff` -- accuracy against cost over grid size, tolerance and

@@ -259,11 +259,11 @@ def _write_document(out: str | None, text: str) -> None:
 
 def bench_speed(repeat: int = 3, *, baseline: str | None = None, out: str | None = None,
                 ida: bool = False) -> dict:
-    """Before and after the compiled kernels (:func:`spheroid.benchmarks.speed_table`): the
+    """Before and after the compiled kernels (:func:`analysis.studies.speed.speed_table`): the
     Fig. 6 scenario at N = 50 and 400 on the numpy reference path and the compiled kernels
     (and on a ``baseline`` checkout when given), the cost per step against ``N``, and the whole
     ``sizecontrol simulate --n 50`` process; ``out`` receives the generated ``docs/speed.md``."""
-    from spheroid import benchmarks
+    from analysis.studies import speed as benchmarks
 
     if baseline is not None and not Path(baseline).is_dir():
         raise ParameterError(f"`baseline` must be a checkout directory, got {baseline!r}")

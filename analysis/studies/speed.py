@@ -5,9 +5,10 @@
 * the numpy reference path of this checkout (``kernels="numpy"``), the "before" of every ratio;
 * the compiled kernels (``kernels="numba"``, after one warm-up run that loads the disk cache);
 * SUNDIALS IDA (``method="IDA"``) when asked for and scikit-sundae is installed;
-* optionally a checkout of an earlier commit (``baseline``), run in a subprocess with that
-  checkout first on ``sys.path``, timed inside that process around ``simulate`` (so import time
-  is excluded, as in the in-process rows);
+* optionally a checkout of an earlier commit (``baseline``), run in a subprocess of that
+  checkout (its own interpreter, as :func:`analysis.studies.end_to_end.python_of` finds it, in
+  its folder, so that its packages come first on ``sys.path``), timed inside that process around
+  ``simulate`` (so import time is excluded, as in the in-process rows);
 
 interleaved, so that the load of a shared machine falls on all of them alike. It also times the
 compiled BDF-DAE alone over more grid sizes (the cost per step against ``N``), the whole
@@ -15,19 +16,23 @@ compiled BDF-DAE alone over more grid sizes (the cost per step against ``N``), t
 such a process spends its time on (imports, loading the compiled cache, the run).
 :func:`document` writes ``docs/speed.md``; regenerate it with
 ``sizecontrol bench speed --baseline BASELINE --out docs/speed.md`` or
-``python -m spheroid.benchmarks [BASELINE]``.
+``python -m analysis.studies.speed [BASELINE]``.
+
+Every measured process runs with ``PYTHONDONTWRITEBYTECODE=1``, so that no checkout is written
+to; the modules of both checkouts are then compiled in every process.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from .end_to_end import ROOT
+from .end_to_end import _run as _run_in
 
 __all__ = ["speed_table", "document", "GOALS"]
 
@@ -73,27 +78,27 @@ print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:
 """
 
 
-def _env(path: str | None, kernels: str | None = None) -> dict:
-    """The environment of a measured process: ``path`` first on the import path, and
+def _env(kernels: str | None = None) -> dict:
+    """The environment of a measured process (added to this one's): no bytecode written, and
     ``kernels`` the folder of its ahead-of-time kernels (:func:`spheroid.aot.cache_folder`)."""
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-    if path is not None:
-        env["PYTHONPATH"] = str(path)
+    env = {"PYTHONDONTWRITEBYTECODE": "1"}
     if kernels is not None:
         env["SIZECONTROL_KERNELS"] = kernels
     return env
 
 
+def _last_json(stdout: str):
+    return json.loads(stdout.strip().splitlines()[-1])
+
+
 def _baseline_run(baseline: str, n: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", _CHILD.format(t_end=_FIG6_T_END), str(n)],
-                         env=_env(baseline), cwd=baseline, capture_output=True, text=True,
-                         check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    _, out = _run_in(Path(baseline), ["-c", _CHILD.format(t_end=_FIG6_T_END), str(n)], _env())
+    return _last_json(out)
 
 
 def _run(n: int, **kwargs) -> dict:
-    from .parameters import SpheroidParameters
-    from .solver import simulate
+    from spheroid.parameters import SpheroidParameters
+    from spheroid.solver import simulate
 
     start = time.perf_counter()
     run = simulate(SpheroidParameters(), n=n, t_end=_FIG6_T_END, **kwargs)
@@ -102,7 +107,8 @@ def _run(n: int, **kwargs) -> dict:
             "hoop_stress_edge": run.as_dict()["hoop_stress_edge"], "steps": run.stats.steps}
 
 
-# a whole ``sizecontrol simulate`` process that says on stderr which kernels it ran on
+# a whole ``sizecontrol simulate`` process that says, after the command's JSON, which kernels
+# it ran on
 _PROCESS = """
 import json, sys
 from analysis.cli import main
@@ -110,27 +116,22 @@ code = main()
 aot = sys.modules.get("spheroid.aot")
 kernels = ("aot" if aot is not None and getattr(aot, "loaded", lambda: None)() is not None
            else "numba (jit)" if "numba" in sys.modules else "numpy")
-sys.stderr.write("\\n" + json.dumps({"kernels": kernels, "scipy": "scipy" in sys.modules,
-                                     "numba": "numba" in sys.modules}) + "\\n")
+print(json.dumps({"kernels": kernels, "scipy": "scipy" in sys.modules,
+                  "numba": "numba" in sys.modules}))
 sys.exit(code)
 """
 
 
-def _process_seconds(path: str | None, cache: str | None = None) -> tuple[float, dict]:
-    """Wall time of a whole ``sizecontrol simulate --n 50 --json`` process, and which kernels
-    it used (``{"kernels": ..., "scipy": imported?, "numba": imported?}``)."""
-    start = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _PROCESS, "simulate", "--n", "50", "--json"],
-                         env=_env(path, cache), cwd=path or None, capture_output=True,
-                         text=True, check=True)
-    seconds = time.perf_counter() - start
-    return seconds, json.loads(out.stderr.strip().splitlines()[-1])
+def _process_seconds(checkout: Path, cache: str | None = None) -> tuple[float, dict]:
+    """Wall time of a whole ``sizecontrol simulate --n 50 --json`` process of ``checkout``, and
+    which kernels it used (``{"kernels": ..., "scipy": imported?, "numba": imported?}``)."""
+    seconds, out = _run_in(checkout, ["-c", _PROCESS, "simulate", "--n", "50", "--json"],
+                           _env(cache))
+    return seconds, _last_json(out)
 
 
 def _phases(cache: str | None = None) -> list:
-    out = subprocess.run([sys.executable, "-c", _PHASES], env=_env(None, cache),
-                         capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return _last_json(_run_in(ROOT, ["-c", _PHASES], _env(cache))[1])
 
 
 def _best(variants: dict, repeats: int) -> dict:
@@ -185,13 +186,13 @@ def speed_table(baseline: str | None = None, ns=(50, 400), *, repeats: int = 3,
 
     with tempfile.TemporaryDirectory(prefix="sizecontrol-bench-") as cache:
         # the first process builds the ahead-of-time kernels into an empty cache
-        first, first_kernels = _process_seconds(None, cache)
+        first, first_kernels = _process_seconds(ROOT, cache)
         process = {"new": []} if baseline is None else {"baseline": [], "new": []}
         used = {}
         for _ in range(max(repeats, 5)):
             for name in process:
-                seconds, used[name] = _process_seconds(baseline if name == "baseline" else None,
-                                                        None if name == "baseline" else cache)
+                seconds, used[name] = (_process_seconds(Path(baseline)) if name == "baseline"
+                                       else _process_seconds(ROOT, cache))
                 process[name].append(seconds)
         phases = _phases(cache)
     whole = {name: min(times) for name, times in process.items()}
@@ -266,7 +267,7 @@ def document(table: dict, command: str) -> str:
     base = (f"a checkout of an earlier commit ({table['baseline']}), run in a subprocess and "
             "timed around `simulate`, " if table["baseline"] else "")
     head = ["# Speed of the spheroid solver", "",
-            "Generated by `spheroid.benchmarks` (do not edit by hand). One run interleaves "
+            "Generated by `analysis.studies.speed` (do not edit by hand). One run interleaves "
             f"{base}the numpy reference path of this checkout (`kernels=\"numpy\"`, the "
             "\"before\") and the compiled kernels (`kernels=\"numba\"`, loaded from the disk "
             "cache). Workload: the Fig. 6 scenario, `simulate(SpheroidParameters(), n=N, "
@@ -281,4 +282,4 @@ if __name__ == "__main__":
     base = sys.argv[1] if len(sys.argv) > 1 else None
     result = speed_table(base)
     print(json.dumps(result, indent=1))
-    print(document(result, "python -m spheroid.benchmarks" + (f" {base}" if base else "")))
+    print(document(result, "python -m analysis.studies.speed" + (f" {base}" if base else "")))

@@ -8,7 +8,7 @@ pytest.importorskip("numba")
 
 
 def test_speed_table_document():
-    from spheroid import benchmarks
+    from analysis.studies import speed as benchmarks
 
     table = benchmarks.speed_table(None, ns=(8,), repeats=1, exponent_ns=(8, 10))
     variants = {r["variant"] for r in table["rows"]}
