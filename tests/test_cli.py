@@ -97,3 +97,59 @@ def test_simulate_with_current_anisotropy(capsys):
     status, out, _ = run(capsys, "simulate", "--n", "12", "--t-end", "20", "--anisotropy",
                          "current", "--ell", "0.1", "--json")
     assert status == 0 and json.loads(out)["outcome"]
+
+
+def _commands(parser) -> list[str]:
+    import argparse
+
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
+
+
+def test_each_group_registers_the_commands_it_is_listed_with():
+    from analysis.cli import GROUPS, build_parser
+
+    listed = [command for commands in GROUPS.values() for command in commands]
+    assert _commands(build_parser()) == listed  # the order of ``sizecontrol --help``
+    for commands in GROUPS.values():
+        for command in commands:
+            assert _commands(build_parser(command)) == list(commands)
+    assert _commands(build_parser("--help")) == listed
+
+
+#: what ``sizecontrol simulate`` must not import (tests/test_spheroid_aot.py checks the whole
+#: process on the ahead-of-time kernels)
+HEAVY = ("scipy", "sympy", "matplotlib", "numba")
+
+# the ``simulate`` command up to its run: the handler's simulate is replaced by a report of the
+# packages imported so far
+_UP_TO_THE_RUN = """
+import json, sys
+import spheroid.solver
+
+def report(*args, **kwargs):
+    print(json.dumps(sorted({m.split(".")[0] for m in sys.modules})))
+    sys.exit(0)
+
+spheroid.solver.simulate = report
+from analysis.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_simulate_imports_no_heavy_package_before_its_run():
+    done = subprocess.run([sys.executable, "-c", _UP_TO_THE_RUN, "simulate", "--n", "50",
+                           "--json"], capture_output=True, text=True, check=True)
+    imported = set(json.loads(done.stdout))
+    assert "spheroid" in imported and not imported & set(HEAVY)
+
+
+def test_bad_simulate_input_is_refused_before_numpy_is_imported():
+    code = ("import json, sys; from analysis.cli import main; status = main(sys.argv[1:]); "
+            "print(json.dumps([status, 'numpy' in sys.modules]))")
+    done = subprocess.run([sys.executable, "-c", code, "simulate", "--n", "3", "--json"],
+                          capture_output=True, text=True, check=True)
+    error, verdict = done.stdout.strip().splitlines()
+    assert json.loads(error)["argument"] == "n"
+    assert json.loads(verdict) == [2, False]
+    assert done.stderr.count("\n") == 1 and "--n" in done.stderr

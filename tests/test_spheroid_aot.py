@@ -1,6 +1,8 @@
 """The ahead-of-time kernels of spheroid.aot: the cache key, the fallback to numba's
 just-in-time kernels, and (slow: a build takes about half a minute) the run on a freshly built
-module, identical to the just-in-time run, in a process that imports neither numba nor scipy."""
+module, identical to the just-in-time run, in a process that imports neither numba nor scipy,
+and a whole ``sizecontrol simulate`` process on it that imports none of scipy, sympy, matplotlib
+and numba."""
 
 from __future__ import annotations
 
@@ -19,6 +21,9 @@ from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
 pytest.importorskip("numba")
+
+#: what a run on the ahead-of-time kernels must not import
+HEAVY = ("scipy", "sympy", "matplotlib", "numba")
 
 
 @pytest.fixture
@@ -104,3 +109,15 @@ def test_aot_run_equals_jit_run_without_numba_or_scipy(aot_on):
     assert status.startswith("ahead-of-time"), status
     assert heavy == []
     assert volume_ratio == pytest.approx(j.volume_ratio[-1], rel=1e-12)
+    # the whole ``sizecontrol simulate --n 50 --json`` process on these kernels
+    code = ("import json, sys; from analysis.cli import main; status = main(sys.argv[1:]); "
+            "from spheroid import aot; print(json.dumps([status, aot.status(), "
+            "sorted({m.split('.')[0] for m in sys.modules} & set(HEAVY))]))")
+    done = subprocess.run([sys.executable, "-c", code.replace("HEAVY", repr(HEAVY)), "simulate",
+                           "--n", "50", "--json"], capture_output=True, text=True,
+                          env=dict(os.environ), check=True)
+    payload, verdict = done.stdout.strip().splitlines()
+    status, kernels, heavy = json.loads(verdict)
+    assert status == 0 and json.loads(payload)["n"] == 50
+    assert kernels.startswith("ahead-of-time"), kernels
+    assert heavy == []

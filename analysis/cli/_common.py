@@ -46,11 +46,36 @@ class _NumberMatcher:
         return True
 
 
+def _terminal_columns() -> int:
+    """The width of the terminal as :func:`shutil.get_terminal_size` finds it (``$COLUMNS``,
+    else the terminal of stdout, else 80), without importing :mod:`shutil` (and with it bz2,
+    lzma and zlib) into every command."""
+    try:
+        columns = int(os.environ["COLUMNS"])
+    except (KeyError, ValueError):
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return columns or 80
+
+
+class _Formatter(argparse.HelpFormatter):
+    """argparse's help formatter, as wide as the terminal (less 2 columns, as argparse has it)."""
+
+    def __init__(self, prog, indent_increment=2, max_help_position=24, width=None):
+        width = _terminal_columns() - 2 if width is None else width
+        super().__init__(prog, indent_increment, max_help_position, width)
+
+
 class Parser(argparse.ArgumentParser):
     """An :class:`argparse.ArgumentParser` whose errors are one line (no usage block) and that
     reads every number, negative ones in any notation included, as a value."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Formatter)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NumberMatcher()
 
