@@ -16,7 +16,10 @@ def test_speed_table_document():
     assert all(r["dV"] < 1e-8 for r in table["rows"])
     text = benchmarks.document(table, "cmd")
     assert text.startswith("# Speed of the spheroid solver") and "Regenerate: `cmd`" in text
-    assert [name for name, _ in table["phases"]][0] == "import numpy"
+    assert [name for name, _ in table["phases"]][1] == "import numpy"
+    process = table["process"]
+    assert process["new"] > 0 and process["cached"]["new"] > 0
+    assert "| new, later runs | cached |" in text
 
 
 def test_bench_speed_options_are_checked(capsys):

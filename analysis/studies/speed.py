@@ -18,8 +18,11 @@ such a process spends its time on (imports, loading the compiled cache, the run)
 ``sizecontrol bench speed --baseline BASELINE --out docs/speed.md`` or
 ``python -m analysis.studies.speed [BASELINE]``.
 
-Every measured process runs with ``PYTHONDONTWRITEBYTECODE=1``, so that no checkout is written
-to; the modules of both checkouts are then compiled in every process.
+No measured process writes into a checkout. The whole processes are timed twice over: with
+``PYTHONDONTWRITEBYTECODE=1`` (the modules of a checkout without ``__pycache__`` folders are
+compiled in every process) and with their bytecode cached, as after any first run of a Python
+program, in a folder of their own (``PYTHONPYCACHEPREFIX``, one per checkout, written by an
+untimed first run).
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import numpy as np
 from .end_to_end import ROOT
 from .end_to_end import _run as _run_in
 
-__all__ = ["speed_table", "document", "GOALS"]
+__all__ = ["speed_table", "whole_process", "document", "GOALS"]
 
 _FIG6_T_END = 500.0
 #: the speed-ups asked for: Fig. 6 at N = 400 in-process, and the whole N = 50 process
@@ -65,23 +68,27 @@ import json, time
 marks = [("start", time.perf_counter())]
 import numpy
 marks.append(("import numpy", time.perf_counter()))
-import analysis.cli, spheroid.solver
-marks.append(("import analysis.cli, spheroid.solver", time.perf_counter()))
+import analysis.cli, analysis.cli.simulate, spheroid.solver
+marks.append(("import analysis.cli, analysis.cli.simulate, spheroid.solver", time.perf_counter()))
 from spheroid import aot
 aot.kernels("auto")
 marks.append(("load the compiled kernels (" + aot.status() + ")", time.perf_counter()))
 from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
-simulate(SpheroidParameters(), n=50, t_end=500)
+run = simulate(SpheroidParameters(), n=50, t_end=500)
 marks.append(("simulate(n=50, t_end=500)", time.perf_counter()))
+run.as_dict()
+marks.append(("run.as_dict() (the JSON output)", time.perf_counter()))
 print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:])]))
 """
 
 
-def _env(kernels: str | None = None) -> dict:
-    """The environment of a measured process (added to this one's): no bytecode written, and
-    ``kernels`` the folder of its ahead-of-time kernels (:func:`spheroid.aot.cache_folder`)."""
-    env = {"PYTHONDONTWRITEBYTECODE": "1"}
+def _env(kernels: str | None = None, bytecode: str | None = None) -> dict:
+    """The environment of a measured process (added to this one's): ``kernels`` the folder of
+    its ahead-of-time kernels (:func:`spheroid.aot.cache_folder`); bytecode written to and read
+    from the folder ``bytecode``, or (None) not written at all."""
+    env = ({"PYTHONDONTWRITEBYTECODE": "1", "PYTHONPYCACHEPREFIX": ""} if bytecode is None
+           else {"PYTHONDONTWRITEBYTECODE": "", "PYTHONPYCACHEPREFIX": bytecode})
     if kernels is not None:
         env["SIZECONTROL_KERNELS"] = kernels
     return env
@@ -122,16 +129,23 @@ sys.exit(code)
 """
 
 
-def _process_seconds(checkout: Path, cache: str | None = None) -> tuple[float, dict]:
+def _process_seconds(checkout: Path, cache: str | None = None,
+                     bytecode: str | None = None) -> tuple[float, dict]:
     """Wall time of a whole ``sizecontrol simulate --n 50 --json`` process of ``checkout``, and
-    which kernels it used (``{"kernels": ..., "scipy": imported?, "numba": imported?}``)."""
+    which kernels it used (``{"kernels": ..., "scipy": imported?, "numba": imported?}``);
+    ``cache`` and ``bytecode`` as in :func:`_env`."""
     seconds, out = _run_in(checkout, ["-c", _PROCESS, "simulate", "--n", "50", "--json"],
-                           _env(cache))
+                           _env(cache, bytecode))
     return seconds, _last_json(out)
 
 
-def _phases(cache: str | None = None) -> list:
-    return _last_json(_run_in(ROOT, ["-c", _PHASES], _env(cache))[1])
+def _phases(cache: str | None = None, repeats: int = 5) -> list:
+    """What a ``sizecontrol simulate`` process of this checkout spends its time on (no bytecode
+    written): the start of the interpreter (``python -c pass``, best of ``repeats``), then the
+    phases of one process."""
+    start = min(_run_in(ROOT, ["-c", "pass"], _env(cache))[0] for _ in range(repeats))
+    return [("start the interpreter (python -c pass, with site)", start),
+            *_last_json(_run_in(ROOT, ["-c", _PHASES], _env(cache))[1])]
 
 
 def _best(variants: dict, repeats: int) -> dict:
@@ -142,6 +156,42 @@ def _best(variants: dict, repeats: int) -> dict:
             if name not in best or result["seconds"] < best[name]["seconds"]:
                 best[name] = result
     return best
+
+
+def whole_process(baseline: str | None = None, *, repeats: int = 5) -> tuple[dict, list]:
+    """The whole ``sizecontrol simulate --n 50 --json`` processes of this checkout (and of
+    ``baseline``): the first run, which builds the ahead-of-time kernels into an empty cache,
+    then the best of ``repeats`` interleaved later runs, with modules compiled and with bytecode
+    cached (module docstring); and :func:`_phases`. Returns ``(process, phases)``."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="sizecontrol-bench-") as folder:
+        cache = os.path.join(folder, "kernels")
+        # the first process builds the ahead-of-time kernels into an empty cache
+        first, first_kernels = _process_seconds(ROOT, cache)
+        checkouts = {"new": (ROOT, cache)}
+        if baseline is not None:
+            checkouts = {"baseline": (Path(baseline), None), **checkouts}
+        bytecode = {name: os.path.join(folder, f"bytecode-{name}") for name in checkouts}
+        for name, (checkout, kernels) in checkouts.items():  # writes the bytecode, untimed
+            _process_seconds(checkout, kernels, bytecode[name])
+        times = {(name, cached): [] for cached in (False, True) for name in checkouts}
+        used = {}
+        for _ in range(repeats):
+            for name, cached in times:  # interleaved
+                checkout, kernels = checkouts[name]
+                seconds, used[name] = _process_seconds(checkout, kernels,
+                                                       bytecode[name] if cached else None)
+                times[name, cached].append(seconds)
+        phases = _phases(cache)
+    whole = {name: min(times[name, False]) for name in checkouts}
+    whole["cached"] = {name: min(times[name, True]) for name in checkouts}
+    whole.update(first=first, first_kernels=first_kernels, kernels=used, repeats=repeats)
+    if baseline is not None:
+        whole["speedup"] = whole["baseline"] / whole["new"]
+        whole["cached"]["speedup"] = whole["cached"]["baseline"] / whole["cached"]["new"]
+    return whole, phases
 
 
 def speed_table(baseline: str | None = None, ns=(50, 400), *, repeats: int = 3,
@@ -182,24 +232,7 @@ def speed_table(baseline: str | None = None, ns=(50, 400), *, repeats: int = 3,
     if len(per_step) >= 2:
         exponent = float(np.polyfit(np.log([s[0] for s in per_step]),
                                     np.log([s[1] for s in per_step]), 1)[0])
-    import tempfile
-
-    with tempfile.TemporaryDirectory(prefix="sizecontrol-bench-") as cache:
-        # the first process builds the ahead-of-time kernels into an empty cache
-        first, first_kernels = _process_seconds(ROOT, cache)
-        process = {"new": []} if baseline is None else {"baseline": [], "new": []}
-        used = {}
-        for _ in range(max(repeats, 5)):
-            for name in process:
-                seconds, used[name] = (_process_seconds(Path(baseline)) if name == "baseline"
-                                       else _process_seconds(ROOT, cache))
-                process[name].append(seconds)
-        phases = _phases(cache)
-    whole = {name: min(times) for name, times in process.items()}
-    whole.update(first=first, first_kernels=first_kernels, kernels=used,
-                 repeats=max(repeats, 5))
-    if baseline is not None:
-        whole["speedup"] = whole["baseline"] / whole["new"]
+    whole, phases = whole_process(baseline, repeats=max(repeats, 5))
     return {"rows": rows, "baseline": baseline, "repeats": repeats, "process": whole,
             "per_step": per_step, "cost_per_step_exponent": exponent, "phases": phases}
 
@@ -231,18 +264,28 @@ def markdown(table: dict) -> str:
 
     lines += ["", f"Whole process `sizecontrol simulate --n 50 --json` (best of "
               f"{p.get('repeats', table['repeats'])}, interleaved; the first run of this "
-              "checkout builds the ahead-of-time kernels into an empty cache):", "",
-              "| process | seconds | kernels | speed-up vs baseline |", "|---|---|---|---|"]
+              "checkout builds the ahead-of-time kernels into an empty cache; bytecode "
+              "\"compiled\": `PYTHONDONTWRITEBYTECODE=1`, every module of a checkout compiled in "
+              "every process; \"cached\": as after a first run, in a folder of its own):", "",
+              "| process | bytecode | seconds | kernels | speed-up vs baseline |",
+              "|---|---|---|---|---|"]
     if "baseline" in p:
-        lines.append(f"| baseline | {p['baseline']:.3f} | {used('baseline')} | 1.0x |")
+        lines.append(f"| baseline | compiled | {p['baseline']:.3f} | {used('baseline')} | 1.0x |")
     if "first" in p:
         k = p["first_kernels"]
-        lines.append(f"| new, first run (build) | {p['first']:.2f} | {k['kernels']} | "
+        lines.append(f"| new, first run (build) | compiled | {p['first']:.2f} | {k['kernels']} | "
                      + (f"{p['baseline'] / p['first']:.2f}x |" if "baseline" in p else "- |"))
-    lines.append(f"| new, later runs | {p['new']:.3f} | {used('new')} | "
+    lines.append(f"| new, later runs | compiled | {p['new']:.3f} | {used('new')} | "
                  + (f"{p['speedup']:.2f}x |" if "baseline" in p else "- |"))
-    lines += ["", "Where such a process spends its time (one fresh interpreter, "
-              "cumulative imports):", "", "| phase | seconds |", "|---|---|"]
+    cached = p.get("cached", {})
+    if "baseline" in cached:
+        lines.append(f"| baseline | cached | {cached['baseline']:.3f} | {used('baseline')} | "
+                     "1.0x |")
+    if "new" in cached:
+        lines.append(f"| new, later runs | cached | {cached['new']:.3f} | {used('new')} | "
+                     + (f"{cached['speedup']:.2f}x |" if "speedup" in cached else "- |"))
+    lines += ["", "Where such a process spends its time (this checkout, modules compiled; one "
+              "fresh interpreter, cumulative imports):", "", "| phase | seconds |", "|---|---|"]
     lines += [f"| {name} | {seconds:.3f} |" for name, seconds in table["phases"]]
     return "\n".join(lines) + "\n"
 
@@ -256,9 +299,12 @@ def _goals(table: dict) -> list[str]:
         out.append(f"* Fig. 6 at N = 400, >= {GOALS['n400']:g}x: {met}, {row[key]:.1f}x "
                    f"({key.replace('_', ' ')}).")
     if "speedup" in table["process"]:
-        s = table["process"]["speedup"]
-        met = "reached" if s >= GOALS["process"] else "not reached"
-        out.append(f"* Whole N = 50 process, >= {GOALS['process']:g}x: {met}, {s:.2f}x.")
+        for label, s in (("modules compiled in every process", table["process"]["speedup"]),
+                         ("bytecode cached", table["process"].get("cached", {}).get("speedup"))):
+            if s is not None:
+                met = "reached" if s >= GOALS["process"] else "not reached"
+                out.append(f"* Whole N = 50 process ({label}), >= {GOALS['process']:g}x: "
+                           f"{met}, {s:.2f}x.")
     return out
 
 
