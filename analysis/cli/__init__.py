@@ -33,7 +33,6 @@ import json
 import os
 import signal
 import sys
-import threading
 import warnings
 
 # multiprocessing is looked up, not imported: a process that has not imported it has no workers,
@@ -91,6 +90,8 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 def _interrupt(signum, frame):
     """SIGINT in the command's process: end its worker processes now (a process pool would
     otherwise wait for the running tasks), then stop the command."""
+    import threading
+
     # the pool's manager thread may trip over futures cancelled under it: nothing to report
     threading.excepthook = lambda hook_args: None
     multiprocessing = sys.modules.get("multiprocessing")
@@ -111,10 +112,13 @@ def main(argv=None) -> int:
     as_json = "--json" in argv
     previous = signal.getsignal(signal.SIGINT)
     previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
-    if (previous is signal.default_int_handler  # leave a handler installed by the caller alone
-            and threading.current_thread() is threading.main_thread()):
-        signal.signal(signal.SIGINT, _interrupt)
-        os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
+    if previous is signal.default_int_handler:  # leave a handler installed by the caller alone
+        try:
+            signal.signal(signal.SIGINT, _interrupt)
+        except ValueError:  # not the main thread: only the main thread may set handlers
+            pass
+        else:
+            os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
