@@ -25,7 +25,7 @@ import numpy as np
 
 from symbolic.errors import ParameterError, check_real
 
-from .discretization import LOG3, Discretization, Grid
+from .discretization import Discretization, Grid
 from .elastic import EquilibriumSolver
 from .grid_dependence import grid_dependence
 from .outcome import OutcomeOptions
@@ -399,23 +399,9 @@ class SpheroidRun:
     # ------------------------------------------------------------------ material points
     def material_points(self, count: int = 100, seed: int = 0) -> MaterialPoints:
         """Paths of ``count`` points placed uniformly at random in the initial ball (seeded)."""
-        rng = np.random.default_rng(seed)
-        R = np.sort(np.cbrt(rng.random(count)))
-        polar = rng.uniform(0.0, 2.0 * np.pi, count)
-        nodes = self.grid.nodes
-        k = np.clip(np.searchsorted(nodes, R, side="right") - 1, 0, self.n - 1)
-        frac = (R**3 - nodes[k] ** 3) / (nodes[k + 1] ** 3 - nodes[k] ** 3)
-        radii = np.empty((len(self.t), count))
-        for i in range(len(self.t)):
-            rho = self.z[i, 1::2]
-            q = self.z[i, 0::2]
-            log_g = self.y[i, : self.n] + 2 * self.y[i, self.n:]
-            log_v = q + log_g + np.log(self.grid.volumes)
-            rho_in = np.concatenate(([-np.inf], rho[:-1]))
-            with np.errstate(divide="ignore"):
-                inside = LOG3 + log_v[k] + np.log(frac)
-            radii[i] = np.exp(np.logaddexp(3 * rho_in[k], inside) / 3.0)
-        return MaterialPoints(R, self.t.copy(), radii, polar)
+        from .run_views import material_paths
+
+        return MaterialPoints(*material_paths(self, count, seed))
 
     # ------------------------------------------------------------------ export
     #: fields of :meth:`to_xarray` over ``(t, cell)``: name -> (Profiles attribute, long name,
@@ -452,48 +438,9 @@ class SpheroidRun:
         ImportError
             if xarray is not installed (the message says how to install it).
         """
-        try:
-            import xarray as xr
-        except ImportError:
-            raise ImportError("SpheroidRun.to_xarray needs xarray: pip install "
-                              "'sizecontrol[xarray]'") from None
-        n = self.n
-        disc = self._disc()
-        profiles = [self._profiles(disc, y, z) for y, z in zip(self.y, self.z)]
+        from .run_views import to_xarray
 
-        def over(attribute):
-            return np.array([getattr(p, attribute) for p in profiles],
-                            dtype=float).reshape(len(profiles), n)
-
-        data = {"log_gamma_R": (("t", "cell"), self.y[:, :n],
-                                {"long_name": "log of the radial growth gamma_R", "units": "1"}),
-                "log_gamma_theta": (("t", "cell"), self.y[:, n:],
-                                    {"long_name": "log of the hoop growth gamma_theta",
-                                     "units": "1"})}
-        for name, (attribute, long_name, units) in self.FIELDS.items():
-            data[name] = (("t", "cell"), over(attribute), {"long_name": long_name,
-                                                           "units": units})
-        data["volume_ratio"] = ("t", np.asarray(self.volume_ratio, dtype=float),
-                                {"long_name": "current volume over initial volume",
-                                 "units": "1"})
-        data["radius"] = ("t", np.array([p.radius for p in profiles], dtype=float),
-                          {"long_name": "current edge radius", "units": "initial radius"})
-        coords = {"t": ("t", np.asarray(self.t, dtype=float),
-                        {"long_name": "time", "units": "time of the growth law"}),
-                  "cell": ("cell", np.arange(n), {"long_name": "cell index from the centre"}),
-                  "R": ("cell", self.grid.centroids.copy(),
-                        {"long_name": "initial radius of the cell centroid",
-                         "units": "initial radius"})}
-        attrs = {**{f"param_{k}": v for k, v in asdict(self.params).items()},
-                 "n": n, "method": self.method, "rtol": self.rtol, "atol": self.atol,
-                 "outcome": self.outcome, "status": int(self.status),
-                 "status_name": self.status.name, "message": self.reason,
-                 "t_final": self.t_final, "volume0": self.volume0,
-                 "model": "growing spheroid with an energetic cost of growth "
-                          "(non-dimensional: shear modulus 1)"}
-        attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in attrs.items()
-                 if v is not None}
-        return xr.Dataset(data, coords=coords, attrs=attrs)
+        return to_xarray(self)
 
     # ------------------------------------------------------------------ summaries
     def as_dict(self) -> dict:
@@ -529,40 +476,9 @@ class SpheroidRun:
 
         Returns the array of Axes.
         """
-        import matplotlib.pyplot as plt
+        from .run_views import plot
 
-        if axes is None:
-            _, axes = plt.subplots(2, 2, figsize=(9, 6.5), constrained_layout=True)
-        axes = np.asarray(axes).ravel()
-        axes[0].plot(self.t, self.volume_ratio, "k-")
-        axes[0].set_xlabel(r"$\hat t$")
-        axes[0].set_ylabel(r"$V/V_0$")
-        # snapshots evenly spaced in time; resorbed cells (crushed remnants) are not drawn
-        wanted = np.linspace(self.t[0], self.t[-1], snapshots)
-        picks = np.unique(np.clip(np.searchsorted(self.t, wanted), 0, len(self.t) - 1))
-        colors = plt.cm.viridis(np.linspace(0, 1, len(picks)))
-        for color, i in zip(colors, picks):
-            p = self.profiles(i)
-            keep = p.living
-            label = f"t = {self.t[i]:.3g}"
-            axes[1].plot(p.r[keep], p.det_g[keep], "-", color=color, label=label)
-            axes[1].plot(p.r[keep], p.det_a[keep], "--", color=color)
-            axes[2].plot(p.r[keep], p.t_r[keep], "-", color=color, label=label)
-            axes[2].plot(p.r[keep], p.t_theta[keep], "--", color=color)
-        axes[1].set_xlabel(r"$\hat r$")
-        axes[1].set_ylabel(r"$|\mathbb{G}|$ (solid), $|\mathbb{A}|$ (dashed)")
-        axes[1].legend(fontsize=7)
-        axes[2].set_xlabel(r"$\hat r$")
-        axes[2].set_ylabel(r"$\hat T_R$ (solid), $\hat T_\theta$ (dashed)")
-        unloaded = self.unloaded()
-        keep = unloaded.living
-        axes[3].plot(unloaded.r[keep], unloaded.t_r[keep], "k-", label=r"$\hat T_R$")
-        axes[3].plot(unloaded.r[keep], unloaded.t_theta[keep], "k--", label=r"$\hat T_\theta$")
-        axes[3].axhline(0.0, color="0.6", lw=0.6)
-        axes[3].set_xlabel(r"$\hat r$")
-        axes[3].set_ylabel("residual stress (unloaded)")
-        axes[3].legend(fontsize=7)
-        return axes
+        return plot(self, axes, snapshots)
 
 
 def necrotic_radius(p: Profiles, necrotic_tol: float = 1e-4) -> float:
