@@ -21,6 +21,24 @@ below (each one backed by a table of docs/numerics.md, re-runnable with
   some cases and not in others (sigma* = -0.4, chi = 4, T = 200: front order 2.6, V/V0 order 1.2;
   sigma* = 0.15, chi = 6.5, T = 50: neither): they are flagged with that reason.
 * A complete collapse is a converged statement; an unbounded run reports only the centre flags.
+* The growth law with a gradient regularisation (``growth_gradient = ell_g > 0``,
+  docs/wellposed_study.md) has a regular centre and converges at second order where it was
+  measured (ell_g = 0.1 and 0.05, N = 50 ... 400, i.e. ``N ell_g >= 2.5``): nothing is flagged
+  once ``N ell_g >= RESOLVED_CELLS``; below that the gradient length is not resolved and its
+  values are flagged as such.
+
+:func:`line_grid_dependence` does the same for a phase line of
+:func:`analysis.phase.boundary.find_boundary` (docs/numerics.md, "Phase boundaries with
+sigma* != 0", and docs/wellposed_study.md):
+
+* ``unbounded``: converged in every model measured (to 4 digits).
+* ``collapse`` and ``survival`` for ``sigma* != 0`` without a resolved gradient
+  regularisation: they follow a resorption front, which the grid places (for the paper's model
+  at sigma* = 0.15 the survival line drifts by +0.11 per doubling of N and the collapse line
+  converges at first order to about the bracket width; at sigma* = -0.4 the collapse line jumps
+  with N; with the current-configuration ramp the collapse line's differences grow).
+* The finite-horizon line (resorbed share at ``T``) for ``sigma* != 0``: converged at
+  sigma* = -0.4, chi = 4 (T = 200, order ~2), not at sigma* = 0.15, chi = 6.5.
 
 What converges in every case measured: the edge hoop stress (second order), the unloaded edge
 hoop stress, the largest radius of the necrotic core (differences 3.3e-4, 8.2e-5, 1.4e-5 at
@@ -30,7 +48,11 @@ run can be checked directly with ``sizecontrol convergence`` at its parameters.
 
 from __future__ import annotations
 
-__all__ = ["grid_dependence"]
+__all__ = ["RESOLVED_CELLS", "grid_dependence", "line_grid_dependence"]
+
+#: cells per gradient length ``growth_gradient`` from which the regularised model counts as
+#: resolved (the study measured second order from ``N ell_g = 2.5``; 5 leaves a margin)
+RESOLVED_CELLS = 5.0
 
 _CENTRE = ("the centre is singular for sigma* != 0 (stress ~ -r^(-3 sigma*), symbolic/centre.py):"
            " the value is the innermost living cell's and grows with N")
@@ -44,12 +66,48 @@ _FINITE_HORIZON_CORE = ("at a fixed time the whole-cell measures are quantised t
 _RESORBED = ("resorbed_core_radius", "resorbed_fraction")
 
 
-def grid_dependence(params, *, outcome: str, resorbed_cells: int) -> dict[str, str]:
+_UNRESOLVED = ("the gradient length growth_gradient is resolved by fewer than "
+               f"{RESOLVED_CELLS:g} cells (N growth_gradient < {RESOLVED_CELLS:g}); refine N")
+_FRONT_LINE = ("for sigma* != 0 this line follows a resorption front that the grid places "
+               "(docs/numerics.md, Phase boundaries with sigma* != 0); use growth_gradient > 0 "
+               "for a grid-converged line")
+_HORIZON_LINE = ("for sigma* != 0 the finite-horizon line converges in some cases only "
+                 "(docs/numerics.md, Finite horizon); check with `sizecontrol convergence "
+                 "--observe-at T --boundary`")
+
+
+def _regularised(params, n: int | None) -> bool | None:
+    """True for a resolved gradient regularisation, None for an unresolved one, False without."""
+    if params.growth_gradient <= 0.0:
+        return False
+    if n is not None and n * params.growth_gradient < RESOLVED_CELLS:
+        return None
+    return True
+
+
+def line_grid_dependence(params, side: str, *, n: int | None = None) -> str | None:
+    """Why a phase line of ``params`` (all but ``mu*``) on ``n`` cells is not grid-converged,
+    or None if it is known to converge (module docstring).
+
+    ``side`` is ``"collapse"``, ``"survival"``, ``"unbounded"`` or ``"horizon"`` (the
+    finite-horizon line of :mod:`analysis.phase.horizon`).
+    """
+    regularised = _regularised(params, n)
+    if regularised is None:
+        return _UNRESOLVED
+    if params.sigma == 0.0 or regularised or side == "unbounded":
+        return None
+    return _HORIZON_LINE if side == "horizon" else _FRONT_LINE
+
+
+def grid_dependence(params, *, outcome: str, resorbed_cells: int,
+                    n: int | None = None) -> dict[str, str]:
     """The quantities of a run's final state that are not grid-converged, with the reason.
 
     Parameters
     ----------
     params : the run's :class:`spheroid.parameters.SpheroidParameters`.
+    n : the run's number of cells (None: the resolution of ``growth_gradient`` is not judged).
     outcome : the run's outcome (``"undecided"`` at ``t_end`` is a finite-horizon state).
     resorbed_cells : number of resorbed cells in the final state.
 
@@ -62,7 +120,14 @@ def grid_dependence(params, *, outcome: str, resorbed_cells: int) -> dict[str, s
     flags: dict[str, str] = {}
     if params.sigma == 0.0 or outcome == "collapse":  # a complete collapse leaves no quantity
         return flags
-    singular_centre = params.anisotropy == "paper" and params.core_radius == 0.0
+    regularised = _regularised(params, n)
+    if regularised is None:
+        return {name: _UNRESOLVED for name in ("volume_ratio", "hoop_stress_edge",
+                                               "radial_stress_centre", "resorbed_fraction")}
+    if regularised and resorbed_cells == 0:
+        return flags
+    singular_centre = (params.anisotropy == "paper" and params.core_radius == 0.0
+                       and not regularised)
     if singular_centre or resorbed_cells > 0:
         flags["radial_stress_centre"] = _CENTRE
         flags["unloaded.hoop_stress_centre"] = _CENTRE

@@ -464,7 +464,7 @@ class SpheroidRun:
             "n": self.n,
             "seconds": self.stats.seconds,
             "reason": self.reason,
-            "not_grid_converged": grid_dependence(self.params, outcome=self.outcome,
+            "not_grid_converged": grid_dependence(self.params, n=self.n, outcome=self.outcome,
                                                   resorbed_cells=final.resorbed_cells),
         }
         if self.observe_at is not None:

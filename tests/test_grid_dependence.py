@@ -47,3 +47,38 @@ def test_flags_match_what_the_grid_does(compiled_kernels):
     d_edge = [abs(b - a) for a, b in zip(edge, edge[1:])]
     assert min(d_centre) > 100 * max(d_edge)
     assert d_edge[0] / d_edge[1] == pytest.approx(4.0, rel=0.25)
+
+
+def test_phase_lines_flags():
+    from spheroid.grid_dependence import line_grid_dependence
+
+    paper = SpheroidParameters()
+    assert line_grid_dependence(paper, "unbounded", n=50) is None
+    assert line_grid_dependence(paper, "collapse", n=50) is not None
+    assert line_grid_dependence(paper, "survival", n=50) is not None
+    assert line_grid_dependence(paper, "horizon", n=50) is not None
+    assert line_grid_dependence(SpheroidParameters(sigma=0.0), "collapse", n=50) is None
+    gradient = SpheroidParameters(growth_gradient=0.1)
+    assert line_grid_dependence(gradient, "collapse", n=50) is None
+    assert "resolved" in line_grid_dependence(gradient, "unbounded", n=25)
+
+
+def test_resolved_gradient_model_flags_nothing_unresolved_flags_all():
+    gradient = SpheroidParameters(growth_gradient=0.1)
+    assert grid_dependence(gradient, n=100, outcome="size_control", resorbed_cells=0) == {}
+    flags = grid_dependence(gradient, n=20, outcome="size_control", resorbed_cells=0)
+    assert "volume_ratio" in flags and "resolved" in flags["volume_ratio"]
+
+
+def test_boundary_command_reports_its_flags(capsys):
+    import json
+
+    from analysis.cli import main
+
+    assert main(["boundary", "--sigma", "0", "--chi", "6.5", "--n", "16", "--json",
+                 "--no-cache"]) == 0
+    assert json.loads(capsys.readouterr().out)["not_grid_converged"] == {}
+    assert main(["boundary", "--sigma", "0.15", "--chi", "6.5", "--n", "16", "--tol", "0.05",
+                 "--json", "--no-cache"]) == 0
+    flags = json.loads(capsys.readouterr().out)["not_grid_converged"]
+    assert set(flags) == {"mu_collapse"}

@@ -7,12 +7,12 @@ from symbolic.errors import N_MAX
 
 from ._common import (
     CommandLineError,
-    add_anisotropy,
     add_cache,
     add_json,
-    anisotropy_kwargs,
+    add_model_variants,
     count,
     emit,
+    model_kwargs,
     positive,
 )
 
@@ -24,9 +24,7 @@ def _convergence(args) -> None:
     from spheroid.parameters import SpheroidParameters
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius,
-                                necrotic_floor=args.necrotic_floor,
-                                **anisotropy_kwargs(args))
+                                load=args.load, **model_kwargs(args))
     if args.observe_at is None:
         extra = [flag for flag, given in (("--boundary", args.boundary),
                                           ("--tol", args.tol is not None),
@@ -35,9 +33,13 @@ def _convergence(args) -> None:
         if extra:
             raise CommandLineError(f"sizecontrol convergence: argument {extra[0]}: needs "
                                    "--observe-at (the finite-horizon boundary)")
-    elif args.t_end is not None:
-        raise CommandLineError("sizecontrol convergence: argument --t-end: not with "
-                               "--observe-at (every run ends at the observation time)")
+    else:
+        if args.t_end is not None:
+            raise CommandLineError("sizecontrol convergence: argument --t-end: not with "
+                                   "--observe-at (every run ends at the observation time)")
+        if args.lines:
+            raise CommandLineError("sizecontrol convergence: argument --lines: long-time lines; "
+                                   "with --observe-at use --boundary")
     boundary = None
     if args.boundary:
         from analysis.runtime.cache import ResultCache
@@ -48,8 +50,15 @@ def _convergence(args) -> None:
             upper_open=True)
         boundary = {"tol": 1e-3 if args.tol is None else args.tol, "share": share,
                     "cache": ResultCache(args.cache_dir, enabled=not args.no_cache)}
+    cache = None
+    if args.lines:
+        from analysis.runtime.cache import ResultCache
+
+        cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
     result = convergence(params, n=args.n, t_end=args.t_end, observe_at=args.observe_at,
-                         boundary=boundary)
+                         boundary=boundary, lines=tuple(args.lines), line_tol=args.line_tol,
+                         steady_rate=args.steady_rate, unbounded_volume=args.unbounded_volume,
+                         solver_rtol=args.rtol, cache=cache)
     payload = result.as_dict()
     horizon = (f"observe_at = {args.observe_at:g}" if args.observe_at is not None
                else f"t_end = {result.t_end:g}")
@@ -58,6 +67,7 @@ def _convergence(args) -> None:
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
                  f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g} "
                  f"necrotic_floor={args.necrotic_floor:g}, "
+                 f"growth_gradient={args.growth_gradient:g}, "
                  f"anisotropy={params.anisotropy}"
                  + (f" ell={params.ell:g}" if params.ell is not None else "") + ", "
                  f"n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
@@ -69,6 +79,12 @@ def _convergence(args) -> None:
             lines.append(f"{name}: {values}; order {order}; Richardson {rich}; {verdict}")
         for point in p.get("boundaries", []):
             lo, hi = point["bracket"]
+            if "side" in point:  # a long-time line
+                where = ("undecided" if point["mu"] is None else
+                         f"{point['mu']:.8g} (bracket {lo:.8g} .. {hi:.8g})")
+                lines.append(f"{point['side']} n={point['n']}: mu* = {where}, "
+                             f"{point['runs']} runs; {point['reason']}")
+                continue
             where = ("undecided" if point["mu"] is None else
                      f"{point['mu']:.6g} (bracket {lo:.6g} .. {hi:.6g})")
             lines.append(f"boundary n={point['n']}: resorbed share {point['share']:g} at "
@@ -93,12 +109,7 @@ def register(sub) -> None:
                    help=f"kappa (default {fig6.kappa:g})")
     p.add_argument("--load", type=float, default=fig6.load,
                    help=f"p_ext (default {fig6.load:g})")
-    p.add_argument("--necrotic-floor", type=float, default=1e-9,
-                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
-                   "volume (default 1e-9, the paper's model)")
-    p.add_argument("--core-radius", type=float, default=0.0,
-                   help="regularisation of the centre (default 0)")
-    add_anisotropy(p)
+    add_model_variants(p)
     p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],
                    help="grid sizes, increasing (default 25 50 100)")
     p.add_argument("--t-end", type=float, default=None, help="end time of every run "
@@ -113,6 +124,20 @@ def register(sub) -> None:
                    help="bracket width of --boundary in mu* (default 1e-3)")
     p.add_argument("--resorbed-share", type=float, default=None,
                    help="resorbed share of --boundary (default 0.5)")
+    p.add_argument("--lines", nargs="+", default=[], choices=("collapse", "survival",
+                                                               "unbounded"),
+                   help="also these long-time phase lines in mu* on every grid (bracket "
+                   "width --line-tol)")
+    p.add_argument("--line-tol", type=positive, default=1e-3,
+                   help="bracket width of --lines in mu* (default 1e-3; choose it well below "
+                   "the differences between grids)")
+    p.add_argument("--steady-rate", type=positive, default=None,
+                   help="steady-state threshold of the outcome test (default 1e-6; a converging "
+                   "model's V/V0 at N = 400 needs about 1e-10)")
+    p.add_argument("--unbounded-volume", type=positive, default=None,
+                   help="volume cap of the outcome test in V0 (default 1e4)")
+    p.add_argument("--rtol", type=positive, default=None,
+                   help="relative tolerance of every run (default from simulate's preset)")
     add_cache(p)
     add_json(p)
     p.set_defaults(handler=_convergence)

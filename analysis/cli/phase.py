@@ -12,14 +12,15 @@ from ._common import (
     FIGURE_EXTENSIONS,
     CommandLineError,
     add_accuracy,
-    add_anisotropy,
     add_cache,
     add_json,
+    add_model_variants,
     add_workers,
-    anisotropy_kwargs,
     count,
     emit,
+    flag_lines,
     fmt,
+    model_kwargs,
     output_file,
     positive,
     save_figure,
@@ -33,7 +34,9 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
+    from spheroid.discretization import Discretization, Grid
     from spheroid.outcome import OutcomeOptions
+    from spheroid.parameters import SpheroidParameters
     from spheroid.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
@@ -55,11 +58,13 @@ def _boundary(args) -> None:
     settings = preset(args.accuracy)
     args.n = settings.n if args.n is None else args.n
     args.tol = settings.boundary_tol if args.tol is None else args.tol
+    model = model_kwargs(args)
+    resorbed = Discretization(Grid(args.n), SpheroidParameters(**model)).resorbed_size
     problem = BoundaryProblem(chi=args.chi[0], sigma=args.sigma, kappa=args.kappa,
-                              load=args.load, n=args.n, core_radius=args.core_radius,
-                              **anisotropy_kwargs(args),
+                              load=args.load, n=args.n, **model,
                               rtol=settings.rtol, atol=settings.atol,
-                              outcome=OutcomeOptions(steady_rate=settings.steady_rate))
+                              outcome=OutcomeOptions(steady_rate=settings.steady_rate,
+                                                     resorbed_size=resorbed))
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
     if args.observe_at is not None:
         return _horizon_boundary(args, problem, cache)
@@ -76,8 +81,11 @@ def _boundary(args) -> None:
             rows = sweep.rows()
         if args.plot:
             save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
+    sides = ("collapse",) if args.method == "continuation" else (
+        ("collapse", "survival", "unbounded") if args.survival else ("collapse", "unbounded"))
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
-               "tol": args.tol, "method": args.method, "rows": rows}
+               "tol": args.tol, "method": args.method, "rows": rows,
+               "not_grid_converged": _line_flags(problem, sides)}
 
     def cell(value):  # None: not determined (undecided, or not offered by the method)
         return "n/a" if value is None else fmt(value)
@@ -93,7 +101,7 @@ def _boundary(args) -> None:
                 lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")
-        return "\n".join(lines)
+        return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
     emit(payload, args.json, table)
 
@@ -111,7 +119,7 @@ def _horizon_boundary(args, problem, cache) -> None:
                              cache=cache, jobs=jobs, executor=executor, progress=not args.json)
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
                "tol": args.tol, "observe_at": args.observe_at, "resorbed_share": share,
-               "rows": rows}
+               "rows": rows, "not_grid_converged": _line_flags(problem, ("horizon",))}
 
     def table(p):
         lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']}: "
@@ -126,9 +134,23 @@ def _horizon_boundary(args, problem, cache) -> None:
                          f"{r['seconds']:>9.3g}")
             if r["status"] != "converged":
                 lines.append(f"{'':>8} {r['status']}: {r['reason']}")
-        return "\n".join(lines)
+        return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
     emit(payload, args.json, table)
+
+
+def _line_flags(problem, sides) -> dict:
+    """``{"mu_SIDE": reason}`` for the lines of ``problem`` that are not grid-converged
+    (:func:`spheroid.grid_dependence.line_grid_dependence`)."""
+    from spheroid.grid_dependence import line_grid_dependence
+
+    params = problem.params(0.0)
+    flags = {}
+    for side in sides:
+        reason = line_grid_dependence(params, side, n=problem.n)
+        if reason is not None:
+            flags["mu_resorbed" if side == "horizon" else f"mu_{side}"] = reason
+    return flags
 
 
 def _stability_map(args) -> None:
@@ -185,14 +207,13 @@ def register(sub) -> None:
                    "bisection; or steady-state continuation to the collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
-    p.add_argument("--core-radius", type=float, default=0.0, help="regularisation of the centre")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",
                    help="the finite-horizon boundary instead: the mu* at which the resorbed "
                    "share of the body at time T crosses --resorbed-share")
     p.add_argument("--resorbed-share", type=float, default=None,
                    help="with --observe-at: the resorbed share of the initial volume "
                    "(default 0.5)")
-    add_anisotropy(p)
+    add_model_variants(p)
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")

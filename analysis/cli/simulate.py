@@ -10,11 +10,12 @@ from symbolic.errors import N_MAX
 from ._common import (
     FIGURE_EXTENSIONS,
     add_accuracy,
-    add_anisotropy,
     add_json,
-    anisotropy_kwargs,
+    add_model_variants,
     count,
     emit,
+    flag_lines,
+    model_kwargs,
     output_file,
     save_figure,
 )
@@ -27,9 +28,7 @@ def _simulate(args) -> None:
     from spheroid.solver import simulate
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, core_radius=args.core_radius,
-                                necrotic_floor=args.necrotic_floor,
-                                **anisotropy_kwargs(args))
+                                load=args.load, **model_kwargs(args))
     run = simulate(params, n=args.n, t_end=args.t_end, g0=args.g0, noise=args.noise,
                    seed=args.seed, method=args.method, rtol=args.rtol, atol=args.atol,
                    accuracy=args.accuracy, progress=not args.json)
@@ -54,11 +53,7 @@ def _simulate(args) -> None:
                  f"resorbed core: {p['resorbed_cells']} cells, initial radius "
                  f"{p['resorbed_core_radius']:.4g}",
                  f"wall time: {p['seconds']:.3g} s"]
-        reasons: dict[str, list[str]] = {}
-        for name, why in p["not_grid_converged"].items():
-            reasons.setdefault(why, []).append(name)
-        for why, names in reasons.items():
-            lines.append(f"not grid-converged: {', '.join(names)}: {why}")
+        lines.extend(flag_lines(p["not_grid_converged"]))
         if "plot" in p:
             lines.append(f"plot: {p['plot']}")
         if "save" in p:
@@ -101,13 +96,7 @@ def register(sub) -> None:
                    "--accuracy)")
     p.add_argument("--atol", type=float, default=None, help="absolute tolerance (default from "
                    "--accuracy)")
-    p.add_argument("--necrotic-floor", type=float, default=1e-9,
-                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
-                   "volume (default 1e-9, the paper's model)")
-    p.add_argument("--core-radius", type=float, default=fig6.core_radius,
-                   help="regularisation: switch sigma* off inside this initial radius "
-                   f"(default {fig6.core_radius:g}, the paper's model)")
-    add_anisotropy(p)
+    add_model_variants(p, core_radius=fig6.core_radius)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
     p.add_argument("--save", type=output_file(".npz"), default=None,

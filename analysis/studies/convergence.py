@@ -144,8 +144,8 @@ def _study(name, n, values, atol, rtol) -> QuantityConvergence:
 def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | None = None, *,
                 observe_at: float | None = None, boundary: dict | None = None,
                 lines: tuple = (), line_tol: float = 1e-3, steady_rate: float | None = None,
-                unbounded_volume: float | None = None, cache=None,
-                atol: float = 1e-9, rtol: float = 1e-7, **simulate_options) -> ConvergenceResult:
+                unbounded_volume: float | None = None, solver_rtol: float | None = None,
+                cache=None, atol: float = 1e-9, rtol: float = 1e-7, **simulate_options) -> ConvergenceResult:
     """Run :func:`spheroid.solver.simulate` on each grid of ``n`` and judge each quantity.
 
     Parameters
@@ -174,6 +174,9 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         defaults). The default steady threshold ``1e-6`` leaves a steady ``V/V0`` about
         ``1e-6 / lambda`` from the steady state, which is the size of the grid differences of a
         converging model at ``N = 400``; the volume cap ``1e4 V0`` decides ``unbounded``.
+    solver_rtol : relative tolerance of the integrator in every run and line (None: that of
+        :func:`~spheroid.solver.simulate`'s preset for the runs, of
+        :class:`~analysis.phase.boundary.BoundaryProblem` for the lines).
     cache : result cache of the lines (:class:`analysis.runtime.cache.ResultCache` or None).
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
@@ -217,6 +220,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         if "outcome" in simulate_options:
             raise ParameterError("`outcome` and `steady_rate`/`unbounded_volume`: give one")
         simulate_options["outcome"] = outcome
+    if solver_rtol is not None:
+        simulate_options["rtol"] = solver_rtol
     values = {q: [] for q in names}
     outcomes = []
     for k in grids:
@@ -237,7 +242,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         options = dict(boundary)
         found = []
         for k in grids:
-            problem = _boundary_problem(p, k, outcome)
+            problem = _boundary_problem(p, k, outcome, solver_rtol)
             found.append(find_horizon_boundary(problem, observe_at, **options))
         points = tuple(point.as_dict() for point in found)
         if all(point.mu is not None for point in found):
@@ -249,7 +254,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
 
         found = {side: [] for side in lines}
         for k in grids:
-            problem = _boundary_problem(p, k, outcome)
+            problem = _boundary_problem(p, k, outcome, solver_rtol)
             for side in lines:
                 found[side].append(find_boundary(problem, side, tol=line_tol, cache=cache))
         for side, side_points in found.items():
@@ -280,11 +285,12 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
     return OutcomeOptions(resorbed_size=resorbed, **chosen)
 
 
-def _boundary_problem(params, n: int, outcome):
+def _boundary_problem(params, n: int, outcome, solver_rtol):
     """The boundary problem of ``params`` (all but ``mu*``) on ``n`` cells."""
     from analysis.phase.boundary import BoundaryProblem
 
-    return BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+    tolerance = {} if solver_rtol is None else {"rtol": solver_rtol}
+    return BoundaryProblem(**tolerance, chi=params.chi, sigma=params.sigma, kappa=params.kappa,
                            load=params.load, n=n, core_radius=params.core_radius,
                            anisotropy=params.anisotropy, ell=params.ell,
                            necrotic_floor=params.necrotic_floor,
