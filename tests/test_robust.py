@@ -163,7 +163,10 @@ def test_sigint_stops_a_parallel_sweep_at_once(tmp_path, to_group):
          "6", "8", "--n", "1000", "--accuracy", "accurate", "--jobs", "2", "--cache-dir",
          str(cache), "--json"],  # minutes of work
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
-        start_new_session=True)
+        start_new_session=True,
+        # SIGINT as a terminal delivers it: a test run started in the background of a
+        # non-interactive shell inherits SIGINT ignored, and so would the command
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.perf_counter() + 20.0
     while time.perf_counter() < deadline:  # until both workers are started
         listing = subprocess.run(["ps", "-ww", "-o", "args=", "-g", str(process.pid)],
