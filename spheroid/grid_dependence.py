@@ -23,9 +23,10 @@ below (each one backed by a table of docs/numerics.md, re-runnable with
 * A complete collapse is a converged statement; an unbounded run reports only the centre flags.
 * The growth law with a gradient regularisation (``growth_gradient = ell_g > 0``,
   docs/wellposed_study.md) has a regular centre and converges at second order where it was
-  measured (ell_g = 0.1 and 0.05, N = 50 ... 400, i.e. ``N ell_g >= 2.5``): nothing is flagged
-  once ``N ell_g >= RESOLVED_CELLS``; below that the gradient length is not resolved and its
-  values are flagged as such.
+  measured (ell_g = 0.1 and 0.05, N = 50 ... 400, i.e. ``N ell_g >= 2.5``) except the centre
+  stress of the innermost cell (observed order 1.1 to 1.4): only that is flagged once
+  ``N ell_g >= RESOLVED_CELLS``; below that the gradient length is not resolved and every
+  value is flagged as such.
 
 :func:`line_grid_dependence` does the same for a phase line of
 :func:`analysis.phase.boundary.find_boundary` (docs/numerics.md, "Phase boundaries with
@@ -68,6 +69,9 @@ _RESORBED = ("resorbed_core_radius", "resorbed_fraction")
 
 _UNRESOLVED = ("the gradient length growth_gradient is resolved by fewer than "
                f"{RESOLVED_CELLS:g} cells (N growth_gradient < {RESOLVED_CELLS:g}); refine N")
+_REGULAR_CENTRE = ("the centre is regular with growth_gradient > 0, but the innermost cell's "
+                   "value converges slowly (observed order 1.1 to 1.4 at N = 50 ... 400, "
+                   "docs/numerics.md); check with `sizecontrol convergence`")
 _FRONT_LINE = ("for sigma* != 0 this line follows a resorption front that the grid places "
                "(docs/numerics.md, Phase boundaries with sigma* != 0); use growth_gradient > 0 "
                "for a grid-converged line")
@@ -125,6 +129,8 @@ def grid_dependence(params, *, outcome: str, resorbed_cells: int,
         return {name: _UNRESOLVED for name in ("volume_ratio", "hoop_stress_edge",
                                                "radial_stress_centre", "resorbed_fraction")}
     if regularised and resorbed_cells == 0:
+        flags["radial_stress_centre"] = _REGULAR_CENTRE
+        flags["unloaded.hoop_stress_centre"] = _REGULAR_CENTRE
         return flags
     singular_centre = (params.anisotropy == "paper" and params.core_radius == 0.0
                        and not regularised)

@@ -63,9 +63,10 @@ def test_phase_lines_flags():
     assert "resolved" in line_grid_dependence(gradient, "unbounded", n=25)
 
 
-def test_resolved_gradient_model_flags_nothing_unresolved_flags_all():
+def test_resolved_gradient_model_flags_its_centre_unresolved_flags_all():
     gradient = SpheroidParameters(growth_gradient=0.1)
-    assert grid_dependence(gradient, n=100, outcome="size_control", resorbed_cells=0) == {}
+    assert set(grid_dependence(gradient, n=100, outcome="size_control", resorbed_cells=0)) == {
+        "radial_stress_centre", "unloaded.hoop_stress_centre"}
     flags = grid_dependence(gradient, n=20, outcome="size_control", resorbed_cells=0)
     assert "volume_ratio" in flags and "resolved" in flags["volume_ratio"]
 
