@@ -206,11 +206,12 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         raise ParameterError(f"`quantities`: unknown {unknown[0]!r}; choose from "
                              f"{', '.join(table)}")
     lines = tuple(lines)
-    from analysis.phase.boundary import SIDES
+    from analysis.phase.boundary import ALL_SIDES
 
-    unknown = [side for side in lines if side not in SIDES]
+    unknown = [side for side in lines if side not in ALL_SIDES]
     if unknown:
-        raise ParameterError(f"`lines`: unknown {unknown[0]!r}; choose from {', '.join(SIDES)}")
+        raise ParameterError(f"`lines`: unknown {unknown[0]!r}; choose from "
+                             f"{', '.join(ALL_SIDES)}")
     if lines and observe_at is not None:
         raise ParameterError("`lines` are long-time phase lines; with `observe_at` ask for the "
                              "finite-horizon `boundary`")
