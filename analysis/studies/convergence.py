@@ -43,8 +43,8 @@ import numpy as np
 
 from .tradeoff.numerics import observed_order, richardson
 
-__all__ = ["QUANTITIES", "HORIZON_QUANTITIES", "RATIO", "ConvergenceResult", "QuantityConvergence", "convergence",
-           "verdict"]
+__all__ = ["QUANTITIES", "HORIZON_QUANTITIES", "RATIO", "ConvergenceResult",
+           "QuantityConvergence", "convergence", "verdict"]
 
 #: the reported quantities and how each is read from a run
 QUANTITIES = {
