@@ -4,7 +4,8 @@ The numpy implementation of :mod:`spheroid.discretization` is the reference; thi
 evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
 
 * :func:`dae_residual`: the semi-explicit system ``M x' = Phi(x)`` (growth rates
-  ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` with the resorption damping, the
+  ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` with the resorption damping and,
+  for ``growth_gradient > 0``, the gradient regularisation of the growth law, the
   discrete force balance of ``eq:full-sphere-stress-balance`` and the kinematic recurrence) and
   the scale of every row;
 * :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
@@ -61,7 +62,7 @@ _log_slope = njit(cache=True)(_scalar.log_slope_logistic)
 _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
 _NCOL = 12
 # entries of the parameter vector of model_arrays
-_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL = range(7)
+_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL, _ELL_G = range(8)
 
 
 @njit(cache=True)
@@ -320,18 +321,52 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
             (da + dc) * raw_r + 2.0 * dc * raw_t, dc * raw_r + (da + 2.0 * dc) * raw_t)
 
 
+@njit(cache=True, inline="always")
+def _gradient(x, k, n, ell_g, v0):
+    """The gradient regularisation of the growth law in the rates of cell ``k``
+    (:meth:`~spheroid.discretization.Discretization.gradient_rates`, the tensor Laplacian
+    ``ell_g^2 (Delta lR - 4 (lR - lT)/R^2, Delta lT + 2 (lR - lT)/R^2)`` of the growth laws
+    ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` in finite volumes) from the
+    ``lR, lT`` of the cell and its neighbours in ``x``: ``(g_R, g_theta, inner, outer,
+    centre)``, the coefficients those rates are linear in (``inner``, ``outer`` of the faces
+    ``R_k``, ``R_{k+1}``, 0 at ``R = 0`` and ``R = 1``; ``v0 = V0_k``)."""
+    d_coef = ell_g * ell_g
+    h = 1.0 / n
+    per_volume = d_coef / v0
+    l_r, l_t = x[4 * k], x[4 * k + 1]
+    lap_r = lap_t = inner = outer = 0.0
+    if k > 0:
+        node = k / n
+        inner = node * node / h * per_volume
+        lap_r += inner * (x[4 * k - 4] - l_r)
+        lap_t += inner * (x[4 * k - 3] - l_t)
+    if k < n - 1:
+        node = (k + 1) / n
+        outer = node * node / h * per_volume
+        lap_r += outer * (x[4 * k + 4] - l_r)
+        lap_t += outer * (x[4 * k + 5] - l_t)
+    centre = d_coef * h / v0
+    d = l_r - l_t
+    return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
+
+
 @njit(cache=True)
-def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
+def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r, grad_t):
     """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|``, its logistic
-    ``s, sc`` and its mechanical rates (``eq:full-sphere-gamma-R``,
-    ``eq:full-sphere-gamma-Theta``)."""
+    ``s, sc``, its mechanical rates (``eq:full-sphere-gamma-R``,
+    ``eq:full-sphere-gamma-Theta``) and the rates ``grad_r, grad_t`` of the gradient
+    regularisation (:func:`_gradient`; zeros without it): a cell shrinks, and is damped, by its
+    total volumetric rate, and the regularisation's share is damped by the volumetric factor
+    alone."""
     penalty = chi * _h(s, sc)
     raw_r, raw_t = m_r + penalty, m_t + penalty
-    factor, _ = _damping(log_g, raw_r, raw_t, log_floor, width)
+    factor, _ = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
     dev, _ = _deviatoric(log_g, factor, log_floor, width)
     if factor < 1.0 or dev < 1.0:
         mean = (raw_r + 2.0 * raw_t) / 3.0
-        return factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean)
+        raw_r, raw_t = factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean)
+    if grad_r != 0.0 or grad_t != 0.0:
+        return raw_r + factor * grad_r, raw_t + factor * grad_t
     return raw_r, raw_t
 
 
@@ -345,7 +380,7 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     work array, in the signature so that both kernels take the same arguments)."""
     n = per_cell.shape[1]
     load, chi, log_floor, width = par[_LOAD], par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH]
-    kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
+    kappa, mu, ell, ell_g = par[_KAPPA], par[_MU], par[_ELL], par[_ELL_G]
     const = 1.0 + kappa + abs(load)
     rho_in = -np.inf
     r_in = cube_in = 0.0
@@ -359,7 +394,11 @@ def dae_residual(x, per_cell, par, w, phi, scale):
             x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
             per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False,
             ex[k], ex[n + k], ex[2 * n + k], ex[3 * n + k])
-        rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
+        grad_r = grad_t = 0.0
+        if ell_g > 0.0:
+            grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k])
+        rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r,
+                                      grad_t)
         phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
         nonfinite += (rate_r - rate_r) + (rate_t - rate_t) + (kin - kin)
@@ -394,7 +433,8 @@ def dae_jacobian(x, per_cell, par, w, ab):
     ex = _cells(x, per_cell, par, w)
     ab[:, :] = 0.0
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
-    log_floor, width = par[_LOG_FLOOR], par[_FLOOR_WIDTH]
+    log_floor, width, ell_g = par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
+    grad_r = grad_t = inner_g = outer_g = centre_g = 0.0
     for k in range(n):
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
         q_k, b_k = w[k, _Q], w[k, _B]
@@ -409,7 +449,10 @@ def dae_jacobian(x, per_cell, par, w, ab):
         s, sc = _logistic(log_g)
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
-        factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
+        if ell_g > 0.0:  # a cell shrinks by its total rate (_growth_rows)
+            grad_r, grad_t, inner_g, outer_g, centre_g = _gradient(x, k, n, ell_g,
+                                                                   per_cell[3, k])
+        factor, dfactor = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
         rho_prev = x[4 * k - 1] if k > 0 else -np.inf
@@ -434,6 +477,20 @@ def dae_jacobian(x, per_cell, par, w, ab):
                 _add(ab, row, rho, dm_ds * ds_out)
                 if k > 0:
                     _add(ab, row, rho - 4, dm_ds * ds_in)
+        if ell_g > 0.0:  # the regularisation, linear in y, times the volumetric factor
+            own = -(inner_g + outer_g)
+            for block in range(2):
+                row, col, other = 4 * k + block, 4 * k + block, 4 * k + 1 - block
+                grad = grad_r if block == 0 else grad_t
+                couple = -4.0 * centre_g if block == 0 else -2.0 * centre_g
+                _add(ab, row, col, factor * (own + couple))
+                _add(ab, row, other, factor * -couple)
+                if k > 0:
+                    _add(ab, row, col - 4, factor * inner_g)
+                if k < n - 1:
+                    _add(ab, row, col + 4, factor * outer_g)
+                _add(ab, row, lr, dfactor * grad)
+                _add(ab, row, lt, 2.0 * dfactor * grad)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
         two_u = 2.0 * w[k, _U]
         hoop_dq = two_u * (dd_dq + d)

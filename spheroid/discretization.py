@@ -127,7 +127,8 @@ rates damped by the volumetric factor ``f`` of "Resorbed cells" alone (a cell sh
 damped, by its total volumetric rate): a cell at the floor is inert, and by the minimum principle
 of the Laplacian the term never drives ``log|G|`` below the lowest cell. It couples each
 cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``) only: offsets ``+-4`` in the per-cell
-ordering, inside the DAE band ``(4, 5)``. The compiled kernels do not implement it.
+ordering, inside the DAE band ``(4, 5)``. The compiled kernels (:mod:`spheroid.compiled`)
+evaluate the same terms.
 """
 
 from __future__ import annotations

@@ -27,14 +27,17 @@ RUNNING, FINISHED, STEP_TOO_SMALL, JACOBIAN_OVERFLOW, SINGULAR = 0, 1, -1, -2, -
 def model_arrays(disc) -> tuple[np.ndarray, np.ndarray]:
     """``(per_cell, par)`` of a :class:`~spheroid.discretization.Discretization`: the per-cell
     constants ``(log V0_k, log((R_{k-1}+R_k)/2), sigma_k, V0_k)`` as a ``(4, n)`` array and the
-    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width, ell)``; ``ell = 0`` is the
-    paper's uniform ``sigma``, ``ell > 0`` the anisotropy in the current configuration
-    (``sigma_k`` times ``S(r_c/ell)``, :mod:`spheroid.discretization`)."""
+    parameters ``(kappa, mu, chi, p_ext, log g_floor, floor width, ell, ell_g)``; ``ell = 0`` is
+    the paper's uniform ``sigma``, ``ell > 0`` the anisotropy in the current configuration
+    (``sigma_k`` times ``S(r_c/ell)``, :mod:`spheroid.discretization`); ``ell_g`` is
+    ``params.growth_gradient``, the length of the gradient regularisation of the growth law
+    (0, the paper's model: no term)."""
     log_volumes = np.asarray(disc.log_volumes, dtype=float)
     per_cell = np.ascontiguousarray(np.stack((log_volumes, disc.log_mean_nodes,
                                               np.asarray(disc.sigma, dtype=float),
                                               np.exp(log_volumes))))
     p = disc.params
     ell = p.ell if p.anisotropy == "current" else 0.0
-    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.floor_width, ell])
+    par = np.array([p.kappa, p.mu, p.chi, disc.load, disc.log_floor, disc.floor_width, ell,
+                    p.growth_gradient])
     return per_cell, par

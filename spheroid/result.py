@@ -371,8 +371,7 @@ class SpheroidRun:
         docstring); 0 when the centre grows."""
         out = np.zeros(len(self.t))
         disc = self._disc()
-        # the compiled kernels lack the gradient regularisation of the growth law
-        residual = None if self.params.growth_gradient > 0 else _compiled_residual()
+        residual = _compiled_residual()
         if residual is None:  # the numpy reference path: the profiles of every record
             for i in range(len(self.t)):
                 out[i] = necrotic_radius(self._profiles(disc, self.y[i], self.z[i]), necrotic_tol)

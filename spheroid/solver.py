@@ -432,9 +432,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         scipy), else numba's just-in-time ones of :mod:`spheroid.compiled`, else numpy),
         ``"aot"`` or ``"numba"`` (either of these required) or ``"numpy"`` (the reference
         implementation of :mod:`spheroid.discretization`). Only BDF-DAE and IDA use them; IDA
-        with ``"auto"`` takes numba's. All compiled kernels give the same run. The compiled
-        kernels do not implement ``params.growth_gradient > 0``: ``"auto"`` then runs numpy's,
-        ``"aot"`` and ``"numba"`` are refused.
+        with ``"auto"`` takes numba's. All compiled kernels give the same run.
     rtol, atol : integrator tolerances on the log-growth variables (default from ``accuracy``).
     accuracy : ``"fast"``, ``"default"`` (the default) or ``"accurate"``
         (:mod:`spheroid.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
@@ -500,12 +498,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
                             lower=2)
     check_seed("seed", seed)
     check_choice("method", method, METHODS)
-    if params.growth_gradient > 0 and kernels in ("numba", "aot"):
-        raise ParameterError(f"`kernels` = {kernels!r}: the compiled kernels do not implement "
-                             "`growth_gradient` > 0; use kernels='numpy' or 'auto'")
     compiled = _use_compiled(kernels, method)
-    if params.growth_gradient > 0:  # the numpy kernels only
-        compiled = None
     disc = Discretization(grid, params)
     outcome = (OutcomeOptions(steady_rate=settings.steady_rate, resorbed_size=disc.resorbed_size)
                if outcome is None else outcome)

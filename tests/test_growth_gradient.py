@@ -119,17 +119,61 @@ def test_jacobians_match_central_differences(rng, anisotropy):
     numeric = np.column_stack([_central(phi, xx, j) for j in range(xx.size)])
     dense = _dense_from_band(disc.dae_jacobian_banded(lin), disc.DAE_UPPER, 4 * n)
     np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
+    # the compiled Jacobian against central differences of the compiled residual
+    compiled = pytest.importorskip("spheroid.compiled")
+    per_cell, par = compiled.model_arrays(disc)
+    w, scale, band = np.empty((n, 12)), np.empty(4 * n), np.empty((10, 4 * n))
+
+    def phi_compiled(v):
+        out = np.empty(4 * n)
+        assert compiled.dae_residual(v, per_cell, par, w, out, scale)
+        return out
+
+    numeric = np.column_stack([_central(phi_compiled, xx, j) for j in range(xx.size)])
+    assert compiled.dae_jacobian(xx, per_cell, par, w, band)
+    dense = _dense_from_band(band, compiled.UPPER, 4 * n)
+    np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
 
 
-def test_compiled_kernels_are_refused_and_auto_runs_numpy():
-    params = SpheroidParameters(growth_gradient=0.1)
-    for kernels in ("numba", "aot"):
-        with pytest.raises(ParameterError, match="growth_gradient"):
-            simulate(params, n=10, t_end=1.0, kernels=kernels)
-    auto = simulate(params, n=10, t_end=1.0)
-    ref = simulate(params, n=10, t_end=1.0, kernels="numpy")
-    np.testing.assert_array_equal(auto.y, ref.y)
-    np.testing.assert_array_equal(auto.t, ref.t)
+@pytest.mark.parametrize("floor", [1e-9, 1e-3])
+def test_compiled_run_matches_numpy_run(floor):
+    """The compiled BDF-DAE (numba's kernels; "auto" takes compiled kernels too) against the
+    numpy reference: same steps, same states."""
+    pytest.importorskip("numba")
+    params = SpheroidParameters(mu=1.0, growth_gradient=0.1, necrotic_floor=floor)
+    ref = simulate(params, n=12, t_end=40.0, kernels="numpy")
+    fast = simulate(params, n=12, t_end=40.0, kernels="numba")
+    assert fast.stats.steps == ref.stats.steps
+    np.testing.assert_allclose(fast.y, ref.y, rtol=1e-9, atol=1e-9)
+    assert fast.volume_ratio[-1] == pytest.approx(ref.volume_ratio[-1], rel=1e-9)
+    assert fast.outcome == ref.outcome
+    from spheroid import aot
+
+    auto = simulate(params, n=12, t_end=40.0)
+    assert "numpy" not in aot.status(), aot.status()
+    np.testing.assert_allclose(auto.y, fast.y, rtol=1e-12, atol=1e-12)
+
+
+def test_default_leaves_the_compiled_kernels_alone(rng):
+    """``growth_gradient = 0`` is the paper's model in the compiled kernels: the parameter
+    vector holds 0 and no term is added, so the residual equals, bit for bit, that of a
+    regularised model at a uniform isotropic state (where the regularisation is exactly 0)."""
+    compiled = pytest.importorskip("spheroid.compiled")
+    n = 12
+    y = np.full(2 * n, 0.3)  # lR = lT = 0.3 in every cell
+    base = Discretization(Grid(n), SpheroidParameters(sigma=0.3, mu=-1.0))
+    z = base.uniform_guess(y) + 0.05 * rng.standard_normal(2 * n)
+    x = base.combine(y, z)
+    out = []
+    for ell_g in (0.0, 0.2):
+        disc = Discretization(Grid(n), SpheroidParameters(sigma=0.3, mu=-1.0,
+                                                          growth_gradient=ell_g))
+        per_cell, par = compiled.model_arrays(disc)
+        assert par[-1] == ell_g
+        phi, scale = np.empty(4 * n), np.empty(4 * n)
+        assert compiled.dae_residual(x, per_cell, par, np.empty((n, 12)), phi, scale)
+        out.append(phi)
+    np.testing.assert_array_equal(out[0], out[1])
 
 
 def test_regularisation_changes_the_centre_only_slightly_when_small():

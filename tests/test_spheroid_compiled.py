@@ -30,8 +30,14 @@ def _state(disc, rng, resorbed):
 @pytest.mark.parametrize("core_radius, anisotropy", [(0.0, {}), (0.3, {}),
                                                      (0.0, {"anisotropy": "current", "ell": 0.3}),
                                                      (0.3, {"anisotropy": "current", "ell": 0.1})])
-def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anisotropy):
-    params = SpheroidParameters(sigma=0.3, core_radius=core_radius, mu=-1.0, **anisotropy)
+@pytest.mark.parametrize("gradient", [{}, {"growth_gradient": 0.2},
+                                      {"growth_gradient": 0.05, "necrotic_floor": 1e-3}])
+def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anisotropy,
+                                                gradient):
+    """On random states, with cells resorbed (below the floor, in its damping band and just
+    above it) and the gradient regularisation of the growth law."""
+    params = SpheroidParameters(sigma=0.3, core_radius=core_radius, mu=-1.0, **anisotropy,
+                                **gradient)
     disc = Discretization(Grid(12), params)
     per_cell, par = compiled.model_arrays(disc)
     n = disc.n
