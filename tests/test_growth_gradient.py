@@ -214,3 +214,23 @@ def test_collapse_is_complete_and_dead_cells_are_inert():
     dead = lin.log_g < disc.log_floor + 0.5 * disc.floor_width
     rates = disc.rates(lin).reshape(2, -1)
     assert np.any(dead) and not np.any(rates[:, dead] > 0)
+
+
+@pytest.mark.slow
+def test_aot_run_equals_jit_run(monkeypatch, tmp_path):
+    """The ahead-of-time module (built afresh) runs the regularised model as numba's kernels
+    do."""
+    pytest.importorskip("numba")
+    from spheroid import aot
+
+    monkeypatch.setenv("SIZECONTROL_AOT", "1")
+    monkeypatch.setenv("SIZECONTROL_KERNELS", str(tmp_path / "kernels"))
+    monkeypatch.setattr(aot, "_state", {"module": None, "loaded_key": None, "reason": ""})
+    aot.build()
+    params = SpheroidParameters(mu=1.0, growth_gradient=0.1, necrotic_floor=1e-3)
+    runs = {k: simulate(params, n=25, t_end=200.0, kernels=k) for k in ("aot", "numba")}
+    a, j = runs["aot"], runs["numba"]
+    assert aot.loaded() is not None and aot.loaded().source == "aot"
+    assert a.stats.steps == j.stats.steps
+    np.testing.assert_allclose(a.y, j.y, rtol=1e-12, atol=1e-12)
+    assert a.outcome == j.outcome
