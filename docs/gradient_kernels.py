@@ -9,6 +9,9 @@ after a warm-up run that loads numba's disk cache; the best of ``--repeats``):
   on numba's kernels of this checkout and, with ``--baseline``, of an earlier checkout (the
   kernels before the gradient regularisation was added to them): the cost of the new term for
   the model that does not use it, and whether both give the same states bit for bit;
+* the same two checkouts' compiled residual and Jacobian alone, per call, at the state of
+  Fig. 6 at ``t = 50`` (N = 400; the best of 7 rounds of 3000 and 1000 calls): the kernels'
+  own cost without the integrator around them;
 * the regularised model ``simulate(SpheroidParameters(mu=1, growth_gradient=0.1), n=200,
   t_end=2000)`` on the numpy reference path and on numba's kernels of this checkout.
 """
@@ -41,13 +44,39 @@ print(json.dumps({"seconds": seconds, "steps": run.stats.steps, "outcome": run.o
                   "sha256": hashlib.sha256(run.y.tobytes()).hexdigest()}))
 """
 
+_KERNELS = """
+import json, time
+import numpy as np
+from spheroid import compiled
+from spheroid.discretization import Discretization, Grid
+from spheroid.parameters import SpheroidParameters
+from spheroid.solver import simulate
+run = simulate(SpheroidParameters(), n=400, t_end=50.0, kernels="numba")
+disc = Discretization(Grid(400), SpheroidParameters())
+per_cell, par = compiled.model_arrays(disc)
+x = disc.combine(run.y[-1], run.z[-1])
+w, phi, scale, ab = np.empty((400, 12)), np.empty(1600), np.empty(1600), np.empty((10, 1600))
+residual, jacobian = [], []
+for _ in range(7):
+    start = time.perf_counter()
+    for _ in range(3000):
+        compiled.dae_residual(x, per_cell, par, w, phi, scale)
+    residual.append((time.perf_counter() - start) / 3000)
+    start = time.perf_counter()
+    for _ in range(1000):
+        compiled.dae_jacobian(x, per_cell, par, w, ab)
+    jacobian.append((time.perf_counter() - start) / 1000)
+print(json.dumps({"residual": min(residual), "jacobian": min(jacobian)}))
+"""
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
 def _run(checkout: Path, case: str, kernels: str) -> dict:
     env = dict(os.environ, PYTHONPATH=str(checkout), SIZECONTROL_AOT="0",
                PYTHONDONTWRITEBYTECODE="1")
-    done = subprocess.run([sys.executable, "-c", _CHILD, case, kernels], capture_output=True,
+    code, args = (_KERNELS, []) if case == "kernels" else (_CHILD, [case, kernels])
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
                           text=True, env=env, cwd=str(checkout), check=True)
     return json.loads(done.stdout.splitlines()[-1])
 
@@ -56,15 +85,22 @@ def measure(baseline: Path | None, repeats: int) -> dict:
     variants = [("paper", "this checkout, numba", ROOT, "numba")]
     if baseline is not None:
         variants.append(("paper", "baseline, numba", baseline, "numba"))
+    variants.append(("kernels", "this checkout", ROOT, "numba"))
+    if baseline is not None:
+        variants.append(("kernels", "baseline", baseline, "numba"))
     variants += [("gradient", "this checkout, numpy", ROOT, "numpy"),
                  ("gradient", "this checkout, numba", ROOT, "numba")]
     best: dict[str, dict] = {}
+    kernels_best: dict[str, dict] = {}
     for _ in range(repeats):
         for case, name, checkout, kernels in variants:
             out = _run(checkout, case, kernels)
-            if name + case not in best or out["seconds"] < best[name + case]["seconds"]:
+            if case == "kernels":
+                old = kernels_best.setdefault(name, out)
+                kernels_best[name] = {k: min(old[k], out[k]) for k in out}
+            elif name + case not in best or out["seconds"] < best[name + case]["seconds"]:
                 best[name + case] = dict(out, case=case, name=name)
-    return {"rows": list(best.values()), "repeats": repeats,
+    return {"rows": list(best.values()), "kernels": kernels_best, "repeats": repeats,
             "baseline": None if baseline is None else str(baseline)}
 
 
@@ -102,6 +138,16 @@ def document(result: dict) -> str:
              + (f"; baseline: the checkout {result['baseline']} (the kernels without the "
                 "gradient term)." if result["baseline"] else "."), ""]
     lines += _table(sorted(paper, key=lambda r: r["name"] != ref_paper), ref_paper)
+    ref = result["kernels"].get("baseline", result["kernels"]["this checkout"])
+    lines += ["", "The compiled residual and Jacobian alone, per call (microseconds), at the "
+              "state of Fig. 6 at t = 50, N = 400 (best of 7 rounds, and of the runs above):", "",
+              "| kernels | residual | Jacobian | residual vs first row | Jacobian vs first row |",
+              "|---|---|---|---|---|"]
+    for name in sorted(result["kernels"], key=lambda k: k != "baseline"):
+        r = result["kernels"][name]
+        lines.append(f"| {name} | {1e6 * r['residual']:.2f} | {1e6 * r['jacobian']:.2f} | "
+                     f"{r['residual'] / ref['residual']:.3f} | "
+                     f"{r['jacobian'] / ref['jacobian']:.3f} |")
     lines += ["", "## The regularised model",
               "", "`simulate(SpheroidParameters(mu=1, growth_gradient=0.1), n=200, "
               "t_end=2000)` on the numpy reference path and on the compiled kernels.", ""]

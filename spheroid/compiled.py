@@ -61,6 +61,9 @@ _log_slope = njit(cache=True)(_scalar.log_slope_logistic)
 # per-cell quantities stored by _cells, one column each
 _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
 _NCOL = 12
+# the columns in which dae_residual keeps, for the pass of the gradient regularisation, the
+# logistic of log|G| (the residual does not use theta and phi)
+_S, _SC = _THETA, _PHI
 # entries of the parameter vector of model_arrays
 _KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL, _ELL_G = range(8)
 
@@ -321,15 +324,16 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
             (da + dc) * raw_r + 2.0 * dc * raw_t, dc * raw_r + (da + 2.0 * dc) * raw_t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _gradient(x, k, n, ell_g, v0):
     """The gradient regularisation of the growth law in the rates of cell ``k``
     (:meth:`~spheroid.discretization.Discretization.gradient_rates`, the tensor Laplacian
     ``ell_g^2 (Delta lR - 4 (lR - lT)/R^2, Delta lT + 2 (lR - lT)/R^2)`` of the growth laws
     ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` in finite volumes) from the
     ``lR, lT`` of the cell and its neighbours in ``x``: ``(g_R, g_theta, inner, outer,
-    centre)``, the coefficients those rates are linear in (``inner``, ``outer`` of the faces
-    ``R_k``, ``R_{k+1}``, 0 at ``R = 0`` and ``R = 1``; ``v0 = V0_k``)."""
+    centre)``, the coefficients those rates are linear in (``inner``, ``outer`` of the cell's
+    faces at ``R = k/n`` and ``(k+1)/n``, ``k`` counted from 0, and 0 at ``R = 0`` and
+    ``R = 1``; ``v0 = V0`` of the cell)."""
     d_coef = ell_g * ell_g
     h = 1.0 / n
     per_volume = d_coef / v0
@@ -350,24 +354,66 @@ def _gradient(x, k, n, ell_g, v0):
     return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
 
 
-@njit(cache=True)
-def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r, grad_t):
-    """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|``, its logistic
-    ``s, sc``, its mechanical rates (``eq:full-sphere-gamma-R``,
-    ``eq:full-sphere-gamma-Theta``) and the rates ``grad_r, grad_t`` of the gradient
-    regularisation (:func:`_gradient`; zeros without it): a cell shrinks, and is damped, by its
-    total volumetric rate, and the regularisation's share is damped by the volumetric factor
-    alone."""
-    penalty = chi * _h(s, sc)
-    raw_r, raw_t = m_r + penalty, m_t + penalty
-    factor, _ = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
+@njit(cache=True, inline="always")
+def _damped_rates(log_g, raw_r, raw_t, total_r, total_t, log_floor, width):
+    """The raw rates ``raw_r, raw_t`` of a cell damped by the resorption damping of a cell whose
+    total rates are ``total_r, total_t``, and the volumetric damping factor."""
+    factor, _ = _damping(log_g, total_r, total_t, log_floor, width)
     dev, _ = _deviatoric(log_g, factor, log_floor, width)
     if factor < 1.0 or dev < 1.0:
         mean = (raw_r + 2.0 * raw_t) / 3.0
-        raw_r, raw_t = factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean)
-    if grad_r != 0.0 or grad_t != 0.0:
-        return raw_r + factor * grad_r, raw_t + factor * grad_t
-    return raw_r, raw_t
+        return (factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean),
+                factor)
+    return raw_r, raw_t, factor
+
+
+@njit(cache=True)
+def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
+    """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|``, its logistic
+    ``s, sc`` and its mechanical rates (``eq:full-sphere-gamma-R``,
+    ``eq:full-sphere-gamma-Theta``)."""
+    penalty = chi * _h(s, sc)
+    raw_r, raw_t = m_r + penalty, m_t + penalty
+    rate_r, rate_t, _ = _damped_rates(log_g, raw_r, raw_t, raw_r, raw_t, log_floor, width)
+    return rate_r, rate_t
+
+
+@njit(cache=True)
+def _growth_rows_gradient(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r, grad_t):
+    """:func:`_growth_rows` with the rates ``grad_r, grad_t`` of the gradient regularisation
+    (:func:`_gradient`): a cell shrinks, and is damped, by its total volumetric rate, and the
+    regularisation's share is damped by the volumetric factor alone."""
+    penalty = chi * _h(s, sc)
+    raw_r, raw_t = m_r + penalty, m_t + penalty
+    rate_r, rate_t, factor = _damped_rates(log_g, raw_r, raw_t, raw_r + grad_r, raw_t + grad_t,
+                                           log_floor, width)
+    return rate_r + factor * grad_r, rate_t + factor * grad_t
+
+
+@njit(cache=True)
+def _add(ab, r, c, v):
+    ab[UPPER + r - c, c] += v
+
+
+@njit(cache=True)
+def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre):
+    """The gradient regularisation's entries in the rows of cell ``k`` of ``d Phi / d x``
+    (``ab``): its linear operator (:func:`_gradient`) times the volumetric damping factor, and
+    the factor's derivative with respect to ``log|G|`` times its rates."""
+    own = -(inner + outer)
+    lr, lt = 4 * k, 4 * k + 1
+    for block in range(2):
+        row, other = 4 * k + block, 4 * k + 1 - block
+        grad = grad_r if block == 0 else grad_t
+        couple = -4.0 * centre if block == 0 else -2.0 * centre
+        _add(ab, row, row, factor * (own + couple))
+        _add(ab, row, other, factor * -couple)
+        if k > 0:
+            _add(ab, row, row - 4, factor * inner)
+        if k < n - 1:
+            _add(ab, row, row + 4, factor * outer)
+        _add(ab, row, lr, dfactor * grad)
+        _add(ab, row, lt, 2.0 * dfactor * grad)
 
 
 @njit(cache=True)
@@ -376,8 +422,10 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     ``phi`` is finite. Same values as
     :meth:`~spheroid.discretization.Discretization.dae_residual`, in one pass from the centre
     outwards: the force balance of cell ``k`` (``eq:full-sphere-stress-balance``, row
-    ``4k+2``) is written once cell ``k+1`` is known. ``w`` is not used (it is the Jacobian's
-    work array, in the signature so that both kernels take the same arguments)."""
+    ``4k+2``) is written once cell ``k+1`` is known; with the gradient regularisation of the
+    growth law, whose rates couple each cell to both neighbours, a second pass then writes the
+    growth rows. ``w`` is the Jacobian's work array (both kernels take the same arguments):
+    only that second pass uses it, for each cell's mechanical rates and logistic."""
     n = per_cell.shape[1]
     load, chi, log_floor, width = par[_LOAD], par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH]
     kappa, mu, ell, ell_g = par[_KAPPA], par[_MU], par[_ELL], par[_ELL_G]
@@ -394,11 +442,9 @@ def dae_residual(x, per_cell, par, w, phi, scale):
             x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
             per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False,
             ex[k], ex[n + k], ex[2 * n + k], ex[3 * n + k])
-        grad_r = grad_t = 0.0
-        if ell_g > 0.0:
-            grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k])
-        rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r,
-                                      grad_t)
+        rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
+        if ell_g > 0.0:  # for the second pass
+            w[k, _LOG_G], w[k, _S], w[k, _SC], w[k, _M_R], w[k, _M_T] = log_g, s, sc, m_r, m_t
         phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
         scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
         nonfinite += (rate_r - rate_r) + (rate_t - rate_t) + (kin - kin)
@@ -417,12 +463,26 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     phi[4 * n - 2] = balance
     scale[4 * n - 2] = r_sq_in * (abs(t_r_in) + abs(load) + const) + abs(hoop_in) + 0.0
     nonfinite += balance - balance
+    if ell_g > 0.0:
+        nonfinite += _gradient_pass(x, per_cell, par, w, phi)
     return nonfinite == 0.0
 
 
 @njit(cache=True)
-def _add(ab, r, c, v):
-    ab[UPPER + r - c, c] += v
+def _gradient_pass(x, per_cell, par, w, phi):
+    """The growth rows of :func:`dae_residual` with the gradient regularisation
+    (:func:`_growth_rows_gradient`), from the values its first pass left in ``w``; returns 0 if
+    they are all finite."""
+    n = per_cell.shape[1]
+    chi, log_floor, width, ell_g = par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
+    nonfinite = 0.0
+    for k in range(n):
+        grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k])
+        rate_r, rate_t = _growth_rows_gradient(w[k, _LOG_G], w[k, _S], w[k, _SC], w[k, _M_R],
+                                               w[k, _M_T], chi, log_floor, width, grad_r, grad_t)
+        phi[4 * k], phi[4 * k + 1] = rate_r, rate_t
+        nonfinite += (rate_r - rate_r) + (rate_t - rate_t)
+    return nonfinite
 
 
 @njit(cache=True)
@@ -434,7 +494,6 @@ def dae_jacobian(x, per_cell, par, w, ab):
     ab[:, :] = 0.0
     chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
     log_floor, width, ell_g = par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
-    grad_r = grad_t = inner_g = outer_g = centre_g = 0.0
     for k in range(n):
         lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
         q_k, b_k = w[k, _Q], w[k, _B]
@@ -449,10 +508,12 @@ def dae_jacobian(x, per_cell, par, w, ab):
         s, sc = _logistic(log_g)
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
-        if ell_g > 0.0:  # a cell shrinks by its total rate (_growth_rows)
-            grad_r, grad_t, inner_g, outer_g, centre_g = _gradient(x, k, n, ell_g,
-                                                                   per_cell[3, k])
-        factor, dfactor = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
+        if ell_g > 0.0:  # a cell shrinks by its total rate (_growth_rows_gradient)
+            grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[3, k])
+            factor, dfactor = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
+            _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre)
+        else:
+            factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
         rho_prev = x[4 * k - 1] if k > 0 else -np.inf
@@ -477,20 +538,6 @@ def dae_jacobian(x, per_cell, par, w, ab):
                 _add(ab, row, rho, dm_ds * ds_out)
                 if k > 0:
                     _add(ab, row, rho - 4, dm_ds * ds_in)
-        if ell_g > 0.0:  # the regularisation, linear in y, times the volumetric factor
-            own = -(inner_g + outer_g)
-            for block in range(2):
-                row, col, other = 4 * k + block, 4 * k + block, 4 * k + 1 - block
-                grad = grad_r if block == 0 else grad_t
-                couple = -4.0 * centre_g if block == 0 else -2.0 * centre_g
-                _add(ab, row, col, factor * (own + couple))
-                _add(ab, row, other, factor * -couple)
-                if k > 0:
-                    _add(ab, row, col - 4, factor * inner_g)
-                if k < n - 1:
-                    _add(ab, row, col + 4, factor * outer_g)
-                _add(ab, row, lr, dfactor * grad)
-                _add(ab, row, lt, 2.0 * dfactor * grad)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
         two_u = 2.0 * w[k, _U]
         hoop_dq = two_u * (dd_dq + d)
