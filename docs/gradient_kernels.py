@@ -101,7 +101,14 @@ def measure(baseline: Path | None, repeats: int) -> dict:
             elif name + case not in best or out["seconds"] < best[name + case]["seconds"]:
                 best[name + case] = dict(out, case=case, name=name)
     return {"rows": list(best.values()), "kernels": kernels_best, "repeats": repeats,
-            "baseline": None if baseline is None else str(baseline)}
+            "baseline": None if baseline is None else _commit(baseline)}
+
+
+def _commit(checkout: Path) -> str:
+    """The commit of a checkout (its path if it is not a git checkout)."""
+    done = subprocess.run(["git", "-C", str(checkout), "rev-parse", "--short", "HEAD"],
+                          capture_output=True, text=True)
+    return done.stdout.strip() if done.returncode == 0 else str(checkout)
 
 
 def _table(rows, reference):
@@ -135,7 +142,7 @@ def document(result: dict) -> str:
              "row of each table; \"bit-identical\" compares every stored state.", "",
              "## The paper's model: Fig. 6 at N = 400",
              "", "`simulate(SpheroidParameters(), n=400, t_end=500, kernels=\"numba\")`"
-             + (f"; baseline: the checkout {result['baseline']} (the kernels without the "
+             + (f"; baseline: commit {result['baseline']} (the kernels without the "
                 "gradient term)." if result["baseline"] else "."), ""]
     lines += _table(sorted(paper, key=lambda r: r["name"] != ref_paper), ref_paper)
     ref = result["kernels"].get("baseline", result["kernels"]["this checkout"])
