@@ -8,6 +8,12 @@
   earlier checkout (``sizecontrol bench end-to-end``);
 * :mod:`analysis.studies.boundary_runs` -- runs per boundary point of the bracket strategies
   (``python -m analysis.studies.boundary_runs``, the table of docs/boundaries.md);
+* :mod:`analysis.studies.convergence` -- one parameter point on several grids, with observed
+  orders and a verdict (``sizecontrol convergence``, docs/numerics.md);
+* :mod:`analysis.studies.wellposed` -- models of the resorbed centre compared on grids
+  (``python -m analysis.studies.wellposed``, docs/wellposed_study.md);
+* :mod:`analysis.studies.gradient_speed` -- the cost of the gradient regularisation in the
+  compiled kernels (``python -m analysis.studies.gradient_speed``, docs/gradient_kernels.md);
 * :mod:`analysis.studies.tradeoff` -- accuracy against cost over grid size, tolerance and
   integrator on the :data:`WORKLOADS` (``sizecontrol tradeoff``).
 
