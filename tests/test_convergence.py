@@ -95,3 +95,12 @@ def test_boundary_problem_outcome_follows_the_floor():
     with pytest.raises(ParameterError, match="`outcome.resorbed_size`"):
         BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2,
                         outcome=OutcomeOptions())
+
+
+def test_an_undecided_line_is_null_in_json_and_not_converged():
+    from analysis.studies.convergence import _study
+
+    study = _study("mu_unbounded", (16, 32, 64), [1.0, float("nan"), 1.1], 1e-9, 1e-7)
+    data = study.as_dict()
+    assert data["values"] == [1.0, None, 1.1] and not data["converged"]
+    assert json.dumps(data, allow_nan=False)

@@ -74,7 +74,7 @@ def _convergence(args) -> None:
         for name, q in p["quantities"].items():
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
             rich = "-" if q["richardson"] is None else f"{q['richardson']:.8g}"
-            values = " / ".join(f"{v:.8g}" for v in q["values"])
+            values = " / ".join("undecided" if v is None else f"{v:.8g}" for v in q["values"])
             verdict = "converged" if q["converged"] else "not_converged"
             lines.append(f"{name}: {values}; order {order}; Richardson {rich}; {verdict}")
         for point in p.get("boundaries", []):

@@ -98,7 +98,11 @@ class QuantityConvergence:
     converged: bool
 
     def as_dict(self) -> dict:
-        return {"values": list(self.values), "differences": list(self.differences),
+        """JSON form; a value that is not finite (an undecided line) is None."""
+        def plain(values):
+            return [v if math.isfinite(v) else None for v in values]
+
+        return {"values": plain(self.values), "differences": plain(self.differences),
                 "observed_order": self.observed_order, "richardson": self.richardson,
                 "converged": self.converged}
 
