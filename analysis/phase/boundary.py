@@ -202,6 +202,14 @@ class BoundaryProblem:
                                   necrotic_floor=self.necrotic_floor,
                                   growth_gradient=self.growth_gradient)
 
+    def simulate(self, mu: float, **options):
+        """One run of the problem at ``mu*`` (:func:`spheroid.solver.simulate` with the problem's
+        grid, start, integrator and outcome test; ``options``: ``t_end`` or ``observe_at``),
+        keeping only the few records a classification needs."""
+        return simulate(self.params(mu), n=self.n, g0=self.g0, method=self.method,
+                        rtol=self.rtol, atol=self.atol, outcome=self.outcome, max_records=4,
+                        **options)
+
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""
         data = asdict(self)
@@ -232,9 +240,7 @@ class RunRecord:
 
 def _run_once(problem: BoundaryProblem, mu: float, t_end: float) -> dict:
     start = time.perf_counter()
-    run = simulate(problem.params(mu), n=problem.n, t_end=t_end, g0=problem.g0,
-                   method=problem.method, rtol=problem.rtol, atol=problem.atol,
-                   outcome=problem.outcome, max_records=4)
+    run = problem.simulate(mu, t_end=t_end)
     final = run.profiles()
     return {"outcome": run.outcome, "t_final": run.t_final, "t_end": t_end,
             "reason": run.reason, "volume_ratio": float(run.volume_ratio[-1]),
@@ -287,6 +293,19 @@ def _converged_message(lo: RunRecord, hi: RunRecord, tol: float) -> str:
     if width <= tol:
         return f"bracket width {width:.3g} <= tol {tol:g}"
     return f"bracket width {width:.3g}: two neighbouring floats, the resolution at mu*"
+
+
+def _settle_survival(run, lo, hi, tol, check, finish):
+    """The survival bracket's step across the unbounded line (:func:`_across_unbounded`):
+    ``(lo, hi, point)`` with ``point`` the finished boundary point if that step decided it
+    (converged on the unbounded line, or undecided on a failed run), else None."""
+    lo, hi, decided, failure = _across_unbounded(run, lo, hi, tol, check)
+    if failure is not None:
+        return lo, hi, finish("undecided", f"mu = {failure.mu:.6g}: {failure.reason}", lo, hi,
+                              hi)
+    if decided is not None:
+        return lo, hi, finish("converged", decided, lo, hi, hi)
+    return lo, hi, None
 
 
 def _across_unbounded(run, lo: RunRecord, hi: RunRecord, tol: float, check):
@@ -479,11 +498,9 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     if check is not None:
         check(lo, hi)
     if side == "survival":
-        lo, hi, decided, failure = _across_unbounded(run, lo, hi, tol, check)
-        if failure is not None:
-            return finish("undecided", f"mu = {failure.mu:.6g}: {failure.reason}", lo, hi, hi)
-        if decided is not None:
-            return finish("converged", decided, lo, hi, hi)
+        lo, hi, settled = _settle_survival(run, lo, hi, tol, check, finish)
+        if settled is not None:
+            return settled
     while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution
         middle = _probe(run, 0.5 * (lo.mu + hi.mu), tol, hi)
         if middle.outcome == "undecided":
@@ -595,11 +612,9 @@ def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_ste
     if check is not None:
         check(lo, hi)
     if side == "survival":
-        lo, hi, decided, failure = _across_unbounded(run, lo, hi, tol, check)
-        if failure is not None:
-            return finish("undecided", f"mu = {failure.mu:.6g}: {failure.reason}", lo, hi, hi)
-        if decided is not None:
-            return finish("converged", decided, lo, hi, hi)
+        lo, hi, settled = _settle_survival(run, lo, hi, tol, check, finish)
+        if settled is not None:
+            return settled
     widths = [hi.mu - lo.mu]
     bisect = False
     while hi.mu - lo.mu > tol and lo.mu < 0.5 * (lo.mu + hi.mu) < hi.mu:  # float resolution

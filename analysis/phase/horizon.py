@@ -67,12 +67,8 @@ class HorizonRecord:
 
 
 def _observe_once(problem: BoundaryProblem, mu: float, observe_at: float) -> dict:
-    from spheroid.solver import simulate
-
     start = time.perf_counter()
-    run = simulate(problem.params(mu), n=problem.n, observe_at=observe_at, g0=problem.g0,
-                   method=problem.method, rtol=problem.rtol, atol=problem.atol,
-                   outcome=problem.outcome, max_records=4)
+    run = problem.simulate(mu, observe_at=observe_at)
     state = run.horizon()
     return {"status": state.status, "outcome": run.outcome, "t": state.t,
             "resorbed_fraction": state.resorbed_fraction, "front_radius": state.front_radius,
