@@ -32,7 +32,7 @@ def register(sub) -> None:
     p.add_argument("--out", type=output_folder, default="figures",
                    help="output folder (default: figures)")
     p.add_argument("--quality", choices=QUALITIES, default=QUALITIES[0],
-                   help=f"{QUALITIES[0]} (default; coarse grids, a minute or two) or "
+                   help=f"{QUALITIES[0]} (default; coarse grids) or "
                    f"{QUALITIES[1]} (finer grids and tolerances; build times in docs/figures.md); "
                    "a repeated build reads the cache")
     p.add_argument("--only", nargs="+", default=None, metavar="NAME",
