@@ -6,15 +6,41 @@ homogeneous sphere (:mod:`analysis.reduced.regions`); (B) ``sigma* = 0.15``; (C)
 the ``sigma* = 0`` lines dashed; black dots at ``mu* = 2, chi = 6.5``; insets: the residual stress
 (the growth fields at the dot re-equilibrated with ``p_ext = 0``).
 
-What is drawn in (B) and (C): the boundaries found by bisection on the long-time outcome of the
-full spheroid (:mod:`analysis.phase.boundary`):
+What is drawn in (B) and (C). Two models, because the paper's model does not have grid-converged
+collapse lines for ``sigma* != 0``: its collapse fronts are placed by the grid
+(:func:`spheroid.grid_dependence.line_grid_dependence`; docs/numerics.md, "Phase boundaries with
+sigma* != 0"), only its unbounded line converges.
 
-* red, left of the solid line: complete collapse (every cell resorbed);
-* hatched, between the solid line and the dotted line: partial collapse, a body of which more
-  than half (by initial volume) is resorbed; a living shell around a dead core (``sigma* > 0``) or a
-  living core inside a dead shell (``sigma* < 0``);
-* blue: size control with at least half of the body alive;
-* yellow, right of the solid line: unbounded growth.
+* The regions, coloured as in the paper, and the thin black lines with dots: the paper's model
+  (``growth_gradient = 0``), boundaries found by bisection on the long-time outcome of the full
+  spheroid (:mod:`analysis.phase.boundary`) at one grid ``N`` (the paper's likely resolution);
+  the lines that are not grid-converged (collapse, dash-dotted; survival, dotted) are labelled
+  "grid-dependent", the unbounded line (solid) "grid-converged":
+
+  * red, left of the dash-dotted line: complete collapse (every cell resorbed);
+  * hatched, between the dash-dotted and the dotted line: partial collapse, a body of which
+    more than half (by initial volume) is resorbed; a living shell around a dead core
+    (``sigma* > 0``) or a living core inside a dead shell (``sigma* < 0``);
+  * blue: size control with at least half of the body alive;
+  * yellow, right of the solid line: unbounded growth.
+
+* Bold purple: the well-posed model, the same model with the gradient regularisation of the
+  growth law (``growth_gradient = ell_g =`` :data:`GROWTH_GRADIENT`; docs/numerics.md, "The
+  well-posed model: a gradient regularisation of the growth law"), whose collapse, survival and
+  unbounded lines converge at second order. Its collapse and unbounded lines are computed on two
+  grids, both resolving ``ell_g`` by at least
+  :data:`spheroid.grid_dependence.RESOLVED_CELLS` cells, ``N = 50`` and ``100`` (the paper
+  build differs from the draft by its ``chi`` list and tolerance; ``N = 200`` is not used: its
+  collapse runs for ``sigma* = -0.4`` at ``chi >= 6`` reach the integrator's step limit and stay
+  undecided, docs/figures.md); the bold line is the finer grid's, the band between the two grids'
+  values is the error band (thinner than the line), and the largest difference of each line
+  is printed in the panel (docs/figures.md lists them). In the draft the two grids agree to
+  within twice the bisection tolerance. Its survival line is its collapse line to within the
+  bracket width (no partial collapse) and is not drawn. The bold lines start at ``chi = 0.5``:
+  at ``chi = 0`` (no mechanical feedback) the runs near the lines are marginal and, for
+  ``sigma* = -0.4``, stay undecided (step limit, end time), and for ``sigma* = 0.15`` the
+  survival point separates from the collapse point (docs/figures.md).
+* Dashed grey: the analytic ``sigma* = 0`` lines of panel (A), as in the paper's caption.
 
 Choices, where the caption is silent or where the paper's model forces one:
 
@@ -26,10 +52,12 @@ Choices, where the caption is silent or where the paper's model forces one:
   and the survival line drifts with the grid-dependent resorbed core (+0.1 per doubling of N at
   ``chi = 6.5``); for ``sigma* = -0.4`` the survival line is robust and the complete-collapse line
   jumps (it tracks the survival of the last central cell).
-* draft: ``N = 16``, ``chi`` in ``{0, 2, 6.5, 10}``, bisection tolerance 0.05, two worker
-  processes; paper: ``N = 50``, ``chi`` in ``{0, 0.5, 1, 2, ..., 10}``, tolerance ``1e-3``. Both
-  use the result cache (``SIZECONTROL_CACHE`` or ``~/.cache/sizecontrol``), so a repeated build
-  is instant.
+* The paper model: draft ``N = 16``, ``chi`` in ``{0, 2, 6.5, 10}``, bisection tolerance 0.05;
+  paper ``N = 50``, ``chi`` in ``{0, 0.5, 1, 2, ..., 10}``, tolerance ``1e-3``. The well-posed
+  model: draft ``chi`` in ``{0.5, 2, 6.5, 10}``, tolerance ``1e-3``; paper ``chi`` in
+  ``{0.5, 1, 2, ..., 10}``, tolerance ``1e-4``. All sweeps share one pool of two worker
+  processes and the result cache (``SIZECONTROL_CACHE`` or ``~/.cache/sizecontrol``), so a
+  repeated build is instant.
 * Unbounded growth lies above the survival line whatever was resorbed; where no bounded state
   keeps half of the body (small ``chi``, for ``sigma* = -0.4`` at ``chi <= 1``: below the
   unbounded line all cells but the central one are resorbed) the survival line *is* the
@@ -49,15 +77,17 @@ Choices, where the caption is silent or where the paper's model forces one:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from analysis.phase.boundary import BoundaryProblem
+from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache
+from analysis.runtime.parallel import ignore_interrupt_if_asked
+from spheroid.grid_dependence import line_grid_dependence
 from spheroid.parameters import SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
@@ -66,7 +96,8 @@ from symbolic.errors import check_int
 
 from ._common import check_quality, new_figure, save
 
-__all__ = ["SIGMAS", "MARK", "SETTINGS", "SigmaPanel", "Fig7Data", "compute", "plot"]
+__all__ = ["SIGMAS", "MARK", "SETTINGS", "GROWTH_GRADIENT", "WellPosedLines", "SigmaPanel",
+           "Fig7Data", "compute", "plot"]
 
 SIGMAS = FIG7_SIGMAS
 #: the black dot of the caption: (mu*, chi)
@@ -76,11 +107,42 @@ KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
 #: (an ``accurate`` sweep at N = 200 would take hours); the draft is a coarser sketch than any
 #: preset (N = 16, four chi, bracket 0.05)
 SETTINGS = {
-    "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25},
+    "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25,
+              "wellposed_n": (50, 100), "wellposed_chi": (0.5, 2.0, 6.5, 10.0),
+              "wellposed_tol": 1e-3},
     "paper": {"n": preset("default").n,
               "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)),
-              "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100},
+              "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100,
+              "wellposed_n": (50, 100),
+              "wellposed_chi": (0.5,) + tuple(float(c) for c in range(1, 11)),
+              "wellposed_tol": 1e-4},
 }
+#: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
+#: (:class:`~spheroid.parameters.SpheroidParameters` ``growth_gradient``)
+GROWTH_GRADIENT = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class WellPosedLines:
+    """Collapse and unbounded lines of the well-posed model (``growth_gradient`` > 0) on two
+    grids: rows of ``mu_collapse`` and ``mu_unbounded`` are ``n[0]`` and ``n[1]``."""
+
+    growth_gradient: float
+    n: tuple[int, int]
+    tol: float
+    chi: np.ndarray
+    mu_collapse: np.ndarray  # shape (2, len(chi))
+    mu_unbounded: np.ndarray
+    converged: np.ndarray  # both sides converged on both grids at this chi
+    #: side -> why the line on the coarser grid is not grid-converged (None for both sides:
+    #: ``ell_g`` resolved), from :func:`spheroid.grid_dependence.line_grid_dependence`
+    grid_dependent: dict
+
+    def difference(self, side: str) -> float:
+        """Largest ``|mu(n[1]) - mu(n[0])|`` of a side over the converged rows."""
+        values = {"collapse": self.mu_collapse, "unbounded": self.mu_unbounded}[side]
+        ok = self.converged
+        return float(np.max(np.abs(values[1, ok] - values[0, ok]))) if ok.any() else 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +163,10 @@ class SigmaPanel:
     hoop_edge: float
     hoop_centre: float
     inset_outcome: str
+    wellposed: WellPosedLines
+    #: side -> why the paper model's line at ``n`` is not grid-converged (None: it converges),
+    #: from :func:`spheroid.grid_dependence.line_grid_dependence`
+    grid_dependent: dict
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,11 +178,63 @@ class Fig7Data:
     seconds: float
 
 
-def _panel(sigma: float, settings: dict, cache: ResultCache, jobs: int) -> SigmaPanel:
+def _wellposed_task(args) -> tuple[dict, dict]:
+    """Module-level worker: one side of the well-posed model at one ``chi`` on both grids, as
+    plain data. The finer grid starts from the coarser grid's point (its line moves by less
+    than the tolerance), with a first step of twice the tolerance; both are cached as the
+    sweeps' points are (:func:`analysis.phase.sweep.boundary_sweep`)."""
+    problem, fine_n, side, tol, cache_root, use_cache = args
+    cache = ResultCache(cache_root, enabled=use_cache)
+
+    def point(here, start, step):
+        key = {"problem": here.key(), "side": side, "tol": tol, "strategy": "secant",
+               "start": start, "start_step": step}
+        return cache.get_or_compute(
+            "boundary", key, lambda: find_boundary(here, side, tol=tol, cache=cache,
+                                                   start=start, start_step=step).as_dict())
+
+    coarse = point(problem, None, None)
+    start = coarse["mu"] if coarse["status"] == "converged" else None
+    fine = point(replace(problem, n=fine_n), start, None if start is None else 2.0 * tol)
+    return coarse, fine
+
+
+def _wellposed_tasks(sigma: float, settings: dict, cache: ResultCache) -> list[tuple]:
+    coarse_n, fine_n = settings["wellposed_n"]
+    return [(BoundaryProblem(chi=chi, sigma=sigma, kappa=KAPPA, load=LOAD, n=coarse_n,
+                             growth_gradient=GROWTH_GRADIENT), fine_n, side,
+             float(settings["wellposed_tol"]), str(cache.root), cache.enabled)
+            for chi in settings["wellposed_chi"] for side in ("collapse", "unbounded")]
+
+
+def _wellposed(tasks: list[tuple], results: list[tuple[dict, dict]],
+               settings: dict) -> WellPosedLines:
+    """The collapse and unbounded lines of the regularised growth law on the two grids of
+    ``settings`` from the results of :func:`_wellposed_task` (collapse = survival there away
+    from ``chi = 0``, module docstring)."""
+    chi = np.array(settings["wellposed_chi"], float)
+    values = {side: np.zeros((2, len(chi))) for side in ("collapse", "unbounded")}
+    ok = np.ones(len(chi), bool)
+    for (problem, _, side, *_), pair in zip(tasks, results):
+        k = int(np.flatnonzero(chi == problem.chi)[0])
+        for g, point in enumerate(pair):
+            if point["status"] == "converged":
+                values[side][g, k] = point["mu"]
+            else:
+                ok[k] = False
+    flags = {side: line_grid_dependence(tasks[0][0].params(0.0), side, n=tasks[0][0].n)
+             for side in ("collapse", "unbounded")}
+    return WellPosedLines(GROWTH_GRADIENT, tuple(settings["wellposed_n"]),
+                          settings["wellposed_tol"], chi, values["collapse"],
+                          values["unbounded"], ok, flags)
+
+
+def _panel(sigma: float, settings: dict, cache: ResultCache, workers: dict,
+           wellposed: WellPosedLines | None) -> SigmaPanel:
     problem = BoundaryProblem(chi=settings["chi"][0], sigma=sigma, kappa=KAPPA, load=LOAD,
                               n=settings["n"])
     sweep = boundary_sweep(problem, settings["chi"], tol=settings["tol"], cache=cache,
-                           jobs=jobs, survival=True, progress=True)
+                           survival=True, progress=True, **workers)
     rows = sweep.rows()
     ok = np.array([all(s == "converged" for s in r["status"]) for r in rows])
     values = lambda key: np.array([r[key] if r[key] is not None else 0.0  # noqa: E731
@@ -132,7 +250,10 @@ def _panel(sigma: float, settings: dict, cache: ResultCache, jobs: int) -> Sigma
                       values("mu_survival"), values("mu_unbounded"), ok, undecided,
                       unloaded.r[keep],
                       unloaded.t_r[keep], unloaded.t_theta[keep], unloaded.hoop_stress_edge,
-                      unloaded.hoop_stress_centre, run.outcome)
+                      unloaded.hoop_stress_centre, run.outcome,
+                      wellposed,
+                      {side: line_grid_dependence(problem.params(0.0), side, n=settings["n"])
+                       for side in ("collapse", "survival", "unbounded")})
 
 
 def compute(quality: str = "draft", *, cache: ResultCache | None = None,
@@ -153,7 +274,33 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
     start = time.perf_counter()
     model = ReducedModel("sphere", kappa=KAPPA, load=LOAD)
     analytic = regions(model, np.linspace(0.0, 10.0, 101))
-    panels = tuple(_panel(sigma, settings, cache, jobs) for sigma in SIGMAS)
+    tasks = {sigma: _wellposed_tasks(sigma, settings, cache) for sigma in SIGMAS}
+    if jobs == 1:
+        panels = tuple(_panel(sigma, settings, cache, {"jobs": 1},
+                              _wellposed(tasks[sigma], [_wellposed_task(t) for t in tasks[sigma]],
+                                         settings))
+                       for sigma in SIGMAS)
+    else:  # one pool for every sweep (starting a pool costs about a second); the well-posed
+        # points are queued first and fill the pool while the paper model's sweeps finish
+        from concurrent.futures import ProcessPoolExecutor
+        from multiprocessing import get_context
+
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"),
+                                 initializer=ignore_interrupt_if_asked) as pool:
+            futures = {sigma: [pool.submit(_wellposed_task, t) for t in tasks[sigma]]
+                       for sigma in SIGMAS}
+            try:
+                partial = [_panel(sigma, settings, cache, {"executor": pool}, None)
+                           for sigma in SIGMAS]
+                panels = tuple(
+                    replace(panel, wellposed=_wellposed(
+                        tasks[panel.sigma], [f.result() for f in futures[panel.sigma]],
+                        settings))
+                    for panel in partial)
+            except BaseException:
+                for f in (f for group in futures.values() for f in group):
+                    f.cancel()
+                raise
     return Fig7Data(analytic.chi, analytic.mu_collapse, analytic.mu_unbounded, panels,
                     time.perf_counter() - start)
 
@@ -193,9 +340,44 @@ def _draw_undecided(ax, panel: SigmaPanel) -> None:
         label = None
 
 
+def _draw_paper_lines(ax, panel: SigmaPanel, chi, lower, middle, upper) -> None:
+    """The paper model's lines, thin: solid where grid-converged, dash-dotted (collapse) or
+    dotted (survival) where :func:`spheroid.grid_dependence.line_grid_dependence` flags them."""
+    styles = {"collapse": "-.", "survival": ":", "unbounded": "-"}
+    for side, values in (("collapse", lower), ("survival", middle), ("unbounded", upper)):
+        dependent = panel.grid_dependent[side] is not None
+        style = styles[side] if dependent else "-"
+        label = (f"paper model, N = {panel.n}: {side}"
+                 + (", grid-dependent" if dependent else ", grid-converged"))
+        ax.plot(values, chi, style, color="k", lw=0.8, marker=".", ms=3.5, label=label)
+
+
+def _draw_wellposed(ax, lines: WellPosedLines) -> None:
+    """The well-posed model's lines in bold (the finer grid), with the band between the two
+    grids' values."""
+    ok = lines.converged
+    c = lines.chi[ok]
+    coarse, fine = lines.n
+    for k, (side, values) in enumerate((("collapse", lines.mu_collapse),
+                                        ("unbounded", lines.mu_unbounded))):
+        a, b = values[0, ok], values[1, ok]
+        ax.fill_betweenx(c, np.minimum(a, b), np.maximum(a, b), color="#5b2a86", alpha=0.5,
+                         lw=1.2, edgecolor="#5b2a86",
+                         label=None if k else f"well-posed: band N = {coarse} vs {fine}")
+        ax.plot(b, c, "-", color="#5b2a86", lw=2.4, solid_capstyle="round",
+                label=(rf"well-posed model ($\ell_g$ = {lines.growth_gradient:g}), N = {fine}: "
+                       "collapse, unbounded") if not k else None)
+    text = (rf"well-posed, N = {coarse} vs {fine}:" "\n"
+            rf"collapse $|\Delta\hat\mu^*| \leq$ {lines.difference('collapse'):.1e}" "\n"
+            rf"unbounded $|\Delta\hat\mu^*| \leq$ {lines.difference('unbounded'):.1e}" "\n"
+            rf"(bisection brackets $\leq$ {lines.tol:g})")
+    ax.text(0.98, 0.03, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+            color="#3b1a56", bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
+
+
 def plot(data: Fig7Data, path):
     """Three region diagrams with residual-stress insets; writes PNG and PDF."""
-    fig = new_figure((13.5, 4.6))
+    fig = new_figure((13.5, 5.2))
     axes = fig.subplots(1, 3)
     mu_range = (-1.5, 6.0)
     chi = data.analytic_chi
@@ -211,13 +393,12 @@ def plot(data: Fig7Data, path):
         # no surviving size control where the survival line passes the unbounded line
         middle = np.minimum(panel.mu_survival[panel.converged], upper)
         _draw_regions(ax, c, lower, middle, upper, mu_range)
-        ax.plot(lower, c, "k.-", lw=0.9, ms=4)
-        ax.plot(middle, c, "k.:", lw=0.9, ms=4)
-        ax.plot(upper, c, "k.-", lw=0.9, ms=4)
-        ax.plot(collapse, chi, "--", color="0.3", lw=0.9, label=r"$\hat\sigma^*=0$")
+        _draw_paper_lines(ax, panel, c, lower, middle, upper)
+        ax.plot(collapse, chi, "--", color="0.3", lw=0.9, label=r"$\hat\sigma^*=0$ (analytic)")
         ax.plot(unbounded, chi, "--", color="0.3", lw=0.9)
-        ax.set_title(rf"{letter}   $\hat\sigma^*={panel.sigma:g}$ (numeric, N = {panel.n})",
-                     fontsize=10, loc="left")
+        _draw_wellposed(ax, panel.wellposed)
+        ax.set_title(rf"{letter}   $\hat\sigma^*={panel.sigma:g}$ (regions: paper model, "
+                     rf"N = {panel.n})", fontsize=10, loc="left")
         _draw_undecided(ax, panel)
         inset = ax.inset_axes([0.36, 0.76, 0.36, 0.2])  # in the empty top of size control
         inset.plot(panel.inset_r, panel.inset_t_theta, "k--", lw=1, label=r"$\hat T_\theta$")
@@ -240,6 +421,6 @@ def plot(data: Fig7Data, path):
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8, frameon=False)
-    fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.2, wspace=0.18)
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
+    fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.27, wspace=0.18)
     return save(fig, path)

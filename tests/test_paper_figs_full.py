@@ -272,3 +272,55 @@ def test_fig7_draws_undecided_points_as_their_bracket(data7, tmp_path, monkeypat
                       tmp_path / "fig7")
     assert "undecided (bracket so far)" in seen["labels"]
     assert all(p.exists() and p.stat().st_size > 0 for p in files)
+
+
+def test_fig7_wellposed_lines_agree_on_two_grids(data7):
+    """Fig. 7B/C: the well-posed model's collapse and unbounded lines are computed on two grids
+    that resolve the gradient length, every point converged, and the two grids agree to within
+    twice the bisection tolerance (the stated band), far below the paper model's drift."""
+    from paper_figs import fig7
+    from spheroid.grid_dependence import RESOLVED_CELLS
+
+    for panel in data7.panels:
+        lines = panel.wellposed
+        assert lines.growth_gradient == fig7.GROWTH_GRADIENT > 0
+        assert lines.n == fig7.SETTINGS["draft"]["wellposed_n"]
+        assert min(lines.n) * lines.growth_gradient >= RESOLVED_CELLS
+        assert lines.grid_dependent == {"collapse": None, "unbounded": None}
+        assert lines.mu_collapse.shape == lines.mu_unbounded.shape == (2, len(lines.chi))
+        assert lines.converged.all()
+        for side in ("collapse", "unbounded"):
+            assert 0.0 < lines.difference(side) <= 2.0 * lines.tol
+        assert np.all(lines.mu_collapse < lines.mu_unbounded)
+
+
+def test_fig7_marks_the_paper_models_grid_dependent_lines(data7, tmp_path, monkeypatch):
+    """The paper model's collapse and survival lines are flagged grid-dependent for
+    sigma* != 0 (spheroid.grid_dependence), its unbounded line is not; the legend names the
+    model of every line, and the well-posed lines and their band are drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from paper_figs import fig7
+
+    for panel in data7.panels:
+        assert panel.grid_dependent["collapse"] and panel.grid_dependent["survival"]
+        assert panel.grid_dependent["unbounded"] is None
+    seen = []
+    original = fig7._draw_wellposed
+
+    def spy(ax, lines):
+        original(ax, lines)
+        seen.append(ax.get_legend_handles_labels()[1])
+
+    monkeypatch.setattr(fig7, "_draw_wellposed", spy)
+    files = fig7.plot(data7, tmp_path / "fig7")
+    assert len(seen) == 2
+    n = data7.panels[0].n
+    for labels in seen:
+        assert f"paper model, N = {n}: collapse, grid-dependent" in labels
+        assert f"paper model, N = {n}: survival, grid-dependent" in labels
+        assert f"paper model, N = {n}: unbounded, grid-converged" in labels
+        assert any(lab.startswith("well-posed model") for lab in labels)
+        assert "well-posed: band N = 50 vs 100" in labels
+    assert all(p.exists() and p.stat().st_size > 0 for p in files)
