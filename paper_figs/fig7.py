@@ -263,8 +263,8 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
     Parameters
     ----------
     cache : where the boundary runs are kept (default: the default :class:`ResultCache`).
-    jobs : worker processes of the boundary sweeps (default: the ``jobs`` of
-        :data:`SETTINGS`).
+    jobs : worker processes of the boundary searches, one pool shared by the paper model's
+        sweeps and the well-posed model's points (default: the ``jobs`` of :data:`SETTINGS`).
     """
     import time
 
@@ -354,7 +354,8 @@ def _draw_paper_lines(ax, panel: SigmaPanel, chi, lower, middle, upper) -> None:
 
 def _draw_wellposed(ax, lines: WellPosedLines) -> None:
     """The well-posed model's lines in bold (the finer grid), with the band between the two
-    grids' values."""
+    grids' values; a ``chi`` where a point stayed undecided on either grid is left out (none in
+    the draft or the paper build, docs/figures.md)."""
     ok = lines.converged
     c = lines.chi[ok]
     coarse, fine = lines.n
