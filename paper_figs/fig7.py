@@ -54,8 +54,9 @@ Choices, where the caption is silent or where the paper's model forces one:
   jumps (it tracks the survival of the last central cell).
 * The paper model: draft ``N = 16``, ``chi`` in ``{0, 2, 6.5, 10}``, bisection tolerance 0.05;
   paper ``N = 50``, ``chi`` in ``{0, 0.5, 1, 2, ..., 10}``, tolerance ``1e-3``. The well-posed
-  model: draft ``chi`` in ``{0.5, 2, 6.5, 10}``, tolerance ``1e-2`` (bracket-limited
-  differences, a sketch); paper ``chi`` in
+  model: draft ``chi`` in ``{2, 10}`` only, tolerance ``1e-2`` (a sketch: straight segments,
+  bracket-limited differences; each ``chi`` costs about half a second of the draft build);
+  paper ``chi`` in
   ``{0.5, 1, 2, ..., 10}``, tolerance ``1e-4``. All sweeps share one pool of two worker
   processes and the result cache (``SIZECONTROL_CACHE`` or ``~/.cache/sizecontrol``), so a
   repeated build is instant.
@@ -109,7 +110,7 @@ KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
 #: preset (N = 16, four chi, bracket 0.05)
 SETTINGS = {
     "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25,
-              "wellposed_n": (50, 100), "wellposed_chi": (0.5, 2.0, 6.5, 10.0),
+              "wellposed_n": (50, 100), "wellposed_chi": (2.0, 10.0),
               "wellposed_tol": 1e-2},
     "paper": {"n": preset("default").n,
               "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)),
