@@ -122,7 +122,7 @@ class CompiledBDFDAE(Stepper):
             self.status = "finished"
 
     def may_be_terminal(self, volume0, options, chi) -> bool:
-        key = (volume0, options, chi)
+        key = (volume0, id(options), chi)  # the same objects at every step of a run
         if getattr(self, "_terminal_key", None) != key:
             collapse = (math.log(options.collapse_volume) if options.collapse_volume > 0
                         else -np.inf)

@@ -55,16 +55,20 @@ class ResorptionClock:
     def __init__(self, t0: float, log_g0: np.ndarray, threshold: float):
         self.threshold = float(threshold)
         self.times = np.where(log_g0 < self.threshold, float(t0), np.inf)
+        self._open = np.isinf(self.times)  # cells not resorbed yet
         self._t, self._log_g = float(t0), np.array(log_g0, dtype=float)
 
     def update(self, t: float, log_g: np.ndarray) -> None:
-        new = np.isinf(self.times) & (log_g < self.threshold)
-        if np.any(new):
+        """Record the cells that crossed the threshold since the last call. ``log_g`` is kept
+        (not copied) for the next call: pass a new array each time."""
+        new = self._open & (log_g < self.threshold)
+        if new.any():
             before, after = self._log_g[new], log_g[new]
             share = np.clip((before - self.threshold) / np.maximum(before - after, 1e-300),
                             0.0, 1.0)
             self.times[new] = self._t + (t - self._t) * share
-        self._t, self._log_g = float(t), np.array(log_g, dtype=float)
+            self._open &= ~new
+        self._t, self._log_g = float(t), log_g
 
 
 def front_distance(times: np.ndarray, at: float) -> float:
