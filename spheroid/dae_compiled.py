@@ -57,7 +57,7 @@ __all__ = ["bdf_step", "RUNNING", "FINISHED", "STEP_TOO_SMALL", "JACOBIAN_OVERFL
            "SINGULAR"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rescale_matrix(order, factor):
     m = np.zeros((order + 1, order + 1))
     for j in range(order + 1):
@@ -75,7 +75,7 @@ def _rescale_matrix(order, factor):
 _CHUNK = 128
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _change_step(dd, order, factor):
     # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
     # a process on the ahead-of-time module of spheroid.aot does not otherwise import)
@@ -104,7 +104,7 @@ def _change_step(dd, order, factor):
                     dd[i, c] += tmi * old[m, c - start]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _norm_growth(factor, v, scale):
     """RMS of ``factor v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
     total = 0.0
@@ -113,7 +113,7 @@ def _norm_growth(factor, v, scale):
     return math.sqrt(total / (v.size // 2))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
             x, d, step, x_eval, phi_eval):
     """One simplified Newton iteration (:meth:`spheroid.dae.BDFDAE._newton`); returns
@@ -165,7 +165,7 @@ def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, 
     return False, NEWTON_MAXITER
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _converged(x, d, step, phi, x_eval, phi_eval):
     """The last Newton update of a converged iteration, the evaluated iterate kept."""
     for i in range(x.size):
@@ -175,7 +175,7 @@ def _converged(x, d, step, phi, x_eval, phi_eval):
         d[i] += step[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _iteration_matrix(jac, c, lu, piv):
     """Factorise ``[I - c J_F ; J_E]`` into ``lu``; returns LAPACK's ``info``."""
     size = jac.shape[1]
@@ -190,7 +190,7 @@ def _iteration_matrix(jac, c, lu, piv):
     return band_factor(lu, piv, LOWER, UPPER)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
     :func:`spheroid.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
@@ -207,7 +207,7 @@ def _iteration_matrix_columns(jac, c, lut, piv):
     return band_factor_columns(lut, piv)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_eval, phi_eval):
     """Advance by one accepted step; a transcription of :meth:`spheroid.dae.BDFDAE.step`.
 
@@ -332,7 +332,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     return RUNNING
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
     """Whether :func:`spheroid.outcome.classify_state` can decide anything at this observation:
     the same tests on ``thresholds = log(collapse_volume), log(unbounded_volume),
