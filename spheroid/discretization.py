@@ -271,6 +271,15 @@ class Linearization:
         return self._partials[3] - self._partials[1]
 
 
+def resorbed_size_for(necrotic_floor: float) -> float:
+    """``|G|`` below which a cell counts as resorbed with the resorption floor
+    ``necrotic_floor``: ``1e-6`` (the default of :class:`~spheroid.outcome.OutcomeOptions`) or
+    the top of the floor's damping band (:attr:`Discretization.floor_width`), if higher."""
+    log_floor = math.log(check_real("necrotic_floor", necrotic_floor, lower=0.0,
+                                    lower_open=True, upper=0.5))
+    return max(1e-6, math.exp(log_floor + min(Discretization.FLOOR_WIDTH, -0.5 * log_floor)))
+
+
 class Discretization:
     """The discrete spheroid on a grid for given parameters: residuals, rates and Jacobians.
 
@@ -291,8 +300,9 @@ class Discretization:
                  resorption_floor: float | None = None):
         self.grid = grid
         floor = params.necrotic_floor if resorption_floor is None else resorption_floor
-        self.log_floor = math.log(check_real("resorption_floor", floor, lower=0.0,
-                                             lower_open=True, upper=0.5))
+        self.floor = check_real("resorption_floor", floor, lower=0.0, lower_open=True,
+                                upper=0.5)
+        self.log_floor = math.log(self.floor)
         #: width of the damping band: ``log 100``, or half the way to ``|G| = 1`` for a high
         #: floor, so that a cell with ``|G| >= sqrt(g_floor)`` is never damped
         self.floor_width = min(self.FLOOR_WIDTH, -0.5 * self.log_floor)
@@ -309,9 +319,9 @@ class Discretization:
 
     @property
     def resorbed_size(self) -> float:
-        """``|G|`` below which a cell counts as resorbed for this floor: ``1e-6`` (the default of
-        :class:`~spheroid.outcome.OutcomeOptions`) or the top of the damping band, if higher."""
-        return max(1e-6, math.exp(self.log_floor + self.floor_width))
+        """``|G|`` below which a cell counts as resorbed for this floor
+        (:func:`resorbed_size_for`)."""
+        return resorbed_size_for(self.floor)
 
     # ------------------------------------------------------------------ state
     def linearize(self, y: np.ndarray, z: np.ndarray) -> Linearization:

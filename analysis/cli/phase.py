@@ -34,9 +34,8 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.discretization import Discretization, Grid
+    from spheroid.discretization import resorbed_size_for
     from spheroid.outcome import OutcomeOptions
-    from spheroid.parameters import SpheroidParameters
     from spheroid.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
@@ -59,7 +58,7 @@ def _boundary(args) -> None:
     args.n = settings.n if args.n is None else args.n
     args.tol = settings.boundary_tol if args.tol is None else args.tol
     model = model_kwargs(args)
-    resorbed = Discretization(Grid(args.n), SpheroidParameters(**model)).resorbed_size
+    resorbed = resorbed_size_for(model["necrotic_floor"])
     problem = BoundaryProblem(chi=args.chi[0], sigma=args.sigma, kappa=args.kappa,
                               load=args.load, n=args.n, **model,
                               rtol=settings.rtol, atol=settings.atol,

@@ -110,7 +110,7 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
-from spheroid.discretization import Discretization, Grid
+from spheroid.discretization import resorbed_size_for
 from spheroid.outcome import OutcomeOptions
 from spheroid.parameters import SpheroidParameters
 from spheroid.solver import METHODS, simulate
@@ -181,7 +181,7 @@ class BoundaryProblem:
         check_int("n", self.n, lower=8, upper=N_MAX)
         check_real("rtol", self.rtol, lower=1e-13, upper=0.1)
         check_real("atol", self.atol, lower=ATOL_MIN, upper=1.0)
-        resorbed = Discretization(Grid(self.n), self.params(0.0)).resorbed_size
+        resorbed = resorbed_size_for(self.necrotic_floor)
         if self.outcome is None:
             object.__setattr__(self, "outcome", OutcomeOptions(resorbed_size=resorbed))
         check_instance("outcome", self.outcome, OutcomeOptions)

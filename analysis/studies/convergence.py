@@ -278,7 +278,7 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
     at the top of the floor's damping band (as :func:`spheroid.solver.simulate` chooses it)."""
     if steady_rate is None and unbounded_volume is None:
         return None
-    from spheroid.discretization import Discretization, Grid
+    from spheroid.discretization import resorbed_size_for
     from spheroid.outcome import OutcomeOptions
 
     chosen = {}
@@ -286,7 +286,7 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
         chosen["steady_rate"] = steady_rate
     if unbounded_volume is not None:
         chosen["unbounded_volume"] = unbounded_volume
-    resorbed = Discretization(Grid(n), params).resorbed_size
+    resorbed = resorbed_size_for(params.necrotic_floor)
     return OutcomeOptions(resorbed_size=resorbed, **chosen)
 
 

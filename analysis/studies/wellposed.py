@@ -32,7 +32,7 @@ import numpy as np
 from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.studies.convergence import verdict
 from analysis.studies.tradeoff.numerics import observed_order
-from spheroid.discretization import Discretization, Grid
+from spheroid.discretization import Discretization, resorbed_size_for
 from spheroid.outcome import OutcomeOptions
 from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
@@ -84,7 +84,7 @@ def grids(args) -> None:
         start = time.perf_counter()
         outcome = None
         if args.steady_rate is not None:  # below the default 1e-6, which leaves V/V0 ~1e-6 off
-            resorbed = Discretization(Grid(n), params).resorbed_size
+            resorbed = resorbed_size_for(params.necrotic_floor)
             outcome = OutcomeOptions(steady_rate=args.steady_rate, resorbed_size=resorbed)
         run = simulate(params, n=n, t_end=args.t_end, max_records=8, outcome=outcome,
                        rtol=args.rtol)
@@ -105,7 +105,7 @@ def boundary(args) -> None:
         params = SpheroidParameters(**MODELS[args.model])
         outcome = OutcomeOptions(steady_rate=args.steady_rate,
                                  unbounded_volume=args.unbounded_volume,
-                                 resorbed_size=Discretization(Grid(n), params).resorbed_size)
+                                 resorbed_size=resorbed_size_for(params.necrotic_floor))
         problem = BoundaryProblem(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
                            **MODELS[args.model])
         for side in args.sides:
