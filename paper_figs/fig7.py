@@ -88,7 +88,7 @@ from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache
-from analysis.runtime.parallel import ignore_interrupt_if_asked
+from analysis.runtime.parallel import process_pool
 from spheroid.grid_dependence import line_grid_dependence
 from spheroid.parameters import SpheroidParameters
 from spheroid.presets import preset
@@ -284,11 +284,7 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
                        for sigma in SIGMAS)
     else:  # one pool for every sweep (starting a pool costs about a second); the well-posed
         # points are queued first and fill the pool while the paper model's sweeps finish
-        from concurrent.futures import ProcessPoolExecutor
-        from multiprocessing import get_context
-
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"),
-                                 initializer=ignore_interrupt_if_asked) as pool:
+        with process_pool(jobs) as pool:
             futures = {sigma: [pool.submit(_wellposed_task, t) for t in tasks[sigma]]
                        for sigma in SIGMAS}
             try:

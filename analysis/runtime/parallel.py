@@ -33,7 +33,7 @@ from spheroid.progress import ProgressBar, progress_bar
 from symbolic.errors import ParameterError, SolverError, check_int
 
 __all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
-           "connect_scheduler", "run_with_time_limits"]
+           "connect_scheduler", "run_with_time_limits", "process_pool"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -156,10 +156,8 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
             return results
         if executor is not None:
             return _submit_all(fn, items, executor, bar)
-        context = multiprocessing.get_context("spawn")
         try:
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                                     initializer=ignore_interrupt_if_asked) as pool:
+            with process_pool(jobs) as pool:
                 return _submit_all(fn, items, pool, bar)
         except BrokenProcessPool as exc:
             raise SolverError(
@@ -195,6 +193,15 @@ def _submit_all(fn, items: list, executor: Executor, bar: ProgressBar) -> list:
 #: inherited by the workers, which then ignore SIGINT: a worker interrupted while it starts or
 #: waits for work would print a traceback of its own
 IGNORE_INTERRUPT_VARIABLE = "SIZECONTROL_WORKERS_IGNORE_SIGINT"
+
+
+def process_pool(jobs: int) -> ProcessPoolExecutor:
+    """The package's pool of ``jobs`` worker processes: started by ``spawn`` (no state forked
+    from the caller), each ignoring SIGINT if asked (:func:`ignore_interrupt_if_asked`). Use it
+    as a context manager; :func:`parallel_map` makes one when given neither executor nor a
+    single job, and a caller that runs several maps on one pool passes it as ``executor``."""
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=ignore_interrupt_if_asked)
 
 
 def ignore_interrupt_if_asked() -> None:
