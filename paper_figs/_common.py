@@ -24,6 +24,7 @@ __all__ = [
     "DPI",
     "QUALITIES",
     "REGIME_LABELS",
+    "WELL_POSED_COLOR",
     "FinalSizeSlice",
     "ParameterError",
     "RhsCurves",
@@ -40,6 +41,8 @@ __all__ = [
 #: accepted values of every ``compute(quality=...)``
 #: resolution of the PNG files
 DPI = 150
+#: colour of the well-posed model (``growth_gradient > 0``) in Figs. 6, 7 and 8
+WELL_POSED_COLOR = "#5b2a86"
 #: legend / band labels of the regimes
 REGIME_LABELS = {"collapse": "collapse", "size_control": "size control",
                  "unbounded": "unbounded growth"}

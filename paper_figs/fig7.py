@@ -90,13 +90,13 @@ from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import process_pool
 from spheroid.grid_dependence import line_grid_dependence
-from spheroid.parameters import SpheroidParameters
+from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
 from spheroid.presets import preset
 from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate
 from symbolic.errors import check_int
 
-from ._common import check_quality, new_figure, save
+from ._common import WELL_POSED_COLOR, check_quality, new_figure, save
 
 __all__ = ["SIGMAS", "MARK", "SETTINGS", "GROWTH_GRADIENT", "WellPosedLines", "SigmaPanel",
            "Fig7Data", "compute", "plot"]
@@ -121,7 +121,7 @@ SETTINGS = {
 }
 #: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
 #: (:class:`~spheroid.parameters.SpheroidParameters` ``growth_gradient``)
-GROWTH_GRADIENT = 0.1
+GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
 
 
 @dataclass(frozen=True, eq=False)
@@ -360,10 +360,10 @@ def _draw_wellposed(ax, lines: WellPosedLines) -> None:
     for k, (side, values) in enumerate((("collapse", lines.mu_collapse),
                                         ("unbounded", lines.mu_unbounded))):
         a, b = values[0, ok], values[1, ok]
-        ax.fill_betweenx(c, np.minimum(a, b), np.maximum(a, b), color="#5b2a86", alpha=0.5,
-                         lw=1.2, edgecolor="#5b2a86",
+        ax.fill_betweenx(c, np.minimum(a, b), np.maximum(a, b), color=WELL_POSED_COLOR,
+                         alpha=0.5, lw=1.2, edgecolor=WELL_POSED_COLOR,
                          label=None if k else f"well-posed: band N = {coarse} vs {fine}")
-        ax.plot(b, c, "-", color="#5b2a86", lw=2.4, solid_capstyle="round",
+        ax.plot(b, c, "-", color=WELL_POSED_COLOR, lw=2.4, solid_capstyle="round",
                 label=(rf"well-posed model ($\ell_g$ = {lines.growth_gradient:g}), N = {fine}: "
                        "collapse, unbounded") if not k else None)
     text = (rf"well-posed, N = {coarse} vs {fine}:" "\n"

@@ -11,119 +11,119 @@ in the initial ball (``SpheroidRun.material_points(100, seed=0)``); the cross-se
 at ``(r cos phi, r sin phi)`` with their random polar angle ``phi``. Grey paths: every 8th of
 them (sorted by initial radius).
 
+Which model, and why. For ``sigma* != 0`` the paper's model has a singular centre: in A a
+collapse front runs outward from the centre after the caption's window and stops where the grid
+puts it, and in B the onset of its necrotic core after the window moves with the grid
+(docs/numerics.md). The panels therefore draw **the well-posed model** (``growth_gradient =
+ell_g =`` :data:`GROWTH_GRADIENT`, docs/numerics.md "The well-posed model") on the fine grid of
+:data:`WELL_POSED_N` (purple lines, shading, points), and each states its largest difference to
+the coarse grid (:class:`WindowDifference`: both runs store the same times); **the paper's
+model** at :data:`PAPER_MODEL_N` cells is drawn thinly (black) for comparison.
+
 Panels:
 
-* **A** ``0 <= t <= 10``: body radius (black), material paths (grey), necrotic radius (dashed),
+* **A** ``0 <= t <= 10``: body radius, material paths (grey), necrotic radius (dashed),
   necrotic core shaded blue, proliferating shell light red; cross-sections at
   ``t = 0, 0.3, 1.4, 4, 8.5`` (necrotic core blue, proliferating shell light red, marked
   points black), all to the same scale.
-* **A, long times** (not in the paper): what follows the caption's window, on several grids:
-  the outer initial radius of the resorbed core (the collapse front) and ``V/V0`` up to
-  ``t = 1000``.
+* **A, long times** (not in the paper): up to ``t = 1000``, the outer initial radius of the
+  resorbed core (the collapse front) and ``V/V0``: the paper's model on several grids (greys),
+  the well-posed model on its two grids (purple).
 * **B** the window ``0 <= t <= 0.35``: body radius, material paths, cross-sections at
-  ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) with the necrotic radius
-  that appears after the window.
+  ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) of both models, run until
+  ``V > 1e4 V0`` (:data:`OUTCOME_B`: the certain-growth test is off, else the well-posed run
+  would be decided inside the window).
 
-Grids: draft ``n = 50`` for A and B and ``n = 25, 50`` for the long runs of A; paper ``n = 200``
-for A and B and ``n = 25, 50, 100, 200`` for the long runs to ``t = 1000`` (build times in
-docs/figures.md).
+What matches the caption, in both models: in A all material points first move outward, the body
+radius peaks near ``t ~ 1.4``, then every marked point moves back inward and, relative to the
+body, towards the centre; no necrotic core during the rapid growth (``t < 0.3``), then one that
+spreads outward to a thin proliferating rim around a shrinking core; in B fast growth, no
+necrotic core and every marked point moving outward in the window.
 
-What matches the caption (A measured at n = 25, 50, 100, 200; the numbers converge):
+What the models add, and where they differ:
 
-* A: all material points first move outward; the body radius peaks at ``b = 1.889`` at
-  ``t ~ 1.36`` (from 1); then every marked point moves back inward (100 of 100 are below their
-  maximum radius at ``t = 8.5``). Relative to the body the points have moved to the centre: the
-  mean ``r/b`` of the marked points is 0.594 at ``t = 8.5`` against 0.773 at ``t = 0``.
-* A: no necrotic core during the rapid growth, one from ``t = 0.28-0.33`` on (the caption:
-  "between t = 0 and t = 0.3 the tumor grows rapidly without a necrotic core"); it spreads
-  outward to ``r_n = 1.09`` at ``t = 1``, ``1.49`` at ``t = 2``, ``1.63`` at ``t = 8.5``
-  (body ``1.76``): a thin proliferating rim around a shrinking core, as in the caption.
-* A: "close to equilibrium around t = 8.5" holds for the bulk: the median ``|d log|G|/dt|`` over
-  the living cells is 0.017 there, against 13.5 at ``t = 0``.
-* B: in the window the spheroid grows fast (``b`` from 1 to 2.5), has no necrotic core, and every
-  marked point moves outward at every step; the paths spread almost isometrically.
+* A, well-posed model: the body comes to rest (size control, nothing resorbed), as the caption's
+  "eventually all growth stops" says, and the necrotic core is transient: the whole body
+  shrinks for a while after ``t ~ 5``, the rim proliferates again from ``t ~ 8``, and the
+  necrotic core is gone before the steady state (``FrontStudy.necrotic_end``). The largest
+  necrotic-radius difference between the grids is where the rim reappears at the edge (a
+  threshold crossing whose time moves slightly with the grid).
+* A, paper's model: it does not come to rest at ``t ~ 8.5``; from ``t ~ 6.5`` the central
+  cells are crushed and resorbed one after another, and the front stops at a radius that grows
+  with the grid (or is still moving at ``t = 1000`` on fine grids): its final state is
+  grid-dependent, and the resorbed core stays (crushed material at the centre, counted as
+  necrotic by ``necrotic_radius``).
+* B: the well-posed model has no necrotic core in the whole run; the paper's model has one after
+  the window, from the centre, at a time that moves with the grid, small against the body.
+* The caption's "white ring" in the snapshots is not reproduced as such; the necrotic core is
+  shaded blue and the proliferating shell light red, as in the ``(t, r)`` panel.
 
-What differs, and why:
-
-* A does not come to rest at ``t ~ 8.5``. From ``t ~ 6.5`` the central cells are crushed and
-  resorbed one after another (docs/design.md points 5 and 6: a collapse front running outward from
-  the singular centre) while the rest of the body keeps shrinking slowly. The front position
-  converges with the grid at early and moderate times (initial radius 0.38-0.40 at ``t = 100``
-  for n = 25-200; 0.50 at ``t = 200`` for n = 50, 100, 200; 0.66 at ``t = 500`` for n = 100
-  and 200, ``V/V0 = 3.77, 3.71``), but where it stops does not: at n = 25 it
-  stops at ``R = 0.48`` (size control decided at ``t = 447``, ``V/V0 = 4.60``), at n = 50 at
-  ``R = 0.58`` (``t ~ 700``, ``V/V0 = 4.16``); at n = 100 it is at ``R = 0.72``
-  (``V/V0 = 3.27``) and at n = 200 at ``R = 0.79`` (``V/V0 = 2.68``) at ``t = 1000``, still
-  moving. A quick check at n = 50, ``t_end = 50``, ended ``undecided`` with 14 of 50 cells
-  resorbed (``R = 0.28``): the front had not stopped yet. Whether the front runs through the
-  whole body or stops in the continuum limit is therefore not settled by these runs; the final
-  state of A is grid-dependent and the caption's "eventually all growth stops" is not confirmed.
-  The caption's window (to ``t ~ 8.5``) is before the front has gone far (one or two cells,
-  ``R = 0.02-0.04``), which is why we draw A on ``0 <= t <= 10`` and show the long times
-  beside it.
-* Where a coarse run does come to rest (n = 25, 50), the *shrinking* region disappears, as the
-  paper's discussion says, but the resorbed core stays: crushed material of initial radius
-  0.48-0.58 (11-20 % of the initial volume) at the centre, current radius ~0.05, which
-  ``necrotic_radius`` still counts as necrotic. The necrotic core does not vanish as such.
-* A: the caption's "white ring" in the snapshots is not reproduced as such; we shade the
-  necrotic core blue and the proliferating shell light red in the cross-sections as in the
-  ``(t, r)`` panel.
-* B has a necrotic core after the window: the central cells start to shrink at
-  ``t = 0.59, 0.51, 0.47, 0.44`` for n = 50, 100, 200, 400 (grid-dependent; converging to about
-  0.4, hence the window 0.35), and the necrotic radius reaches ~0.48 while the body radius reaches
-  ~22 (2 % of it) when the run ends ``unbounded`` (``V > 1e4 V0``, ``t = 1.80``). From
-  ``t ~ 1.0`` three of the 100 marked points (the innermost) move inward. The caption's "no
-  necrotic core" holds for the window drawn, not for the whole run. (At n = 25 the run is decided
-  ``unbounded`` already at ``t = 0.38``, before the core appears, by the certain-growth test.)
+The numbers, with the commands that re-run them, are in docs/figures.md and docs/numerics.md
+("Figs. 6, 8 and Table 1 on two grids").
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from spheroid.parameters import SpheroidParameters
-from spheroid.presets import preset
+from spheroid.outcome import OutcomeOptions
+from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
 from spheroid.scenarios import FIG8A, FIG8B
 from spheroid.solver import simulate
 
-from . import QUALITY_PRESETS
-from ._common import check_quality, new_figure, save
+from ._common import WELL_POSED_COLOR, check_quality, new_figure, save
 
-__all__ = ["CHI", "KAPPA", "LOAD", "MU_A", "MU_B", "SIGMA_A", "SIGMA_B", "WINDOW_A", "WINDOW_B",
-           "Fig8Case", "Fig8Data", "FrontStudy", "compute", "parameters", "plot"]
+__all__ = ["CHI", "GROWTH_GRADIENT", "KAPPA", "LOAD", "MU_A", "MU_B", "PAPER_MODEL_N", "SIGMA_A",
+           "SIGMA_B", "WELL_POSED_N", "WINDOW_A", "WINDOW_B", "Fig8Case", "Fig8Data",
+           "FrontStudy", "WindowDifference", "compute", "parameters", "plot"]
 
 #: the caption's parameters (:data:`spheroid.scenarios.FIG8A`, :data:`spheroid.scenarios.FIG8B`)
 CHI, KAPPA, LOAD = FIG8A.params.chi, FIG8A.params.kappa, FIG8A.params.load
 MU_A, SIGMA_A = FIG8A.params.mu, FIG8A.params.sigma
 MU_B, SIGMA_B = FIG8B.params.mu, FIG8B.params.sigma
 G0 = 1.0
-#: time windows drawn (A: the caption's transient to t ~ 8.5; B: before the necrotic core)
+#: time windows drawn (A: the caption's transient to t ~ 8.5; B: before the paper's model's
+#: necrotic core)
 WINDOW_A = FIG8A.t_end
 WINDOW_B = 0.35
 SNAPSHOTS_A = (0.0, 0.3, 1.4, 4.0, 8.5)
 SNAPSHOTS_B = (0.0, 0.12, 0.24, 0.35)
+#: stored times per unit of the window (the runs store exactly these times, ``t_eval``, so that
+#: two grids are compared at the same times)
+SAMPLES_PER_WINDOW = 850
 MARKED = 100
 MARK_SEED = 0
 PATH_EVERY = 8  # grey paths: every 8th marked point (sorted by initial radius)
 T_END_B = FIG8B.t_end  # B runs on after the window until its outcome is decided (unbounded)
+#: B's outcome test without the certain-growth test (``|G|`` stays far below this before the
+#: volume cap), so that every run goes past the window to ``V > 1e4 V0``: the well-posed model's
+#: certain-growth test fires at ``t ~ 0.3``, inside the window
+OUTCOME_B = OutcomeOptions(certain_growth_size=1e8)
 T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
-#: grid of the A and B runs; grids of the long A runs
-_N = {quality: preset(name).n for quality, name in QUALITY_PRESETS.items()}
-_LONG = {"draft": ((25, T_LONG), (50, T_LONG)),
-         "paper": ((25, T_LONG), (50, T_LONG), (100, T_LONG), (200, T_LONG))}
+#: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)
+GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
+#: the well-posed model's two grids (coarse, fine) at each quality (``N ell_g >= 5``); A and B
+#: are drawn from the fine one, the long runs of A on both
+WELL_POSED_N = {"draft": (50, 100), "paper": (100, 200)}
+#: the paper's model, thin, in A and B: the paper's likely resolution (as Figs. 6 and 7)
+PAPER_MODEL_N = 50
+#: grids of the paper's model's long runs of A (thin lines: where its front stops moves with N)
+_LONG = {"draft": (25, 50), "paper": (25, 50, 100, 200)}
 _LONG_SAMPLES = {"draft": 600, "paper": 1500}
 
 NECROTIC_COLOR = "#9fb8e0"
 PROLIFERATING_COLOR = "#f4c2c2"
+PAPER_COLOR = "0.15"
 
 
-def parameters(panel: str) -> SpheroidParameters:
-    """The caption's parameters of panel ``"A"`` or ``"B"``."""
-    return {"A": FIG8A, "B": FIG8B}[panel].params
+def parameters(panel: str, growth_gradient: float = 0.0) -> SpheroidParameters:
+    """The caption's parameters of panel ``"A"`` or ``"B"``, in the paper's model
+    (``growth_gradient = 0``) or the well-posed one."""
+    return replace({"A": FIG8A, "B": FIG8B}[panel].params, growth_gradient=growth_gradient)
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,26 +132,29 @@ class Fig8Case:
 
     Attributes
     ----------
-    mu, sigma, n, window : parameters, grid, drawn window.
+    mu, sigma, growth_gradient, n, window : parameters (``growth_gradient`` 0: the paper's
+        model), grid, drawn window.
     outcome, reason, t_final, seconds : of the whole run (which may go on after the window).
-    t : (m,) recorded times in the window; ``radius``, ``necrotic`` (m,) body and necrotic radius.
+    t : (m,) stored times of the window; ``radius``, ``necrotic`` (m,) body and necrotic radius.
     marked_R, marked_polar : (p,) initial radius and polar angle of the marked points;
         ``marked_r`` (m, p) their current radius.
     path_index : indices of the marked points drawn as grey paths.
-    snap_t : (k,) snapshot times (nearest recorded); ``snap_index`` their record indices.
-    necrotic_max, necrotic_onset : largest necrotic radius and first time with one (NaN: none)
-        in the window.
+    snap_t : (k,) snapshot times; ``snap_index`` their record indices.
+    necrotic_max, necrotic_onset : largest necrotic radius and first stored time with one (NaN:
+        none) in the window.
     inward_fraction : fraction of marked points below their maximum radius at the window's end.
     outward_fraction : fraction of marked points whose radius never decreases in the window.
     radius_max, t_radius_max : peak body radius and its time.
     full_t, full_radius, full_necrotic : (M,) the whole run, window and after.
     after_onset : first time after the window with a necrotic core (NaN: none).
+    necrotic_end : last time of the whole run with a necrotic core (NaN: none).
     after_inward_count, after_inward_time : marked points that move inward at some step of the
         whole run, and the first such time (NaN: none).
     """
 
     mu: float
     sigma: float
+    growth_gradient: float
     n: int
     window: float
     outcome: str
@@ -177,16 +180,41 @@ class Fig8Case:
     full_radius: np.ndarray
     full_necrotic: np.ndarray
     after_onset: float
+    necrotic_end: float
     after_inward_count: int
     after_inward_time: float
 
 
 @dataclass(frozen=True, eq=False)
-class FrontStudy:
-    """Long runs of panel A on several grids, resampled on a common time grid.
+class WindowDifference:
+    """The largest differences between the well-posed model's two grids in a window (the same
+    stored times on both).
 
     Attributes
     ----------
+    n : (2,) the coarse and the fine grid.
+    radius, necrotic : body and necrotic radius over the window.
+    marked : current radius of the marked points (the same initial points) over the window.
+    where_necrotic : time of the largest necrotic-radius difference.
+    necrotic_onset : of the onset times (the stored times are ``window / SAMPLES_PER_WINDOW``
+        apart; 0 when neither grid has a necrotic core).
+    """
+
+    n: np.ndarray
+    radius: float
+    necrotic: float
+    where_necrotic: float
+    marked: float
+    necrotic_onset: float
+
+
+@dataclass(frozen=True, eq=False)
+class FrontStudy:
+    """Long runs of panel A of one model on several grids, resampled on a common time grid.
+
+    Attributes
+    ----------
+    growth_gradient : the model (0: the paper's).
     n : (g,) grids; ``t_final`` (g,) where each run ended; ``outcome`` (g,) its outcome;
         ``seconds`` (g,) wall times.
     t : (s,) common times in ``[0, T_LONG]``.
@@ -194,8 +222,11 @@ class FrontStudy:
         of a run decided ``size_control`` its last value (steady), after an undecided end NaN.
     volume : (g, s) ``V/V0`` (same convention).
     front_final, volume_final : (g,) at each run's end.
+    necrotic_end : (g,) last recorded time with a necrotic core (the resorbed core counts as
+        necrotic: a run that keeps one has ``t_final``; NaN: never one).
     """
 
+    growth_gradient: float
     n: np.ndarray
     t_final: np.ndarray
     outcome: np.ndarray
@@ -205,18 +236,26 @@ class FrontStudy:
     volume: np.ndarray
     front_final: np.ndarray
     volume_final: np.ndarray
+    necrotic_end: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
 class Fig8Data:
-    """Data of Fig. 8: panels A and B and the long-time study of A."""
+    """Data of Fig. 8: panels A and B of the well-posed model (fine grid) with their grid
+    differences, the paper's model's A and B for comparison, and the long-time study of A in
+    both models."""
 
     chi: float
     kappa: float
     load: float
     a: Fig8Case
     b: Fig8Case
+    a_difference: WindowDifference
+    b_difference: WindowDifference
+    a_paper: Fig8Case
+    b_paper: Fig8Case
     long: FrontStudy
+    long_wellposed: FrontStudy
 
 
 def _first(t: np.ndarray, mask: np.ndarray) -> float:
@@ -224,74 +263,122 @@ def _first(t: np.ndarray, mask: np.ndarray) -> float:
     return float(t[k[0]]) if k.size else float("nan")
 
 
-def _case(panel: str, n: int, window: float, t_end: float, snapshots) -> Fig8Case:
-    params = parameters(panel)
-    run = simulate(params, n=n, t_end=t_end, g0=G0, max_records=20000,
+def _window_times(window: float, snapshots) -> np.ndarray:
+    return np.union1d(np.linspace(0.0, window, SAMPLES_PER_WINDOW + 1), snapshots)
+
+
+def _case(panel: str, growth_gradient: float, n: int, window: float, t_end: float, snapshots,
+          outcome: OutcomeOptions | None = None) -> Fig8Case:
+    """Panel ``panel`` of one model on ``n`` cells: the window stored at fixed times, and (when
+    ``t_end > window``) the whole run."""
+    params = parameters(panel, growth_gradient)
+    times = _window_times(window, snapshots)
+    run = simulate(params, n=n, t_end=window, g0=G0, t_eval=times, outcome=outcome,
                    progress=sys.stderr.isatty())
-    full_t = run.t
-    full_nec = run.necrotic_radius(NECROTIC_TOL)
-    full_radius = np.exp(run.z[:, -1])  # outer node radius r_N
+    if len(run.t) < len(times):
+        raise RuntimeError(f"Fig. 8{panel} (growth_gradient = {growth_gradient:g}, n = {n}) "
+                           f"ended {run.outcome} at t = {run.t_final:g}, inside the window "
+                           f"t <= {window:g}: {run.reason}")
+    whole = run if t_end <= window else simulate(params, n=n, t_end=t_end, g0=G0,
+                                                 max_records=20000, outcome=outcome,
+                                                 progress=sys.stderr.isatty())
+    t = run.t
+    necrotic = run.necrotic_radius(NECROTIC_TOL)
+    radius = np.exp(run.z[:, -1])  # outer node radius r_N
     marks = run.material_points(MARKED, seed=MARK_SEED)
-    inside = full_t <= window * (1 + 1e-12)
-    t, r = full_t[inside], marks.r[inside]
-    radius, necrotic = full_radius[inside], full_nec[inside]
-    snap_index = np.array(sorted({int(np.argmin(np.abs(t - s))) for s in snapshots}))
-    steps = np.diff(r, axis=0)
-    all_steps = np.diff(marks.r, axis=0)
+    r = marks.r
+    full_t = whole.t
+    full_nec = whole.necrotic_radius(NECROTIC_TOL)
+    all_r = whole.material_points(MARKED, seed=MARK_SEED).r
+    all_steps = np.diff(all_r, axis=0)
     moves_in = np.any(all_steps < 0, axis=0)
     first_in = [float(full_t[1:][all_steps[:, q] < 0][0]) for q in np.flatnonzero(moves_in)]
+    snap_index = np.array([int(np.flatnonzero(t == s)[0]) for s in snapshots])
     after = full_t > window
     imax = int(np.argmax(radius))
+    on = np.flatnonzero(full_nec > 0)
     return Fig8Case(
-        mu=params.mu, sigma=params.sigma, n=n, window=float(window), outcome=run.outcome,
-        reason=run.reason, t_final=run.t_final, seconds=float(run.stats.seconds),
+        mu=params.mu, sigma=params.sigma, growth_gradient=float(growth_gradient), n=n,
+        window=float(window), outcome=whole.outcome, reason=whole.reason,
+        t_final=whole.t_final,
+        seconds=float(run.stats.seconds + (0.0 if whole is run else whole.stats.seconds)),
         t=t, radius=radius, necrotic=necrotic, marked_R=marks.R, marked_polar=marks.polar,
         marked_r=r, path_index=np.arange(PATH_EVERY // 2, MARKED, PATH_EVERY),
         snap_t=t[snap_index], snap_index=snap_index,
         necrotic_max=float(necrotic.max()), necrotic_onset=_first(t, necrotic > 0),
         inward_fraction=float(np.mean(r[-1] < r.max(axis=0) * (1 - 1e-9))),
-        outward_fraction=float(np.mean(np.all(steps >= 0, axis=0))),
+        outward_fraction=float(np.mean(np.all(np.diff(r, axis=0) >= 0, axis=0))),
         radius_max=float(radius[imax]), t_radius_max=float(t[imax]),
-        full_t=full_t, full_radius=full_radius, full_necrotic=full_nec,
+        full_t=full_t, full_radius=np.exp(whole.z[:, -1]), full_necrotic=full_nec,
         after_onset=_first(full_t[after], full_nec[after] > 0),
+        necrotic_end=float(full_t[on[-1]]) if on.size else float("nan"),
         after_inward_count=int(moves_in.sum()),
         after_inward_time=min(first_in) if first_in else float("nan"))
 
 
-def _front_study(grids, samples: int) -> FrontStudy:
+def window_difference(coarse: Fig8Case, fine: Fig8Case) -> WindowDifference:
+    """The :class:`WindowDifference` of one panel on two grids."""
+    if not np.array_equal(coarse.t, fine.t):
+        raise ValueError("the two runs must store the same times")
+    onsets = (coarse.necrotic_onset, fine.necrotic_onset)
+    if all(np.isnan(onsets)):
+        onset = 0.0
+    else:
+        onset = abs(onsets[1] - onsets[0])  # NaN when only one grid has a core: not converged
+    necrotic = np.abs(fine.necrotic - coarse.necrotic)
+    return WindowDifference(
+        n=np.array([coarse.n, fine.n]),
+        radius=float(np.max(np.abs(fine.radius - coarse.radius))),
+        necrotic=float(necrotic.max()), where_necrotic=float(fine.t[int(np.argmax(necrotic))]),
+        marked=float(np.max(np.abs(fine.marked_r - coarse.marked_r))),
+        necrotic_onset=float(onset))
+
+
+def _front_study(growth_gradient: float, grids, samples: int) -> FrontStudy:
     t_common = np.linspace(0.0, T_LONG, samples)
     rows = []
-    for n, t_end in grids:
-        run = simulate(parameters("A"), n=n, t_end=t_end, g0=G0, max_records=20000,
-                       progress=sys.stderr.isatty())
+    for n in grids:
+        run = simulate(parameters("A", growth_gradient), n=n, t_end=T_LONG, g0=G0,
+                       max_records=20000, progress=sys.stderr.isatty())
         front = np.array([run.profiles(i).resorbed_core_radius for i in range(len(run.t))])
         k = np.clip(np.searchsorted(run.t, t_common, side="right") - 1, 0, len(run.t) - 1)
         front_c, volume_c = front[k], run.volume_ratio[k]
         if run.outcome != "size_control":  # nothing is known after an undecided end
             front_c = np.where(t_common <= run.t_final, front_c, np.nan)
             volume_c = np.where(t_common <= run.t_final, volume_c, np.nan)
+        necrotic = np.flatnonzero(run.necrotic_radius(NECROTIC_TOL) > 0)
         rows.append((n, run.t_final, run.outcome, run.stats.seconds, front_c, volume_c,
-                     front[-1], run.volume_ratio[-1]))
+                     front[-1], run.volume_ratio[-1],
+                     run.t[necrotic[-1]] if necrotic.size else np.nan))
     cols = list(zip(*rows))
-    return FrontStudy(n=np.array(cols[0]), t_final=np.array(cols[1], dtype=float),
-                      outcome=np.array(cols[2]), seconds=np.array(cols[3], dtype=float),
-                      t=t_common, front=np.array(cols[4]), volume=np.array(cols[5]),
+    return FrontStudy(growth_gradient=float(growth_gradient), n=np.array(cols[0]),
+                      t_final=np.array(cols[1], dtype=float), outcome=np.array(cols[2]),
+                      seconds=np.array(cols[3], dtype=float), t=t_common,
+                      front=np.array(cols[4]), volume=np.array(cols[5]),
                       front_final=np.array(cols[6], dtype=float),
-                      volume_final=np.array(cols[7], dtype=float))
+                      volume_final=np.array(cols[7], dtype=float),
+                      necrotic_end=np.array(cols[8], dtype=float))
 
 
 def compute(quality: str = "draft") -> Fig8Data:
-    """Panels A (to ``WINDOW_A``) and B (run to its outcome, drawn to ``WINDOW_B``), and the
-    long runs of A."""
+    """Panels A (to ``WINDOW_A``) and B (run to ``V > 1e4 V0``, drawn to ``WINDOW_B``) of the
+    well-posed model on two grids and of the paper's model on one, and the long runs of A."""
     quality = check_quality(quality)
-    n = _N[quality]
-    a = _case("A", n, WINDOW_A, WINDOW_A, SNAPSHOTS_A)
-    b = _case("B", n, WINDOW_B, T_END_B, SNAPSHOTS_B)
-    return Fig8Data(CHI, KAPPA, LOAD, a, b, _front_study(_LONG[quality], _LONG_SAMPLES[quality]))
+    grids = WELL_POSED_N[quality]
+    a_runs = [_case("A", GROWTH_GRADIENT, n, WINDOW_A, WINDOW_A, SNAPSHOTS_A) for n in grids]
+    b_runs = [_case("B", GROWTH_GRADIENT, n, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B)
+              for n in grids]
+    return Fig8Data(
+        CHI, KAPPA, LOAD, a=a_runs[1], b=b_runs[1],
+        a_difference=window_difference(*a_runs), b_difference=window_difference(*b_runs),
+        a_paper=_case("A", 0.0, PAPER_MODEL_N, WINDOW_A, WINDOW_A, SNAPSHOTS_A),
+        b_paper=_case("B", 0.0, PAPER_MODEL_N, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B),
+        long=_front_study(0.0, _LONG[quality], _LONG_SAMPLES[quality]),
+        long_wellposed=_front_study(GROWTH_GRADIENT, grids, _LONG_SAMPLES[quality]))
 
 
 # ----------------------------------------------------------------------------- drawing
-def _radius_panel(ax, case: Fig8Case, *, shade_necrotic: bool) -> None:
+def _radius_panel(ax, case: Fig8Case, paper: Fig8Case, *, shade_necrotic: bool) -> None:
     t = case.t
     if shade_necrotic:
         ax.fill_between(t, 0.0, case.necrotic, color=NECROTIC_COLOR, lw=0,
@@ -301,14 +388,28 @@ def _radius_panel(ax, case: Fig8Case, *, shade_necrotic: bool) -> None:
     for q in case.path_index:
         ax.plot(t, case.marked_r[:, q], color="0.45", lw=0.8)
     ax.plot([], [], color="0.45", lw=0.8, label="material points")
-    ax.plot(t, case.radius, color="k", lw=2.0, label=r"spheroid radius $\hat b$")
-    ax.plot(t, case.necrotic, color="k", lw=1.2, ls="--", label="necrotic radius")
+    ax.plot(t, case.radius, color=WELL_POSED_COLOR, lw=2.2, label=r"spheroid radius $\hat b$")
+    ax.plot(t, case.necrotic, color=WELL_POSED_COLOR, lw=1.4, ls="--", label="necrotic radius")
+    ax.plot(paper.t, paper.radius, color=PAPER_COLOR, lw=0.8,
+            label=f"paper's model, N = {paper.n}: $\\hat b$ (thin)")
+    if np.any(paper.necrotic > 0):
+        ax.plot(paper.t, paper.necrotic, color=PAPER_COLOR, lw=0.8, ls="--",
+                label="paper's model: necrotic radius")
     for ts in case.snap_t:
         ax.axvline(ts, color="0.3", lw=0.5, ls=":")
     ax.set_xlim(0.0, case.window)
-    ax.set_ylim(0.0, 1.08 * float(case.radius.max()))
+    ax.set_ylim(0.0, 1.08 * float(max(case.radius.max(), paper.radius.max())))
     ax.set_xlabel(r"$\hat t$ (time of the tensor growth law)")
     ax.set_ylabel(r"current radius $\hat r$")
+
+
+def _difference_note(diff: WindowDifference) -> str:
+    note = (f"N = {diff.n[0]} vs {diff.n[1]}: largest difference of $\\hat b$ {diff.radius:.1e}, "
+            f"of the material points {diff.marked:.1e}")
+    if diff.necrotic > 0:
+        note += (f",\nof the necrotic radius {diff.necrotic:.1e} (at $\\hat t$ = "
+                 f"{diff.where_necrotic:.3g}), of its onset {diff.necrotic_onset:.2g}")
+    return note
 
 
 def _snapshots(fig, spec, case: Fig8Case, letter: str) -> None:
@@ -336,64 +437,91 @@ def _snapshots(fig, spec, case: Fig8Case, letter: str) -> None:
         ax.set_title(rf"{letter}: $\hat t={case.t[i]:.3g}$", fontsize=8, pad=2)
 
 
-def _long_panel(ax_front, ax_volume, study: FrontStudy, case_a: Fig8Case) -> None:
+def _outcome_label(study: FrontStudy, j: int) -> str:
+    outcome = str(study.outcome[j])
+    what = ("size control" if outcome == "size_control"
+            else f"{outcome} (end time)" if outcome == "undecided" else outcome)
+    return f"{what} at t = {study.t_final[j]:.4g}"
+
+
+def _long_panel(ax_front, ax_volume, paper: FrontStudy, wellposed: FrontStudy,
+                case_a: Fig8Case) -> None:
     from matplotlib import colormaps
 
-    cmap = colormaps["plasma"]
-    colors = [cmap(x) for x in np.linspace(0.1, 0.75, len(study.n))]
-    for j, n in enumerate(study.n):
-        live = study.t <= study.t_final[j]
-        what = ("size control" if study.outcome[j] == "size_control"
-                else f"{study.outcome[j]} (end time)" if study.outcome[j] == "undecided"
-                else str(study.outcome[j]))
-        label = (f"n = {n}: {what} at t = {study.t_final[j]:.4g}, "
-                 f"front {study.front_final[j]:.3g}")
-        ax_front.plot(study.t[live], study.front[j, live], color=colors[j], lw=1.4,
+    cmap = colormaps["Greys"]
+    shades = [cmap(x) for x in np.linspace(0.45, 0.95, len(paper.n))]
+    for j, n in enumerate(paper.n):
+        live = paper.t <= paper.t_final[j]
+        label = (f"paper's model, N = {n}: {_outcome_label(paper, j)}, "
+                 f"front {paper.front_final[j]:.3g}")
+        ax_front.plot(paper.t[live], paper.front[j, live], color=shades[j], lw=0.9,
                       drawstyle="steps-post", label=label)
-        ax_front.plot(study.t[~live], study.front[j, ~live], color=colors[j], lw=1.0, ls=":")
-        ax_volume.plot(study.t[live], study.volume[j, live], color=colors[j], lw=1.4)
-        ax_volume.plot(study.t[~live], study.volume[j, ~live], color=colors[j], lw=1.0, ls=":")
+        ax_front.plot(paper.t[~live], paper.front[j, ~live], color=shades[j], lw=0.7, ls=":")
+        ax_volume.plot(paper.t[live], paper.volume[j, live], color=shades[j], lw=0.9)
+        ax_volume.plot(paper.t[~live], paper.volume[j, ~live], color=shades[j], lw=0.7, ls=":")
+    coarse, fine = wellposed.n
+    gap = abs(wellposed.volume_final[1] - wellposed.volume_final[0])
+    ax_front.plot(wellposed.t, wellposed.front[-1], color=WELL_POSED_COLOR, lw=2.4,
+                  label=(f"well-posed, N = {fine}: {_outcome_label(wellposed, 1)}, "
+                         f"nothing resorbed,\nnecrotic core gone from t = "
+                         f"{wellposed.necrotic_end[1]:.3g} (N = {coarse}: "
+                         f"{wellposed.necrotic_end[0]:.3g})"))
+    ax_volume.plot(wellposed.t, wellposed.volume[-1], color=WELL_POSED_COLOR, lw=2.4)
+    ax_volume.text(0.98, 0.95, f"well-posed: $V/V_0$ = {wellposed.volume_final[1]:.5f} "
+                   f"(N = {coarse} vs {fine}: {gap:.1e})", transform=ax_volume.transAxes,
+                   ha="right", va="top", fontsize=7, color=WELL_POSED_COLOR)
     for ax in (ax_front, ax_volume):
         ax.axvspan(0.0, case_a.window, color="0.85", lw=0)
-        ax.set_xlim(0.0, float(study.t[-1]))
+        ax.set_xlim(0.0, float(paper.t[-1]))
         ax.tick_params(labelsize=8)
-    ax_front.set_ylim(0.0, 1.0)
+    ax_front.set_ylim(-0.03, 1.0)
     ax_front.set_ylabel("resorbed core:\nouter initial radius $\\hat R$", fontsize=8)
-    ax_front.legend(fontsize=7, loc="lower right", framealpha=0.9)
+    ax_front.legend(fontsize=6.5, loc="center right", framealpha=0.9)
     ax_front.text(0.01, 0.97, f"grey band: window of A (t <= {case_a.window:g})\n"
                   "dotted: steady after the run's end\n"
-                  "where the front stops depends on the grid", transform=ax_front.transAxes,
-                  fontsize=7, va="top")
+                  "paper's model: where the front stops depends on the grid",
+                  transform=ax_front.transAxes, fontsize=7, va="top")
     ax_volume.set_ylabel(r"$V/V_0$", fontsize=8)
     ax_volume.set_xlabel(r"$\hat t$", fontsize=8)
 
 
-def _after_window(ax, case: Fig8Case) -> None:
-    t = case.full_t
-    ax.semilogy(t, case.full_radius, color="k", lw=1.8, label=r"$\hat b$")
-    nec = case.full_necrotic
-    ax.semilogy(t[nec > 0], nec[nec > 0], color="k", lw=1.2, ls="--", label="necrotic radius")
+def _after_window(ax, case: Fig8Case, paper: Fig8Case) -> None:
+    ax.semilogy(case.full_t, case.full_radius, color=WELL_POSED_COLOR, lw=2.2,
+                label=r"$\hat b$")
+    ax.semilogy(paper.full_t, paper.full_radius, color=PAPER_COLOR, lw=0.8,
+                label=f"paper's model, N = {paper.n}: $\\hat b$")
+    nec = paper.full_necrotic
+    ax.semilogy(paper.full_t[nec > 0], nec[nec > 0], color=PAPER_COLOR, lw=0.8, ls="--",
+                label="paper's model: necrotic radius")
+    if np.any(case.full_necrotic > 0):
+        nec = case.full_necrotic
+        ax.semilogy(case.full_t[nec > 0], nec[nec > 0], color=WELL_POSED_COLOR, lw=1.4, ls="--",
+                    label="necrotic radius")
     ax.axvspan(0.0, case.window, color=PROLIFERATING_COLOR, lw=0, label="window of B")
-    ax.set_xlim(0.0, float(t[-1]))
+    ax.set_xlim(0.0, float(max(case.full_t[-1], paper.full_t[-1])))
+    ax.set_ylim(bottom=1e-3)  # room for the notes below the necrotic radius
     ax.set_xlabel(r"$\hat t$", fontsize=8)
     ax.set_ylabel(r"radius (log)", fontsize=8)
     ax.tick_params(labelsize=8)
     ax.legend(fontsize=7, loc="upper left")
-    note = (f"run ends {case.outcome} at t = {case.t_final:.3g}\n"
-            f"necrotic core from t = {case.after_onset:.3g}\n"
-            f"(max radius {np.max(nec):.2g} of {case.full_radius[-1]:.3g})")
-    if case.after_inward_count:
-        note += (f";\n{case.after_inward_count} of {MARKED} points move inward "
-                 f"from t = {case.after_inward_time:.3g}")
-    ax.text(0.98, 0.04, note, transform=ax.transAxes, fontsize=7, ha="right", va="bottom")
+    note = (f"well-posed: {case.outcome} at t = {case.t_final:.3g}, "
+            + ("no necrotic core" if np.isnan(case.after_onset)
+               else f"necrotic core from t = {case.after_onset:.3g}")
+            + f"\npaper's model: {paper.outcome} at t = {paper.t_final:.3g}, necrotic core "
+            f"from t = {paper.after_onset:.3g}\n(grid-dependent; max radius "
+            f"{np.max(paper.full_necrotic):.2g} of {paper.full_radius[-1]:.3g})")
+    if paper.after_inward_count:
+        note += (f"; {paper.after_inward_count} of {MARKED} points move inward "
+                 f"from t = {paper.after_inward_time:.3g}")
+    ax.text(0.98, 0.04, note, transform=ax.transAxes, fontsize=6.5, ha="right", va="bottom")
     ax.set_title("B after the window (whole run)", fontsize=9)
 
 
 def plot(data: Fig8Data, path):
     """Draw Fig. 8 to ``<path>.png`` and ``<path>.pdf``; return both paths."""
-    fig = new_figure((13.0, 12.5))
-    outer = fig.add_gridspec(4, 1, left=0.06, right=0.985, bottom=0.05, top=0.94,
-                             height_ratios=[1.35, 0.62, 1.1, 0.62], hspace=0.32)
+    fig = new_figure((13.0, 13.0))
+    outer = fig.add_gridspec(4, 1, left=0.06, right=0.985, bottom=0.05, top=0.925,
+                             height_ratios=[1.35, 0.62, 1.1, 0.62], hspace=0.34)
     row_a = outer[0].subgridspec(1, 2, width_ratios=[1.45, 1.0], wspace=0.2)
     ax_a = fig.add_subplot(row_a[0, 0])
     right = row_a[0, 1].subgridspec(2, 1, hspace=0.08)
@@ -405,27 +533,39 @@ def plot(data: Fig8Data, path):
     ax_b2 = fig.add_subplot(row_b[0, 1])
 
     a, b = data.a, data.b
-    _radius_panel(ax_a, a, shade_necrotic=True)
+    _radius_panel(ax_a, a, data.a_paper, shade_necrotic=True)
     ax_a.legend(fontsize=7, loc="lower right", framealpha=0.9)
-    ax_a.set_title(rf"A   $\hat\mu^*={a.mu:g}$, $\hat\sigma^*={a.sigma:g}$ (n = {a.n}): "
+    ax_a.text(0.01, 0.02, _difference_note(data.a_difference), transform=ax_a.transAxes,
+              fontsize=7, va="bottom", bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
+    ax_a.set_title(rf"A   $\hat\mu^*={a.mu:g}$, $\hat\sigma^*={a.sigma:g}$: "
                    f"necrotic core from t = {a.necrotic_onset:.2g}; peak radius "
-                   f"{a.radius_max:.3g} at t = {a.t_radius_max:.2g}, then inward flow",
+                   f"{a.radius_max:.4g} at t = {a.t_radius_max:.2g}, then inward flow",
                    loc="left", fontsize=9)
-    _long_panel(ax_front, ax_volume, data.long, a)
-    ax_front.set_title("A at long times (beyond the caption): a collapse front from the "
-                       "centre", fontsize=9)
+    _long_panel(ax_front, ax_volume, data.long, data.long_wellposed, a)
+    ax_front.set_title("A at long times (beyond the caption): the paper's model's collapse "
+                       "front", fontsize=9)
     _snapshots(fig, outer[1], a, "A")
 
-    _radius_panel(ax_b, b, shade_necrotic=False)
+    _radius_panel(ax_b, b, data.b_paper, shade_necrotic=False)
     ax_b.legend(fontsize=7, loc="upper left", framealpha=0.9)
-    ax_b.set_title(rf"B   $\hat\mu^*={b.mu:g}$, $\hat\sigma^*={b.sigma:g}$ (n = {b.n}): "
+    ax_b.text(0.99, 0.02, _difference_note(data.b_difference), transform=ax_b.transAxes,
+              fontsize=7, va="bottom", ha="right",
+              bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
+    ax_b.set_title(rf"B   $\hat\mu^*={b.mu:g}$, $\hat\sigma^*={b.sigma:g}$: "
                    f"no necrotic core for t <= {b.window:g}; all points move outward",
                    loc="left", fontsize=9)
-    _after_window(ax_b2, b)
+    _after_window(ax_b2, b, data.b_paper)
     _snapshots(fig, outer[3], b, "B")
 
     fig.suptitle(rf"Fig. 8  transient dynamics and the necrotic core: "
                  rf"$\hat p_{{ext}}={data.load:g}$, $\hat\kappa={data.kappa:g}$, "
                  rf"$\hat\chi={data.chi:g}$; uniform start $|\mathbb{{G}}|=1$", fontsize=11,
-                 y=0.985)
+                 y=0.99)
+    fig.text(0.5, 0.955,
+             f"purple, shading, points: the well-posed model (gradient length "
+             f"$\\ell_g={a.growth_gradient:g}$, docs/numerics.md), N = {a.n}, grid-converged "
+             f"(each panel states its largest difference to N = {data.a_difference.n[0]});\n"
+             f"black thin: the paper's model ($\\ell_g=0$) at N = {data.a_paper.n}; right of "
+             f"A, greys: its long runs on {len(data.long.n)} grids, whose resorbed core depends "
+             "on the grid", ha="center", va="center", fontsize=8, color="0.25")
     return save(fig, path)

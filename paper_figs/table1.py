@@ -9,11 +9,14 @@ cannot be computed here). The *present* column is not typed in:
 
 * **residual stress as in experiments** (the caption's definition: tensile hoop stress at the
   periphery, compressive hoop stress near the core, compressive radial stress throughout) is
-  computed from the Fig. 6 run after unloading (:func:`residual_stress_as_in_experiments`): the
+  computed from the Fig. 6 runs after unloading (:func:`residual_stress_as_in_experiments`): the
   unloaded edge hoop stress ``> 0``, the hoop stress of the innermost living cell ``< 0`` and the
-  radial stress ``< 0`` in every living cell.
-* **necrotic core is present** is computed from the Fig. 8A run (:func:`necrotic_core_present`):
-  a necrotic core of positive radius during the transient (``0 <= t <= WINDOW_A``).
+  radial stress ``< 0`` in every living cell, on both grids of the well-posed model (grid-converged
+  quantities, or signs that hold on both grids; the paper's model, whose centre stress grows with
+  N, is checked too and reported).
+* **necrotic core is present** is computed from the Fig. 8A runs of the well-posed model
+  (:func:`necrotic_core_present`): a necrotic core of positive radius during the transient
+  (``0 <= t <= WINDOW_A``), appearing at the same time on both grids.
 * **oxygen diffusion is modeled**: no, a fact of the model: the growth law
   (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``) evolves only the growth stretches
   ``gamma_R``, ``gamma_theta`` (two unknowns per cell, recorded from the Fig. 6 run); there is no
@@ -75,10 +78,12 @@ class Table1Data:
     source : (4,) where each entry of the present column comes from.
     evidence : (4,) the numbers or the argument behind each entry.
     agrees_with_paper : (4,) whether the computed column equals the paper's.
-    n6, n8 : grids of the Fig. 6 and Fig. 8A runs.
-    unloaded_hoop_edge, unloaded_hoop_centre, unloaded_radial_max : from Fig. 6.
-    necrotic_max, necrotic_onset, body_radius : from Fig. 8A (necrotic radius, its onset, and
-        the body radius at the end of the window).
+    n6, n8 : grids (coarse, fine) of the well-posed model's Fig. 6 and Fig. 8A runs.
+    unloaded_hoop_edge, unloaded_hoop_centre, unloaded_radial_max : from Fig. 6, fine grid.
+    necrotic_max, necrotic_onset, body_radius : from Fig. 8A, fine grid (necrotic radius, its
+        onset, and the body radius at the end of the window).
+    paper_model_residual : whether the paper's model's Fig. 6 run passes the residual-stress
+        check too.
     state_per_cell : ODE unknowns per cell of the Fig. 6 run.
     """
 
@@ -89,8 +94,8 @@ class Table1Data:
     source: tuple
     evidence: tuple
     agrees_with_paper: np.ndarray
-    n6: int
-    n8: int
+    n6: np.ndarray
+    n8: np.ndarray
     unloaded_hoop_edge: float
     unloaded_hoop_centre: float
     unloaded_radial_max: float
@@ -98,18 +103,22 @@ class Table1Data:
     necrotic_onset: float
     body_radius: float
     state_per_cell: int
+    paper_model_residual: bool
 
 
-def residual_stress_as_in_experiments(data: _fig6.Fig6Data) -> bool:
-    """The caption's definition on the unloaded Fig. 6 state: hoop stress tensile at the edge and
-    compressive in the innermost living cell, radial stress compressive in every living cell."""
-    return bool(data.unloaded_hoop_edge > 0 and data.unloaded_hoop_centre < 0
-                and data.unloaded_radial_max < 0)
+def residual_stress_as_in_experiments(run: _fig6.Fig6Run) -> bool:
+    """The caption's definition on one unloaded Fig. 6 state: hoop stress tensile at the edge
+    and compressive in the innermost living cell, radial stress compressive in every living
+    cell."""
+    return bool(run.unloaded_hoop_edge > 0 and run.unloaded_hoop_centre < 0
+                and run.unloaded_radial_max < 0)
 
 
 def necrotic_core_present(data: _fig8.Fig8Data) -> bool:
-    """A necrotic core of positive radius in the Fig. 8A transient."""
-    return bool(data.a.necrotic_max > 0)
+    """A necrotic core of positive radius in the well-posed model's Fig. 8A transient, on both
+    grids (its onset is finite on both: :attr:`~paper_figs.fig8.WindowDifference.necrotic_onset`
+    is not NaN)."""
+    return bool(data.a.necrotic_max > 0 and np.isfinite(data.a_difference.necrotic_onset))
 
 
 def compute(quality: str = "draft", *, fig6: _fig6.Fig6Data | None = None,
@@ -119,28 +128,38 @@ def compute(quality: str = "draft", *, fig6: _fig6.Fig6Data | None = None,
     quality = check_quality(quality)
     fig6 = _fig6.compute(quality) if fig6 is None else fig6
     fig8 = _fig8.compute(quality) if fig8 is None else fig8
-    residual = residual_stress_as_in_experiments(fig6)
+    wellposed = (fig6.wellposed_coarse, fig6.wellposed)
+    residual = all(residual_stress_as_in_experiments(run) for run in wellposed)
     necrotic = necrotic_core_present(fig8)
     oxygen, thermodynamics = False, True  # facts of the formulation (module docstring)
     present = np.array([residual, necrotic, oxygen, thermodynamics])
-    a = fig8.a
+    a, run, paper = fig8.a, fig6.wellposed, fig6.paper
+    grids6 = " / ".join(str(r.n) for r in wellposed)
+    paper_ok = residual_stress_as_in_experiments(paper)
     evidence = (
-        (f"Fig. 6 run (n = {fig6.n}), unloaded: hoop stress {fig6.unloaded_hoop_edge:+.3f} at "
-         f"the edge (tensile), {fig6.unloaded_hoop_centre:+.3g} in the innermost living cell "
-         f"(compressive); radial stress at most {fig6.unloaded_radial_max:.2g} over the living "
-         f"cells (compressive throughout)"),
-        (f"Fig. 8A run (n = {a.n}): necrotic radius up to {a.necrotic_max:.3g} (body radius "
-         f"{a.radius[-1]:.3g}) from t = {a.necrotic_onset:.2g} on, in the transient "
-         f"t <= {a.window:g}"),
+        (f"Fig. 6, well-posed model (N = {grids6}), unloaded: hoop stress "
+         + " / ".join(f"{r.unloaded_hoop_edge:+.4f}" for r in wellposed)
+         + " at the edge (tensile), "
+         + " / ".join(f"{r.unloaded_hoop_centre:+.3f}" for r in wellposed)
+         + " in the innermost cell (compressive); radial stress at most "
+         + " / ".join(f"{r.unloaded_radial_max:.2g}" for r in wellposed)
+         + " over the living cells (compressive throughout). The paper's model "
+         f"(N = {paper.n}) {'passes' if paper_ok else 'fails'} the same check (edge "
+         f"{paper.unloaded_hoop_edge:+.4f}, innermost living cell "
+         f"{paper.unloaded_hoop_centre:+.3g}, a value that grows with N)"),
+        (f"Fig. 8A, well-posed model (N = {a.n}, N = {fig8.a_difference.n[0]} differs by at "
+         f"most {fig8.a_difference.necrotic:.1e} in the necrotic radius): necrotic radius up to "
+         f"{a.necrotic_max:.3g} (body radius {a.radius[-1]:.3g}) from t = "
+         f"{a.necrotic_onset:.2g} on (both grids), in the transient t <= {a.window:g}"),
         (f"not modelled: the state is the growth stretches gamma_R, gamma_theta only "
-         f"({fig6.state_per_cell} unknowns per cell); no diffusing species, the nutrient supply "
+         f"({run.state_per_cell} unknowns per cell); no diffusing species, the nutrient supply "
          f"is the constant chemical potential mu*"),
         ("the growth law dG/dt G^-1 = K calG, K positive-definite, follows from the dissipation "
          "inequality and keeps Theta = int |G| rho_r calG : dG/dt G^-1 dX >= 0 "
          "(eq:Dissipation-over-Jg, eq:growth-law-TD-generic)"),
     )
-    source = ("computed (Fig. 6)", "computed (Fig. 8A)", "fact of the model",
-              "property of the formulation")
+    source = ("computed (Fig. 6, two grids)", "computed (Fig. 8A, two grids)",
+              "fact of the model", "property of the formulation")
     column = tuple(YES if v else NO for v in present)
     cells = np.array([[LITERATURE[c][i] for c in COLUMNS[:-1]] + [column[i]]
                       for i in range(len(ROWS))])
@@ -148,11 +167,11 @@ def compute(quality: str = "draft", *, fig6: _fig6.Fig6Data | None = None,
         rows=ROWS, columns=COLUMNS, cells=cells, present=present, source=source,
         evidence=evidence,
         agrees_with_paper=np.array([c == p for c, p in zip(column, PAPER_PRESENT)]),
-        n6=fig6.n, n8=a.n, unloaded_hoop_edge=fig6.unloaded_hoop_edge,
-        unloaded_hoop_centre=fig6.unloaded_hoop_centre,
-        unloaded_radial_max=fig6.unloaded_radial_max, necrotic_max=a.necrotic_max,
+        n6=np.array([r.n for r in wellposed]), n8=fig8.a_difference.n.copy(),
+        unloaded_hoop_edge=run.unloaded_hoop_edge, unloaded_hoop_centre=run.unloaded_hoop_centre,
+        unloaded_radial_max=run.unloaded_radial_max, necrotic_max=a.necrotic_max,
         necrotic_onset=a.necrotic_onset, body_radius=float(a.radius[-1]),
-        state_per_cell=fig6.state_per_cell)
+        state_per_cell=run.state_per_cell, paper_model_residual=paper_ok)
 
 
 def markdown(data: Table1Data) -> str:
@@ -180,11 +199,13 @@ def markdown(data: Table1Data) -> str:
          "opens a spheroid upon incision. In Walker et al. this holds only very close to the "
          "edge; in the bulk the profile is reversed (the paper's caption)."),
         "",
-        ("Caveats (see `paper_figs/fig6.py`, `paper_figs/fig8.py`): the Fig. 6 steady state has "
-         "a grid-dependent resorbed core of a few cells at the centre, and the innermost-cell "
-         "hoop stress used here depends on the grid (its sign does not); the necrotic core of "
-         "Fig. 8A is transient, and at long times a collapse front from the centre, whose "
-         "stopping point depends on the grid, follows it."),
+        (f"Both computed entries come from the well-posed model (growth_gradient = "
+         f"{_fig6.GROWTH_GRADIENT:g}, docs/numerics.md), on two grids: its states converge with the grid. The paper's "
+         "model (growth_gradient = 0) has a singular centre for sigma* != 0: its steady state "
+         "has a grid-dependent resorbed core and a centre stress that grows with N (only its "
+         "sign is a result), and in Fig. 8A a collapse front from the centre follows the "
+         "transient and stops where the grid puts it (`paper_figs/fig6.py`, "
+         "`paper_figs/fig8.py`)."),
         "",
     ]
     return "\n".join(lines)

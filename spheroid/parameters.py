@@ -21,13 +21,16 @@ from symbolic.errors import (
     short_repr,
 )
 
-__all__ = ["SpheroidParameters", "ANISOTROPY_MODELS", "ELL_DEFAULT"]
+__all__ = ["SpheroidParameters", "ANISOTROPY_MODELS", "ELL_DEFAULT", "GROWTH_GRADIENT_WELL_POSED"]
 
 #: the models of the deviatoric homeostatic stress: the paper's (uniform ``sigma``) and the one
 #: that vanishes at the centre over ``ell`` in the current configuration (module docstring)
 ANISOTROPY_MODELS = ("paper", "current")
 #: ``ell`` of ``anisotropy = "current"`` when none is given
 ELL_DEFAULT = 0.1
+#: the recommended ``growth_gradient`` of the well-posed model (docs/numerics.md, "The well-posed
+#: model"): the length measured to give grid-converged states, outcomes and phase lines
+GROWTH_GRADIENT_WELL_POSED = 0.1
 
 
 @dataclass(frozen=True)

@@ -42,15 +42,36 @@ def _assert_frozen_plain(data):
 
 
 # ----------------------------------------------------------------------------- Fig. 6
-def test_fig6_size_control(data6):
+def test_fig6_models_and_grids(data6):
     _assert_frozen_plain(data6)
     assert (data6.mu, data6.chi, data6.sigma, data6.kappa, data6.load) == (2, 6.5, 0.15, 1, -1)
-    assert data6.outcome == "size_control", data6.reason
-    assert data6.n == 50
-    # the volume rises from V0, then settles (far-field value converged across grids: ~1.958)
-    assert data6.volume_ratio[0] == pytest.approx(1.0)
-    assert 1.5 < data6.volume_final < 2.5
-    assert data6.volume_ratio.max() > data6.volume_final
+    assert (data6.wellposed_coarse.n, data6.wellposed.n) == fig6.WELL_POSED_N["draft"]
+    assert data6.wellposed.growth_gradient == data6.wellposed_coarse.growth_gradient == 0.1
+    assert data6.paper.growth_gradient == 0.0 and data6.paper.n == fig6.PAPER_MODEL_N
+    assert list(data6.difference.n) == list(fig6.WELL_POSED_N["draft"])
+
+
+@pytest.mark.parametrize("model", ["wellposed", "wellposed_coarse", "paper"])
+def test_fig6_size_control(data6, model):
+    run = getattr(data6, model)
+    assert run.outcome == "size_control", run.reason
+    # the volume rises from V0, then settles
+    assert run.volume_ratio[0] == pytest.approx(1.0)
+    assert 1.5 < run.volume_final < 2.5
+    assert run.volume_ratio.max() > run.volume_final
+    assert run.snap_t[-1] == run.t_final
+    assert list(run.snap_t[:-1]) == list(fig6.SNAPSHOT_TIMES)
+
+
+def test_fig6_wellposed_grids_agree(data6):
+    """The drawn model is grid-converged: N = 50 and 100 differ far below what the figure can
+    show (measured 6e-6 in V/V0, 5e-4 in the edge stresses, 1.5e-2 at the innermost cell)."""
+    d = data6.difference
+    assert d.volume < 1e-4 and d.volume_final < 1e-4
+    assert max(d.loaded_hoop_edge, d.unloaded_hoop_edge) < 2e-3
+    assert max(d.det_g, d.det_a) < 5e-3
+    assert max(d.t_r, d.t_theta, d.unloaded_t_r, d.unloaded_t_theta) < 5e-2
+    assert d.where_t_r < 0.05  # the largest stress difference is at the centre
 
 
 def test_fig6_noisy_start_smooth_end(data6):
@@ -58,87 +79,127 @@ def test_fig6_noisy_start_smooth_end(data6):
     def wiggles(g):
         return np.count_nonzero(np.diff(np.sign(np.diff(g))))
 
-    living = data6.snap_living[-1]
-    assert wiggles(data6.snap_det_g[0]) >= 3 and np.ptp(data6.snap_det_g[0]) > 0.1
-    assert wiggles(data6.snap_det_g[-1][living]) == 0
-    assert wiggles(data6.snap_det_a[-1][living]) == 0
-    assert data6.snap_t[-1] == data6.t_final
+    run = data6.wellposed
+    living = run.snap_living[-1]
+    assert wiggles(run.snap_det_g[0]) >= 3 and np.ptp(run.snap_det_g[0]) > 0.1
+    assert wiggles(run.snap_det_g[-1][living]) == 0
+    assert wiggles(run.snap_det_a[-1][living]) == 0
 
 
-def test_fig6_loaded_stress_compressive(data6):
-    assert data6.loaded_hoop_edge < 0
-    living = data6.snap_living[-1]
-    assert np.all(data6.snap_t_r[-1][living] < 0)
-    assert np.all(data6.snap_t_theta[-1][living] < 0)
+@pytest.mark.parametrize("model", ["wellposed", "paper"])
+def test_fig6_loaded_stress_compressive(data6, model):
+    run = getattr(data6, model)
+    assert run.loaded_hoop_edge < 0
+    living = run.snap_living[-1]
+    assert np.all(run.snap_t_r[-1][living] < 0)
+    assert np.all(run.snap_t_theta[-1][living] < 0)
 
 
-def test_fig6_residual_stress(data6):
+@pytest.mark.parametrize("model", ["wellposed", "wellposed_coarse", "paper"])
+def test_fig6_residual_stress(data6, model):
     """Fig. 6D: unloaded hoop stress tensile at the edge, compressive at the centre; radial
     stress compressive throughout."""
-    assert data6.unloaded_hoop_edge > 0
-    assert data6.unloaded_hoop_centre < 0
-    assert data6.unloaded_radial_max < 0
-    living = data6.unloaded_living
-    assert 0 < data6.unloaded_hoop_zero < data6.unloaded_radius
-    hoop = data6.unloaded_t_theta[living]
+    run = getattr(data6, model)
+    assert run.unloaded_hoop_edge > 0
+    assert run.unloaded_hoop_centre < 0
+    assert run.unloaded_radial_max < 0
+    living = run.unloaded_living
+    assert 0 < run.unloaded_hoop_zero < run.unloaded_radius
+    hoop = run.unloaded_t_theta[living]
     assert np.count_nonzero(np.diff(np.signbit(hoop))) == 1  # one sign change: - inside, + out
 
 
-def test_fig6_resorbed_core_is_small(data6):
-    """DESIGN point 5: a few resorbed cells at the singular centre, a living body around them."""
-    assert 1 <= data6.resorbed_cells <= 5
-    assert 0 < data6.resorbed_core_radius <= 0.1
-    assert not np.any(data6.snap_living[-1][: data6.resorbed_cells])
-    assert np.all(data6.snap_living[-1][data6.resorbed_cells:])
+def test_fig6_resorbed_core_only_in_the_paper_model(data6):
+    """DESIGN point 5: the paper's model has a few resorbed cells at the singular centre and a
+    living body around them; the well-posed model resorbs nothing."""
+    paper = data6.paper
+    assert 1 <= paper.resorbed_cells <= 5
+    assert 0 < paper.resorbed_core_radius <= 0.1
+    assert not np.any(paper.snap_living[-1][: paper.resorbed_cells])
+    assert np.all(paper.snap_living[-1][paper.resorbed_cells:])
+    for run in (data6.wellposed, data6.wellposed_coarse):
+        assert run.resorbed_cells == 0 and np.all(run.snap_living[-1])
+    # the paper's centre stress is far beyond the well-posed one (it grows with N)
+    assert paper.unloaded_hoop_centre < 2 * data6.wellposed.unloaded_hoop_centre
 
 
 # ----------------------------------------------------------------------------- Fig. 8
 def test_fig8a_necrotic_core_during_transient(data8):
     _assert_frozen_plain(data8)
-    a = data8.a
-    assert (a.mu, a.sigma, data8.chi, data8.kappa, data8.load) == (4.5, 0.49, 10, 1, 0)
-    assert a.t[-1] == pytest.approx(fig8.WINDOW_A)
-    # no necrotic core during the rapid growth, then one of positive radius
-    assert a.necrotic_max > 0
-    assert 0.1 < a.necrotic_onset < 1.0
-    assert np.all(a.necrotic[a.t < 0.1] == 0)
-    assert np.all(a.necrotic <= a.radius)
+    assert (data8.chi, data8.kappa, data8.load) == (10, 1, 0)
+    for a in (data8.a, data8.a_paper):
+        assert (a.mu, a.sigma) == (4.5, 0.49)
+        assert a.t[-1] == pytest.approx(fig8.WINDOW_A)
+        # no necrotic core during the rapid growth, then one of positive radius
+        assert a.necrotic_max > 0
+        assert 0.1 < a.necrotic_onset < 1.0
+        assert np.all(a.necrotic[a.t < 0.1] == 0)
+        assert np.all(a.necrotic <= a.radius * (1 + 1e-12))
+    assert data8.a.growth_gradient == 0.1 and data8.a_paper.growth_gradient == 0.0
+    assert data8.a.n == fig8.WELL_POSED_N["draft"][1] and data8.a_paper.n == fig8.PAPER_MODEL_N
+
+
+def test_fig8_wellposed_grids_agree(data8):
+    """The drawn model is grid-converged in the windows: the same onset on both grids, body
+    radius and material points within 1e-3 (measured 3e-5 and 4e-4)."""
+    for d in (data8.a_difference, data8.b_difference):
+        assert list(d.n) == list(fig8.WELL_POSED_N["draft"])
+        assert d.radius < 1e-3 and d.marked < 2e-3
+        assert d.necrotic_onset == 0.0
+    # A's necrotic radius: largest where the proliferating rim reappears (a threshold crossing)
+    assert data8.a_difference.necrotic < 0.1
+    assert data8.b_difference.necrotic == 0.0
 
 
 def test_fig8a_points_move_out_then_in(data8):
-    a = data8.a
-    r = a.marked_r
-    assert np.all(r[a.t <= 0.2][-1] > r[0])            # initially all move outward
-    assert a.inward_fraction > 0.9                      # late: below their maximum radius
-    late = r[-1] < 0.98 * r.max(axis=0)
-    assert late.mean() > 0.9
-    assert a.radius_max > a.radius[-1] > a.radius[0]
-    # relative to the body, the marked points moved to the centre compared to t = 0
-    assert np.mean(r[-1] / a.radius[-1]) < np.mean(r[0] / a.radius[0])
+    for a in (data8.a, data8.a_paper):
+        r = a.marked_r
+        assert np.all(r[a.t <= 0.2][-1] > r[0])            # initially all move outward
+        assert a.inward_fraction > 0.9                      # late: below their maximum radius
+        late = r[-1] < 0.98 * r.max(axis=0)
+        assert late.mean() > 0.9
+        assert a.radius_max > a.radius[-1] > a.radius[0]
+        # relative to the body, the marked points moved to the centre compared to t = 0
+        assert np.mean(r[-1] / a.radius[-1]) < np.mean(r[0] / a.radius[0])
 
 
 def test_fig8b_no_necrotic_core_in_window_points_move_out(data8):
-    b = data8.b
-    assert (b.mu, b.sigma) == (6.5, 0.52)
-    assert b.outcome == "unbounded", b.reason
-    assert b.t[-1] <= fig8.WINDOW_B and b.t[-1] > 0.9 * fig8.WINDOW_B
-    assert b.necrotic_max == 0 and np.isnan(b.necrotic_onset)
-    assert b.outward_fraction == 1.0
-    assert np.all(b.marked_r[-1] > b.marked_r[0])
-    # documented: after the window a necrotic core appears; it stays small against the body
-    assert b.after_onset > fig8.WINDOW_B
-    assert np.max(b.full_necrotic) < 0.1 * b.full_radius[-1]
+    for b in (data8.b, data8.b_paper):
+        assert (b.mu, b.sigma) == (6.5, 0.52)
+        assert b.outcome == "unbounded", b.reason
+        assert "10000 V0" in b.reason  # the certain-growth test is off: the run passes the window
+        assert b.t[-1] == pytest.approx(fig8.WINDOW_B)
+        assert b.necrotic_max == 0 and np.isnan(b.necrotic_onset)
+        assert b.outward_fraction == 1.0
+        assert np.all(b.marked_r[-1] > b.marked_r[0])
+    # the well-posed model never has one; the paper's model has one after the window (from the
+    # centre, grid-dependent), small against the body
+    assert np.isnan(data8.b.after_onset) and np.all(data8.b.full_necrotic == 0)
+    paper = data8.b_paper
+    assert paper.after_onset > fig8.WINDOW_B
+    assert np.max(paper.full_necrotic) < 0.1 * paper.full_radius[-1]
 
 
-def test_fig8a_long_runs_have_a_collapse_front(data8):
-    """Documented difference: the body does not come to rest at t ~ 8.5; a resorbed core grows
-    from the centre far beyond the caption's window (where it stops depends on the grid)."""
+def test_fig8a_long_runs(data8):
+    """The paper's model: a resorbed core grows from the centre far beyond the caption's window
+    (where it stops depends on the grid); the well-posed model comes to rest with nothing
+    resorbed, the same on both grids."""
     long = data8.long
-    assert list(long.n) == [n for n, _ in fig8._LONG["draft"]]
+    assert list(long.n) == list(fig8._LONG["draft"]) and long.growth_gradient == 0
     window = long.t <= fig8.WINDOW_A
     assert np.nanmax(long.front[:, window]) <= 0.1
     assert np.all(long.front_final >= 0.3)
     assert np.all(long.volume_final < np.nanmax(long.volume, axis=1))
+    well = data8.long_wellposed
+    assert list(well.n) == list(fig8.WELL_POSED_N["draft"]) and well.growth_gradient == 0.1
+    assert list(well.outcome) == ["size_control", "size_control"]
+    assert np.all(well.front == 0) and np.all(well.front_final == 0)
+    assert abs(well.volume_final[1] - well.volume_final[0]) < 1e-3
+    assert np.all(well.t_final < 100)
+    # the well-posed model's necrotic core is transient: it is gone before the body comes to
+    # rest, on both grids; the paper's model keeps its resorbed core to the end
+    assert np.all(fig8.WINDOW_A < well.necrotic_end) and np.all(well.necrotic_end < well.t_final)
+    assert np.all(long.necrotic_end == long.t_final)
 
 
 # ----------------------------------------------------------------------------- Table 1
@@ -147,10 +208,14 @@ def test_table1_present_column_is_computed(data_table, data6, data8):
     t = data_table
     assert t.rows == table1.ROWS and t.columns == table1.COLUMNS
     assert t.cells.shape == (4, 4)
-    assert bool(t.present[0]) == table1.residual_stress_as_in_experiments(data6) is True
-    assert bool(t.present[1]) == table1.necrotic_core_present(data8) is True
+    assert table1.residual_stress_as_in_experiments(data6.wellposed)
+    assert bool(t.present[0]) is True and bool(t.present[1]) is True
+    assert bool(t.present[1]) == table1.necrotic_core_present(data8)
+    assert t.paper_model_residual
     assert not t.present[2] and t.present[3]
     assert t.state_per_cell == 2
+    assert list(t.n6) == list(fig6.WELL_POSED_N["draft"])
+    assert list(t.n8) == list(fig8.WELL_POSED_N["draft"])
     assert list(t.cells[:, -1]) == ["✓", "✓", "×", "✓"]
     assert np.all(t.agrees_with_paper)
     for column, values in table1.LITERATURE.items():
@@ -158,15 +223,19 @@ def test_table1_present_column_is_computed(data_table, data6, data8):
 
 
 def test_table1_follows_its_checks(data6, data8):
-    """The present column changes when the computed evidence changes."""
-    assert table1.residual_stress_as_in_experiments(data6)
+    """The present column changes when the computed evidence changes, on either grid."""
     for change in ({"unloaded_hoop_edge": -0.1}, {"unloaded_hoop_centre": 0.2},
                    {"unloaded_radial_max": 0.05}):
-        flipped = dataclasses.replace(data6, **change)
-        assert not table1.residual_stress_as_in_experiments(flipped)
-        assert not table1.compute("draft", fig6=flipped, fig8=data8).present[0]
+        for grid in ("wellposed", "wellposed_coarse"):
+            run = dataclasses.replace(getattr(data6, grid), **change)
+            assert not table1.residual_stress_as_in_experiments(run)
+            flipped = dataclasses.replace(data6, **{grid: run})
+            assert not table1.compute("draft", fig6=flipped, fig8=data8).present[0]
     quiet = dataclasses.replace(data8, a=dataclasses.replace(data8.a, necrotic_max=0.0))
     assert not table1.compute("draft", fig6=data6, fig8=quiet).present[1]
+    one_grid = dataclasses.replace(data8, a_difference=dataclasses.replace(
+        data8.a_difference, necrotic_onset=float("nan")))
+    assert not table1.compute("draft", fig6=data6, fig8=one_grid).present[1]
 
 
 def test_table1_markdown(data_table, tmp_path):
@@ -175,7 +244,8 @@ def test_table1_markdown(data_table, tmp_path):
     text = files[0].read_text(encoding="utf-8")
     assert "| residual stress as in experiments | × | ✓ | only at periphery | ✓ |" in text
     assert "| oxygen diffusion is modeled | ✓ | ✓ | ✓ | × |" in text
-    assert "computed (Fig. 6)" in text and "computed (Fig. 8A)" in text
+    assert "computed (Fig. 6, two grids)" in text and "computed (Fig. 8A, two grids)" in text
+    assert "growth_gradient = 0.1" in text
 
 
 # ----------------------------------------------------------------------------- build

@@ -58,7 +58,7 @@ def _convergence(args) -> None:
     result = convergence(params, n=args.n, t_end=args.t_end, observe_at=args.observe_at,
                          boundary=boundary, lines=tuple(args.lines), line_tol=args.line_tol,
                          steady_rate=args.steady_rate, unbounded_volume=args.unbounded_volume,
-                         solver_rtol=args.rtol, cache=cache)
+                         solver_rtol=args.rtol, cache=cache, noise=args.noise, seed=args.seed)
     payload = result.as_dict()
     horizon = (f"observe_at = {args.observe_at:g}" if args.observe_at is not None
                else f"t_end = {result.t_end:g}")
@@ -69,8 +69,9 @@ def _convergence(args) -> None:
                  f"necrotic_floor={args.necrotic_floor:g}, "
                  f"growth_gradient={args.growth_gradient:g}, "
                  f"anisotropy={params.anisotropy}"
-                 + (f" ell={params.ell:g}" if params.ell is not None else "") + ", "
-                 f"n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
+                 + (f" ell={params.ell:g}" if params.ell is not None else "")
+                 + (f" noise={args.noise:g} seed={args.seed}" if args.noise else "")
+                 + f", n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
             rich = "-" if q["richardson"] is None else f"{q['richardson']:.8g}"
@@ -114,6 +115,11 @@ def register(sub) -> None:
                    help="grid sizes, increasing (default 25 50 100)")
     p.add_argument("--t-end", type=float, default=None, help="end time of every run "
                    "(default 2000); the long-time quantities are read at the end")
+    p.add_argument("--noise", type=float, default=0.0, help="amplitude of smooth initial noise "
+                   "in log gamma, the same continuous field on every grid (default 0: uniform "
+                   "start)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the noise (required with "
+                   "--noise)")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",
                    help="a finite-horizon study: every run ends at T and the quantities are its "
                    "state there (interpolated resorbed fraction and front, V/V0)")

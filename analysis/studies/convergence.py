@@ -23,13 +23,18 @@ Quantities
 ----------
 Long-time (:data:`QUANTITIES`, runs to ``t_end``): ``volume_ratio`` (V/V0),
 ``hoop_stress_edge``, ``radial_stress_centre`` (innermost living cell), ``resorbed_fraction`` (by
-initial volume), ``front_radius`` (initial radius of the outer edge of the resorbed core), all
-at the end of the run (a steady state, or ``t_end``).
+initial volume), ``front_radius`` (initial radius of the outer edge of the resorbed core),
+``unloaded_hoop_stress_edge`` and ``unloaded_hoop_stress_centre`` (the residual hoop stress of
+the final growth field re-equilibrated at ``p_ext = 0``, ``SpheroidRun.unloaded``: at the free
+edge and in the innermost living cell; Fig. 6D and Table 1), all at the end of the run (a steady
+state, or ``t_end``).
 
 Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.horizon`):
 ``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
 times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
-core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``), all
+core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``),
+``radius`` (the body's current outer radius) and ``necrotic_radius`` (current outer radius of the
+shrinking region around the centre, :func:`spheroid.result.necrotic_radius`; Fig. 8), all
 at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
 (:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
 """
@@ -53,6 +58,8 @@ QUANTITIES = {
     "radial_stress_centre": lambda run, prof: prof.radial_stress_centre,
     "resorbed_fraction": lambda run, prof: prof.resorbed_fraction,
     "front_radius": lambda run, prof: prof.resorbed_core_radius,
+    "unloaded_hoop_stress_edge": lambda run, prof: run.unloaded().hoop_stress_edge,
+    "unloaded_hoop_stress_centre": lambda run, prof: run.unloaded().hoop_stress_centre,
 }
 
 #: the finite-horizon quantities (module docstring), read from ``run.horizon()``
@@ -62,7 +69,17 @@ HORIZON_QUANTITIES = {
     "resorbed_fraction": lambda run, state: state.resorbed_fraction,
     "resorbed_fraction_cells": lambda run, state: state.resorbed_fraction_cells,
     "front_radius": lambda run, state: state.front_radius,
+    "radius": lambda run, state: run.profiles().radius,
+    "necrotic_radius": lambda run, state: _necrotic_radius(run.profiles()),
 }
+
+
+def _necrotic_radius(profiles) -> float:
+    """The current outer radius of the necrotic core (:func:`spheroid.result.necrotic_radius`,
+    the shrinking region around the centre, with its default threshold)."""
+    from spheroid.result import necrotic_radius
+
+    return necrotic_radius(profiles)
 
 #: smallest ratio of successive differences per doubling of ``N`` for ``converged``
 RATIO = 3.0
