@@ -474,13 +474,14 @@ def _long_panel(ax_front, ax_volume, paper: FrontStudy, wellposed: FrontStudy,
         ax.axvspan(0.0, case_a.window, color="0.85", lw=0)
         ax.set_xlim(0.0, float(paper.t[-1]))
         ax.tick_params(labelsize=8)
-    ax_front.set_ylim(-0.03, 1.0)
+    ax_front.set_ylim(-0.03, 1.9)  # room above the fronts for the legend
+    ax_front.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
     ax_front.set_ylabel("resorbed core:\nouter initial radius $\\hat R$", fontsize=8)
-    ax_front.legend(fontsize=6.5, loc="center right", framealpha=0.9)
-    ax_front.text(0.01, 0.97, f"grey band: window of A (t <= {case_a.window:g})\n"
+    ax_front.legend(fontsize=6.5, loc="upper right", framealpha=0.9)
+    ax_front.text(0.99, 0.05, f"grey band: window of A (t <= {case_a.window:g}); "
                   "dotted: steady after the run's end\n"
                   "paper's model: where the front stops depends on the grid",
-                  transform=ax_front.transAxes, fontsize=7, va="top")
+                  transform=ax_front.transAxes, fontsize=7, va="bottom", ha="right")
     ax_volume.set_ylabel(r"$V/V_0$", fontsize=8)
     ax_volume.set_xlabel(r"$\hat t$", fontsize=8)
 

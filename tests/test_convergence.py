@@ -28,7 +28,8 @@ def test_paper_model_resorbed_fraction_does_not_converge(capsys):
     assert out["n"] == [25, 50, 100]
     q = out["quantities"]
     assert set(q) == {"volume_ratio", "hoop_stress_edge", "radial_stress_centre",
-                      "resorbed_fraction", "front_radius"}
+                      "resorbed_fraction", "front_radius", "unloaded_hoop_stress_edge",
+                      "unloaded_hoop_stress_centre"}
     assert q["resorbed_fraction"]["converged"] is False
     assert q["resorbed_fraction"]["observed_order"] is None
     assert q["hoop_stress_edge"]["converged"] is True
@@ -104,3 +105,43 @@ def test_an_undecided_line_is_null_in_json_and_not_converged():
     data = study.as_dict()
     assert data["values"] == [1.0, None, 1.1] and not data["converged"]
     assert json.dumps(data, allow_nan=False)
+
+
+def test_fig6_residual_stress_of_both_models_on_the_noisy_start(capsys):
+    """docs/numerics.md, "Figs. 6, 8 and Table 1 on two grids": the residual edge hoop stress
+    converges in both models; the centre's converges in neither at the rule's rate, but in the
+    well-posed model it stays finite (differences shrinking), in the paper's it grows with N."""
+    values = {}
+    for gradient in ("0.1", "0"):
+        code = main(["convergence", "--growth-gradient", gradient, "--noise", "0.05", "--seed",
+                     "1", "--n", "50", "100", "200", "--json"])
+        assert code == 0
+        q = json.loads(capsys.readouterr().out)["quantities"]
+        assert q["unloaded_hoop_stress_edge"]["converged"], gradient
+        assert all(v > 0 for v in q["unloaded_hoop_stress_edge"]["values"])
+        values[gradient] = q["unloaded_hoop_stress_centre"]["values"]
+    well, paper = values["0.1"], values["0"]
+    assert all(v < 0 for v in well + paper)
+    assert abs(well[2] - well[1]) < abs(well[1] - well[0]) < 5e-3
+    assert paper[0] > paper[1] > paper[2] < 2 * well[2]
+
+
+def test_noise_needs_a_seed(capsys):
+    assert main(["convergence", "--noise", "0.05", "--n", "25", "50"]) == 2
+    assert "seed" in capsys.readouterr().err
+
+
+def test_fig8a_window_state_converges_in_the_well_posed_model():
+    """Fig. 8A at t = 8.5: body radius and necrotic radius of the well-posed model converge at
+    second order; the paper's necrotic radius and front do not (the necrotic radius needs four
+    grids to show it: 50 / 100 / 200 alone shrink by 10x, then the next difference stalls)."""
+    base = dict(mu=4.5, sigma=0.49, chi=10.0, load=0.0)
+    well = convergence(SpheroidParameters(**base, growth_gradient=0.1), n=(50, 100, 200),
+                       observe_at=8.5).as_dict()["quantities"]
+    for name in ("radius", "necrotic_radius", "volume_ratio"):
+        assert well[name]["converged"], name
+    assert well["necrotic_radius"]["observed_order"] == pytest.approx(2.0, abs=0.3)
+    paper = convergence(SpheroidParameters(**base), n=(50, 100, 200, 400),
+                        observe_at=8.5).as_dict()["quantities"]
+    assert paper["radius"]["converged"]
+    assert not paper["necrotic_radius"]["converged"] and not paper["front_radius"]["converged"]
