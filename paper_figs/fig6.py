@@ -64,7 +64,7 @@ T_END = 1000.0  # an upper bound: the run stops when the steady test decides siz
 SNAPSHOT_TIMES = (0.0, 0.05, 0.15, 0.4, 1.0, 3.0, 10.0)
 T_SHOW = 12.0  # time axis of A (the run goes on, with relative volume changes below 1e-3)
 #: times at which A compares the volumes of the two grids
-VOLUME_TIMES = np.linspace(0.0, T_SHOW, 241)
+VOLUME_TIMES = np.linspace(0.0, T_SHOW, 121)
 FINAL_COLOR = "#d9467a"  # rose: the final (equilibrium) state, as in the caption
 PAPER_COLOR = "0.15"  # the paper's model, drawn thinly for comparison
 #: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)

@@ -91,9 +91,10 @@ WINDOW_A = FIG8A.t_end
 WINDOW_B = 0.35
 SNAPSHOTS_A = (0.0, 0.3, 1.4, 4.0, 8.5)
 SNAPSHOTS_B = (0.0, 0.12, 0.24, 0.35)
-#: stored times per unit of the window (the runs store exactly these times, ``t_eval``, so that
-#: two grids are compared at the same times)
-SAMPLES_PER_WINDOW = 850
+#: stored times of a window (the runs store exactly these times, ``t_eval``, so that two grids
+#: are compared at the same times; each stored time costs an elastic solve): this many uniform
+#: steps over the first 5 % of the window, where the body grows fastest, and as many over the rest
+SAMPLES_PER_WINDOW = 100
 MARKED = 100
 MARK_SEED = 0
 PATH_EVERY = 8  # grey paths: every 8th marked point (sorted by initial radius)
@@ -196,8 +197,8 @@ class WindowDifference:
     radius, necrotic : body and necrotic radius over the window.
     marked : current radius of the marked points (the same initial points) over the window.
     where_necrotic : time of the largest necrotic-radius difference.
-    necrotic_onset : of the onset times (the stored times are ``window / SAMPLES_PER_WINDOW``
-        apart; 0 when neither grid has a necrotic core).
+    necrotic_onset : of the onset times (to the spacing of the stored times,
+        :data:`SAMPLES_PER_WINDOW`; 0 when neither grid has a necrotic core).
     """
 
     n: np.ndarray
@@ -264,7 +265,9 @@ def _first(t: np.ndarray, mask: np.ndarray) -> float:
 
 
 def _window_times(window: float, snapshots) -> np.ndarray:
-    return np.union1d(np.linspace(0.0, window, SAMPLES_PER_WINDOW + 1), snapshots)
+    early = 0.05 * window
+    return np.union1d(np.union1d(np.linspace(0.0, early, SAMPLES_PER_WINDOW + 1),
+                                 np.linspace(early, window, SAMPLES_PER_WINDOW + 1)), snapshots)
 
 
 def _case(panel: str, growth_gradient: float, n: int, window: float, t_end: float, snapshots,
@@ -334,13 +337,20 @@ def window_difference(coarse: Fig8Case, fine: Fig8Case) -> WindowDifference:
         necrotic_onset=float(onset))
 
 
+def _resorbed_core_radius(run) -> np.ndarray:
+    """``Profiles.resorbed_core_radius`` at every record, from the growth state alone."""
+    n = run.n
+    living = run.y[:, :n] + 2.0 * run.y[:, n:] >= np.log(run.outcome_options.resorbed_size)
+    return np.where(living.any(axis=1), np.argmax(living, axis=1), n) / n
+
+
 def _front_study(growth_gradient: float, grids, samples: int) -> FrontStudy:
     t_common = np.linspace(0.0, T_LONG, samples)
     rows = []
     for n in grids:
         run = simulate(parameters("A", growth_gradient), n=n, t_end=T_LONG, g0=G0,
                        max_records=20000, progress=sys.stderr.isatty())
-        front = np.array([run.profiles(i).resorbed_core_radius for i in range(len(run.t))])
+        front = _resorbed_core_radius(run)
         k = np.clip(np.searchsorted(run.t, t_common, side="right") - 1, 0, len(run.t) - 1)
         front_c, volume_c = front[k], run.volume_ratio[k]
         if run.outcome != "size_control":  # nothing is known after an undecided end
