@@ -151,12 +151,15 @@ class EquilibriumSolver:
 
     # ------------------------------------------------------------------ public
     def solve(self, y: np.ndarray, z0: np.ndarray | None = None,
-              y_ref: np.ndarray | None = None) -> Equilibrium:
+              y_ref: np.ndarray | None = None, guess: np.ndarray | None = None) -> Equilibrium:
         """Elastic equilibrium for the growth state ``y``.
 
         Parameters
         ----------
         y : growth state.
+        guess : a first Newton start that is not the equilibrium of any known state (an
+            interpolation between two equilibria, say); if Newton fails from it, the solve goes
+            on from ``z0`` as if it had not been given.
         z0 : warm start, the equilibrium of the growth state ``y_ref``.
         y_ref : growth state of ``z0``; if the warm start fails, the solver follows the straight
             path from ``y_ref`` to ``y`` in up to ``2^max_halvings`` sub-steps (the equilibrium
@@ -170,6 +173,13 @@ class EquilibriumSolver:
             start and along a continuation in the load.
         """
         self.solves += 1
+        if guess is not None:
+            try:
+                eq = self._newton(y, guess)
+                self.total_iterations += eq.iterations
+                return eq
+            except SolverError:
+                pass  # documented: the warm start below decides
         if z0 is not None:
             try:
                 eq = self._newton(y, z0)

@@ -86,12 +86,13 @@ class GrowthSystem:
         """Take ``z``, the elastic state of ``y``, as the warm start of the next solve."""
         self._z, self._y, self._last = np.array(z, dtype=float), np.array(y, dtype=float), None
 
-    def equilibrium(self, y: np.ndarray) -> Equilibrium:
+    def equilibrium(self, y: np.ndarray, guess: np.ndarray | None = None) -> Equilibrium:
         """Elastic equilibrium at ``y``, warm-started from the last one computed (and returned
-        as is when ``y`` is that same state)."""
+        as is when ``y`` is that same state); ``guess``: a first Newton start tried before it
+        (:meth:`spheroid.elastic.EquilibriumSolver.solve`)."""
         if self._last is not None and np.array_equal(y, self._y):
             return self._last
-        eq = self.solver.solve(y, self._z, self._y)
+        eq = self.solver.solve(y, self._z, self._y, guess=guess)
         self._z, self._y, self._last = eq.z, y.copy(), eq
         return eq
 
@@ -379,9 +380,11 @@ class _OutputTimes:
             s = (self.times[self.next] - t0) / h
             y = ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * h * f0
                  + (3 * s**2 - 2 * s**3) * y1 + (s**3 - s**2) * h * f1)
-            near = z0 if s < 0.5 else z1
-            self.system.warm_start(y0 if s < 0.5 else y1, near)
-            self._record(self.times[self.next], y, self.system.equilibrium(y).z)
+            # Newton starts from the straight line between the two equilibria (a second-order
+            # guess: one iteration, mostly); the nearer one, with its state, is the fallback
+            self.system.warm_start(y0 if s < 0.5 else y1, z0 if s < 0.5 else z1)
+            guess = z0 + s * (z1 - z0)
+            self._record(self.times[self.next], y, self.system.equilibrium(y, guess).z)
         self._take_exact(t1, y1, z1)
         self.prev = (t1, y1, z1, f1)
 
