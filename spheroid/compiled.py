@@ -355,16 +355,14 @@ def _gradient(x, k, n, ell_g, v0):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _damped_rates(log_g, raw_r, raw_t, total_r, total_t, log_floor, width):
-    """The raw rates ``raw_r, raw_t`` of a cell damped by the resorption damping of a cell whose
-    total rates are ``total_r, total_t``, and the volumetric damping factor."""
-    factor, _ = _damping(log_g, total_r, total_t, log_floor, width)
+def _damped_rates(log_g, raw_r, raw_t, log_floor, width):
+    """The raw rates ``raw_r, raw_t`` of a cell with the resorption damping."""
+    factor, _ = _damping(log_g, raw_r, raw_t, log_floor, width)
     dev, _ = _deviatoric(log_g, factor, log_floor, width)
     if factor < 1.0 or dev < 1.0:
         mean = (raw_r + 2.0 * raw_t) / 3.0
-        return (factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean),
-                factor)
-    return raw_r, raw_t, factor
+        return factor * mean + dev * (raw_r - mean), factor * mean + dev * (raw_t - mean)
+    return raw_r, raw_t
 
 
 @njit(cache=True, error_model="numpy")
@@ -374,20 +372,27 @@ def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
     ``eq:full-sphere-gamma-Theta``)."""
     penalty = chi * _h(s, sc)
     raw_r, raw_t = m_r + penalty, m_t + penalty
-    rate_r, rate_t, _ = _damped_rates(log_g, raw_r, raw_t, raw_r, raw_t, log_floor, width)
-    return rate_r, rate_t
+    return _damped_rates(log_g, raw_r, raw_t, log_floor, width)
+
+
+@njit(cache=True, error_model="numpy")
+def _fade(log_g, log_floor, width):
+    """The factor on the gradient regularisation's rates of a cell and its derivative
+    (:meth:`~spheroid.discretization.Discretization.gradient_fade`)."""
+    x = min(max((log_g - log_floor) / width, 0.0), 1.0)
+    if x >= 1.0:
+        return 1.0, 0.0
+    dfade = 6.0 * x * (1.0 - x) / width if x > 0.0 else 0.0
+    return x * x * (3.0 - 2.0 * x), dfade
 
 
 @njit(cache=True, error_model="numpy")
 def _growth_rows_gradient(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r, grad_t):
-    """:func:`_growth_rows` with the rates ``grad_r, grad_t`` of the gradient regularisation
-    (:func:`_gradient`): a cell shrinks, and is damped, by its total volumetric rate, and the
-    regularisation's share is damped by the volumetric factor alone."""
-    penalty = chi * _h(s, sc)
-    raw_r, raw_t = m_r + penalty, m_t + penalty
-    rate_r, rate_t, factor = _damped_rates(log_g, raw_r, raw_t, raw_r + grad_r, raw_t + grad_t,
-                                           log_floor, width)
-    return rate_r + factor * grad_r, rate_t + factor * grad_t
+    """:func:`_growth_rows` plus the rates ``grad_r, grad_t`` of the gradient regularisation
+    (:func:`_gradient`), faded out across the floor's band (:func:`_fade`)."""
+    rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
+    fade, _ = _fade(log_g, log_floor, width)
+    return rate_r + fade * grad_r, rate_t + fade * grad_t
 
 
 @njit(cache=True, error_model="numpy")
@@ -398,7 +403,7 @@ def _add(ab, r, c, v):
 @njit(cache=True, error_model="numpy")
 def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre):
     """The gradient regularisation's entries in the rows of cell ``k`` of ``d Phi / d x``
-    (``ab``): its linear operator (:func:`_gradient`) times the volumetric damping factor, and
+    (``ab``): its linear operator (:func:`_gradient`) times the fade factor (:func:`_fade`), and
     the factor's derivative with respect to ``log|G|`` times its rates."""
     own = -(inner + outer)
     lr, lt = 4 * k, 4 * k + 1
@@ -508,12 +513,11 @@ def dae_jacobian(x, per_cell, par, w, ab):
         s, sc = _logistic(log_g)
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
-        if ell_g > 0.0:  # a cell shrinks by its total rate (_growth_rows_gradient)
+        if ell_g > 0.0:  # the regularisation, faded out across the band (_growth_rows_gradient)
             grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[3, k])
-            factor, dfactor = _damping(log_g, raw_r + grad_r, raw_t + grad_t, log_floor, width)
-            _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre)
-        else:
-            factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
+            fade, dfade = _fade(log_g, log_floor, width)
+            _gradient_jacobian(ab, k, n, fade, dfade, grad_r, grad_t, inner, outer, centre)
+        factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
         rho_prev = x[4 * k - 1] if k > 0 else -np.inf

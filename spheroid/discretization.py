@@ -123,9 +123,13 @@ energy ``sum_faces R_j^2 (Delta_j lR^2 + 2 Delta_j lT^2)/(2h) + sum_k 2 h d_k^2`
 ``h`` is the cell integral of ``R^2 / R^2``), divided by ``V0_k`` (and by 2 for ``lT``): a
 symmetric, dissipative, second-order finite-volume operator with no flux through ``R = 0`` and
 ``R = 1`` (the natural boundary condition of the gradient energy). It is added to the damped
-rates damped by the volumetric factor ``f`` of "Resorbed cells" alone (a cell shrinks, and is
-damped, by its total volumetric rate): a cell at the floor is inert, and by the minimum principle
-of the Laplacian the term never drives ``log|G|`` below the lowest cell. It couples each
+rates of "Resorbed cells" times a fade factor of the cell's place in the floor's band alone
+(:meth:`Discretization.gradient_fade`: the smoothstep of ``x``, 0 at the floor, 1 at the band's
+top), whether the cell shrinks or grows: dead tissue takes no part in the gradient energy, a
+cell at the floor is inert, and the rates stay continuous where the damping switches with the
+sign of a cell's volumetric rate. (A regularisation damped by that switching factor jumped
+there by ``(1 - f)`` times its deviatoric share; a crushed body whose dead cells sat at the
+switch took steps of 1e-8 until the step limit: sigma* = -0.4, chi = 6, N = 200.) It couples each
 cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``) only: offsets ``+-4`` in the per-cell
 ordering, inside the DAE band ``(4, 5)``. The compiled kernels (:mod:`spheroid.compiled`)
 evaluate the same terms.
@@ -466,7 +470,7 @@ class Discretization:
         """``(row, col, value)`` of ``d (f g)/d y``, ``g`` the regularisation's rates and ``f``
         the volumetric damping factor of the row's cell (1 where it does not act)."""
         r, c, v = self._gradient_entries()
-        _, factor, dfactor = self.damping(lin)
+        factor, dfactor = self.gradient_fade(lin.log_g)
         n = self.n
         grad = self.gradient_rates(lin)
         k = np.arange(n)
@@ -476,6 +480,15 @@ class Discretization:
                 np.concatenate((c, own, n + own)),
                 np.concatenate((factor[r % n] * v, dfactor[own] * grad,
                                 2.0 * dfactor[own] * grad)))
+
+    def gradient_fade(self, log_g: np.ndarray):
+        """The factor on the regularisation's rates of a cell and its derivative with respect to
+        ``log|G|``: the smoothstep of the cell's place in the floor's band (0 at the floor, 1 at
+        the band's top and above), whether the cell shrinks or grows."""
+        x = np.clip((log_g - self.log_floor) / self.floor_width, 0.0, 1.0)
+        fade = x * x * (3.0 - 2.0 * x)
+        dfade = np.where((x > 0.0) & (x < 1.0), 6.0 * x * (1.0 - x), 0.0) / self.floor_width
+        return fade, dfade
 
     def gradient_jacobian(self) -> np.ndarray:
         """``d gradient_rates / d y``, dense ``2n x 2n`` (zeros without the regularisation)."""
@@ -516,9 +529,7 @@ class Discretization:
         penalty = self.penalty(lin.log_g)
         raw = np.stack((lin.m_r + penalty, lin.m_theta + penalty))
         factor, dfactor = np.ones(self.n), np.zeros(self.n)
-        # with the gradient regularisation a cell shrinks by its total rate
-        test = raw if self._gradient is None else raw + self.gradient_rates(lin).reshape(2, -1)
-        active, f, df = self._floor(lin.log_g, test[0], test[1])
+        active, f, df = self._floor(lin.log_g, raw[0], raw[1])
         factor[active], dfactor[active] = f, df
         return raw, factor, dfactor
 
@@ -553,8 +564,7 @@ class Discretization:
         grad = None if self._gradient is None else self.gradient_rates(lin)
         if np.min(lin.log_g) < self.log_floor + self.floor_width:  # damping may act
             n = self.n
-            test = out if grad is None else out + grad  # a cell shrinks by its total rate
-            active, f, _ = self._floor(lin.log_g, test[:n], test[n:])
+            active, f, _ = self._floor(lin.log_g, out[:n], out[n:])
             band = np.flatnonzero(lin.log_g < self.log_floor + self.floor_width)
             factor = np.ones(n)
             factor[active] = f
@@ -563,9 +573,10 @@ class Discretization:
             dev, _ = self.deviatoric_factor(lin.log_g[band], factor[band])
             out[band] = factor[band] * mean + dev * (raw_r - mean)
             out[n + band] = factor[band] * mean + dev * (raw_t - mean)
-            if grad is not None:  # damped by the volumetric factor alone (module docstring)
-                grad[:n] *= factor
-                grad[n:] *= factor
+            if grad is not None:  # faded out across the band, whatever the sign
+                fade, _ = self.gradient_fade(lin.log_g)
+                grad[:n] *= fade
+                grad[n:] *= fade
         if grad is not None:
             out += grad
         return out

@@ -205,8 +205,8 @@ def test_fig6_volume_converges_at_second_order():
 
 def test_collapse_is_complete_and_dead_cells_are_inert():
     """Below the collapse line the front crosses the body and the run ends ``collapse``: no
-    cell in the lower half of the damping band grows (the regularisation is damped with the
-    volumetric factor there), so every cell counts as resorbed."""
+    cell in the lower half of the damping band grows (the regularisation fades out across the
+    band), so every cell counts as resorbed."""
     run = simulate(SpheroidParameters(mu=0.0, growth_gradient=0.05), n=25, t_end=200.0)
     assert run.outcome == "collapse"
     disc = Discretization(run.grid, run.params)
@@ -234,3 +234,50 @@ def test_aot_run_equals_jit_run(monkeypatch, tmp_path):
     assert a.stats.steps == j.stats.steps
     np.testing.assert_allclose(a.y, j.y, rtol=1e-12, atol=1e-12)
     assert a.outcome == j.outcome
+
+
+def test_rates_are_continuous_where_a_dead_cell_turns_from_shrinking_to_growing():
+    """The damping switches with the sign of a band cell's volumetric rate; the rates must not
+    jump there. (A regularisation damped by that switching factor did: its deviatoric share
+    jumped by ``(1 - f) g_dev``, and a crushed body whose dead cells sat at the switch took
+    steps of 1e-8 until the step limit, docs/numerics.md.) ``mu*`` moves the raw rates alone,
+    so a scan in it crosses the switch at a fixed state."""
+    n, cell = 10, 2
+    rng = np.random.default_rng(3)
+    y = 0.3 * rng.standard_normal(2 * n)
+    y[cell] = y[n + cell] = -1.5  # log|G| = -4.5: in the band of the floor 1e-3 (-6.9 ... -3.5)
+    y[cell + 1] += 0.4  # and a neighbour that gives the regularisation a deviatoric share
+
+    def disc_at(mu):
+        return Discretization(Grid(n), SpheroidParameters(mu=mu, sigma=0.4, growth_gradient=0.3,
+                                                          necrotic_floor=1e-3))
+
+    z = disc_at(1.0).uniform_guess(y, 0.8)
+
+    def damped(mu):  # the switch: the cell's volumetric damping factor acts
+        _, factor, _ = disc_at(mu).damping(disc_at(mu).linearize(y, z))
+        return factor[cell] < 1.0
+
+    lo, hi = -20.0, 20.0
+    assert damped(lo) and not damped(hi)
+    for _ in range(60):  # bisection to the switch
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if damped(mid) else (lo, mid)
+    disc = disc_at(lo)
+    lin = disc.linearize(y, z)
+    assert disc.floor_width > lin.log_g[cell] - disc.log_floor > 0  # in the band
+    gradient = disc.gradient_rates(lin)
+    assert abs(gradient[cell] - gradient[n + cell]) > 1e-2  # a deviatoric share that could jump
+    shrinking = disc.rates(lin)
+    growing = disc_at(hi).rates(disc_at(hi).linearize(y, z))
+    jump = np.max(np.abs(growing - shrinking))
+    assert jump < 1e-9, jump
+
+
+def test_a_crushed_body_collapses_on_a_fine_grid():
+    """The run that took 200000 steps of ~1e-8 at t = 10.8 (sigma* = -0.4, chi = 6, N = 200,
+    below the collapse line at mu* = 0.5815) now ends ``collapse``."""
+    run = simulate(SpheroidParameters(mu=0.47, chi=6.0, sigma=-0.4, growth_gradient=0.1),
+                   n=200, t_end=32000.0, max_steps=40_000)
+    assert run.outcome == "collapse", run.reason
+    assert run.stats.steps < 20_000
