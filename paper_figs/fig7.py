@@ -29,10 +29,9 @@ sigma* != 0"), only its unbounded line converges.
   well-posed model: a gradient regularisation of the growth law"), whose collapse, survival and
   unbounded lines converge at second order. Its collapse and unbounded lines are computed on two
   grids, both resolving ``ell_g`` by at least
-  :data:`spheroid.grid_dependence.RESOLVED_CELLS` cells, ``N = 50`` and ``100`` (the paper
-  build differs from the draft by its ``chi`` list and tolerance; ``N = 200`` is not used: its
-  collapse runs for ``sigma* = -0.4`` at ``chi >= 6`` reach the integrator's step limit and stay
-  undecided, docs/figures.md); the bold line is the finer grid's, the band between the two grids'
+  :data:`spheroid.grid_dependence.RESOLVED_CELLS` cells: ``N = 50`` and ``100`` in the draft,
+  ``100`` and ``200`` in the paper build (which also has a longer ``chi`` list and a finer
+  tolerance); the bold line is the finer grid's, the band between the two grids'
   values is the error band (thinner than the line), and the largest difference of each line
   is printed in the panel (docs/figures.md lists them). In the draft the two grids agree to
   within twice the bisection tolerance. Its survival line is its collapse line to within the
@@ -115,7 +114,7 @@ SETTINGS = {
     "paper": {"n": preset("default").n,
               "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)),
               "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100,
-              "wellposed_n": (50, 100),
+              "wellposed_n": (100, 200),
               "wellposed_chi": (0.5,) + tuple(float(c) for c in range(1, 11)),
               "wellposed_tol": 1e-4},
 }
