@@ -18,8 +18,9 @@ below (each one backed by a table of docs/numerics.md, re-runnable with
   cell sits at the grid's front). At a finite horizon (``undecided`` at ``t_end``, or
   ``simulate(observe_at=T)``) the whole-cell measures are quantised to the cell width, and
   ``V/V0`` and the interpolated front of :meth:`spheroid.result.SpheroidRun.horizon` converge in
-  some cases and not in others (sigma* = -0.4, chi = 4, T = 200: front order 2.6, V/V0 order 1.2;
-  sigma* = 0.15, chi = 6.5, T = 50: neither): they are flagged with that reason.
+  some cases and not in others (sigma* = -0.4, chi = 4, T = 200: the front settles to 2.4e-5 at
+  N = 800, V/V0 at order 1.2; sigma* = 0.15, chi = 6.5, T = 50 and T = 200: neither, the
+  T = 200 values moving back at N = 800): they are flagged with that reason.
 * A complete collapse is a converged statement; an unbounded run reports only the centre flags.
 * The growth law with a gradient regularisation (``growth_gradient = ell_g > 0``,
   docs/wellposed_study.md) has a regular centre and converges at second order where it was
