@@ -46,8 +46,8 @@ What the models add, and where they differ:
   "eventually all growth stops" says, and the necrotic core is transient: the whole body
   shrinks for a while after ``t ~ 5``, the rim proliferates again from ``t ~ 8``, and the
   necrotic core is gone before the steady state (``FrontStudy.necrotic_end``). The largest
-  necrotic-radius difference between the grids is where the rim reappears at the edge (a
-  threshold crossing whose time moves slightly with the grid).
+  necrotic-radius difference between the grids is where the shrinking region reaches the edge
+  or the rim reappears there (threshold crossings whose times move slightly with the grid).
 * A, paper's model: it does not come to rest at ``t ~ 8.5``; from ``t ~ 6.5`` the central
   cells are crushed and resorbed one after another, and the front stops at a radius that grows
   with the grid (or is still moving at ``t = 1000`` on fine grids): its final state is
