@@ -1,6 +1,10 @@
 """Long-time outcome of a spheroid run, decided by terminal conditions checked after every step.
 
-* ``collapse``: every cell is resorbed (``|G| < resorbed_size`` and not growing), or, if
+* ``collapse``: every cell is resorbed (``|G| < resorbed_size`` and not growing), or the state
+  passes the steady test of ``size_control`` below with every cell below ``resorbed_size``
+  (cells whose volume still creeps up slower than the steady test can see count as living for
+  the first rule: in the gradient-regularised model a crushed body balanced such dead cells for
+  ever, and its "steady state" had a volume of about 1e-10 V0, docs/wellposed_study.md), or, if
   ``collapse_volume > 0``, the volume fell below ``collapse_volume`` times the initial volume.
   A volume threshold is off by default because it cannot separate collapse from a *partial*
   collapse: with ``sigma* = -0.4`` a front runs inwards from the edge and a living core of a few
@@ -106,6 +110,10 @@ def classify_state(volume_ratio: float, rates: np.ndarray, log_g: np.ndarray,
                        "penalty", resorbed)
     fastest = float(np.max(np.abs(rates[:, living])))
     if fastest < options.steady_rate:
+        if np.all(log_g < np.log(options.resorbed_size)):  # module docstring: a dead steady body
+            return Verdict("collapse", f"steady (max |d log gamma/dt| = {fastest:.3g}) with "
+                           f"every cell below |G| = {options.resorbed_size:g}",
+                           np.ones_like(resorbed))
         return Verdict("size_control", f"max |d log gamma/dt| = {fastest:.3g} < "
                        f"{options.steady_rate:g} in every living cell", resorbed)
     return Verdict(None, "", resorbed)

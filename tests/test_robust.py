@@ -152,6 +152,23 @@ def test_a_damped_cell_below_the_floor_is_resorbed():
     assert verdict.outcome == "collapse" and verdict.resorbed.all()
 
 
+def test_a_steady_body_of_dead_cells_is_a_collapse():
+    """Every cell below the resorbed size, two of them creeping up slower than the steady test
+    sees (volume rate 3e-7 >= steady_rate / 10, so not "not growing"): before, the steady test
+    called this size control at a volume of 1e-10 V0; a living cell keeps it size control."""
+    n = 8
+    log_g = np.full(n, math.log(1e-8))
+    rates = np.zeros((2, n))
+    rates[:, 2:4] = 1e-7  # d log|G|/dt = 3e-7: below steady_rate, above zero
+    options = OutcomeOptions(steady_rate=1e-7 * 2.5)
+    verdict = classify_state(1e-10, rates, log_g, rates - 1.0, options)
+    assert verdict.outcome == "collapse" and verdict.resorbed.all()
+    assert "every cell below" in verdict.reason
+    log_g[5] = 0.0  # one living cell: a (partially resorbed) size-controlled body
+    verdict = classify_state(1e-3, rates, log_g, rates - 1.0, options)
+    assert verdict.outcome == "size_control" and not verdict.resorbed[5]
+
+
 # -- 5. SIGINT --------------------------------------------------------------------------------------
 # before: exit after 120 s (signal to the process) or 31 s (to the group), 44 lines of tracebacks
 
