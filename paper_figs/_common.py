@@ -23,8 +23,11 @@ from . import QUALITIES
 __all__ = [
     "DPI",
     "QUALITIES",
+    "PAPER_MODEL_COLOR",
+    "PAPER_MODEL_N",
     "REGIME_LABELS",
     "WELL_POSED_COLOR",
+    "WELL_POSED_GRIDS",
     "FinalSizeSlice",
     "ParameterError",
     "RhsCurves",
@@ -43,6 +46,16 @@ __all__ = [
 DPI = 150
 #: colour of the well-posed model (``growth_gradient > 0``) in Figs. 6, 7 and 8
 WELL_POSED_COLOR = "#5b2a86"
+#: colour of the paper's model where Figs. 6 and 8 draw it thinly for comparison
+PAPER_MODEL_COLOR = "0.15"
+#: the well-posed model's two grids (coarse, fine) at each quality in Figs. 6, 7 and 8: both
+#: resolve ``growth_gradient = 0.1`` (``N ell_g >= 5``,
+#: :data:`spheroid.grid_dependence.RESOLVED_CELLS`); the fine one is drawn, the coarse one gives
+#: the grid difference each panel states
+WELL_POSED_GRIDS = {"draft": (50, 100), "paper": (100, 200)}
+#: the paper's model's grid where Figs. 6 and 8 draw it for comparison: the paper's likely
+#: resolution (Fig. 7's paper build uses it too)
+PAPER_MODEL_N = 50
 #: legend / band labels of the regimes
 REGIME_LABELS = {"collapse": "collapse", "size_control": "size control",
                  "unbounded": "unbounded growth"}

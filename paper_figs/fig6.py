@@ -48,7 +48,14 @@ from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
 from spheroid.scenarios import FIG6
 from spheroid.solver import simulate
 
-from ._common import check_quality, new_figure, save
+from ._common import (
+    PAPER_MODEL_COLOR,
+    PAPER_MODEL_N,
+    WELL_POSED_GRIDS,
+    check_quality,
+    new_figure,
+    save,
+)
 
 __all__ = ["CHI", "GROWTH_GRADIENT", "KAPPA", "LOAD", "MU", "NOISE", "PAPER_MODEL_N", "SEED",
            "SIGMA", "Fig6Data", "Fig6Run", "GridDifference", "compute", "parameters", "plot",
@@ -66,14 +73,10 @@ T_SHOW = 12.0  # time axis of A (the run goes on, with relative volume changes b
 #: times at which A compares the volumes of the two grids
 VOLUME_TIMES = np.linspace(0.0, T_SHOW, 121)
 FINAL_COLOR = "#d9467a"  # rose: the final (equilibrium) state, as in the caption
-PAPER_COLOR = "0.15"  # the paper's model, drawn thinly for comparison
 #: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
-#: the well-posed model's two grids (coarse, fine) at each quality; both resolve ``ell_g``
-#: (``N ell_g >= 5``, :data:`spheroid.grid_dependence.RESOLVED_CELLS`)
-WELL_POSED_N = {"draft": (50, 100), "paper": (100, 200)}
-#: the paper's model at the paper's likely resolution (as in Fig. 7's paper build)
-PAPER_MODEL_N = 50
+#: the well-posed model's two grids at each quality (:data:`paper_figs._common.WELL_POSED_GRIDS`)
+WELL_POSED_N = WELL_POSED_GRIDS
 
 
 def parameters(growth_gradient: float = 0.0) -> SpheroidParameters:
@@ -217,16 +220,16 @@ def _sign_change(r: np.ndarray, f: np.ndarray) -> float:
 
 def run_case(growth_gradient: float, n: int) -> Fig6Run:
     """The caption's run on ``n`` cells: to its steady state (the final state and ``V/V0``),
-    and once more storing exactly the snapshot and volume times (a run's accepted steps differ
-    between grids; the stored times must not)."""
+    and once more to the last snapshot and volume time, storing exactly those times (a run's
+    accepted steps differ between grids; the stored times must not)."""
     params = parameters(growth_gradient)
     run = simulate(params, n=n, t_end=T_END, noise=NOISE, seed=SEED)
     times = np.union1d(SNAPSHOT_TIMES, VOLUME_TIMES)
-    stored = simulate(params, n=n, t_end=T_END, noise=NOISE, seed=SEED, t_eval=times)
+    stored = simulate(params, n=n, t_end=float(times[-1]), noise=NOISE, seed=SEED, t_eval=times)
     if stored.t_final < T_SHOW:
         raise RuntimeError(f"Fig. 6 (growth_gradient = {growth_gradient:g}, n = {n}) ended "
-                           f"{run.outcome} at t = {run.t_final:g}, before t = {T_SHOW:g}: "
-                           f"{run.reason}")
+                           f"{stored.outcome} at t = {stored.t_final:g}, before t = "
+                           f"{T_SHOW:g}: {stored.reason}")
     picks = [int(np.flatnonzero(stored.t == s)[0]) for s in SNAPSHOT_TIMES]
     snaps = [stored.profiles(i) for i in picks] + [run.profiles()]
     volume_at = stored.volume_ratio[np.searchsorted(stored.t, VOLUME_TIMES)]
@@ -345,7 +348,7 @@ def _paper_final(ax, paper: Fig6Run, solid: str, dashed: str) -> None:
     keep = paper.snap_living[-1]
     for field, style in ((solid, "-"), (dashed, "--")):
         ax.plot(paper.snap_r[-1, keep], getattr(paper, field)[-1, keep], style,
-                color=PAPER_COLOR, lw=0.7, zorder=4)
+                color=PAPER_MODEL_COLOR, lw=0.7, zorder=4)
 
 
 def _paper_label(paper: Fig6Run) -> str:
@@ -371,7 +374,8 @@ def plot(data: Fig6Data, path):
     show = run.t <= T_SHOW
     ax_a.plot(run.t[show], run.volume_ratio[show], color="k", lw=1.6)
     shown = paper.t <= T_SHOW
-    ax_a.plot(paper.t[shown], paper.volume_ratio[shown], color=PAPER_COLOR, lw=0.7, ls="--")
+    ax_a.plot(paper.t[shown], paper.volume_ratio[shown], color=PAPER_MODEL_COLOR, lw=0.7,
+              ls="--")
     for i, ts in enumerate(run.snap_t[:-1]):
         j = int(np.argmin(np.abs(run.t - ts)))
         ax_a.plot([ts], [run.volume_ratio[j]], "o", color=colors[i], ms=5, zorder=4)
@@ -395,7 +399,7 @@ def plot(data: Fig6Data, path):
     # B: |G| and |A|
     _profiles(ax_b, run, "snap_det_g", "snap_det_a", colors)
     _paper_final(ax_b, paper, "snap_det_g", "snap_det_a")
-    ax_b.plot([], [], "-", color=PAPER_COLOR, lw=0.7, label=_paper_label(paper))
+    ax_b.plot([], [], "-", color=PAPER_MODEL_COLOR, lw=0.7, label=_paper_label(paper))
     ax_b.legend(fontsize=6.5, loc="lower right", framealpha=0.9)
     ax_b.set_ylabel(r"$|\mathbb{G}|$ (solid),  $|\mathbb{A}|$ (dashed)")
     ax_b.set_ylim(0.0, None)
@@ -426,9 +430,10 @@ def plot(data: Fig6Data, path):
     ax_d.plot(r, t_r, "-", color=FINAL_COLOR, lw=2.0, label=r"$\hat T_R$")
     ax_d.plot(r, t_th, "--", color=FINAL_COLOR, lw=2.0, label=r"$\hat T_\theta$")
     pk = paper.unloaded_living
-    ax_d.plot(paper.unloaded_r[pk], paper.unloaded_t_r[pk], "-", color=PAPER_COLOR, lw=0.7)
-    ax_d.plot(paper.unloaded_r[pk], paper.unloaded_t_theta[pk], "--", color=PAPER_COLOR, lw=0.7,
-              label=f"paper's model, N = {paper.n}")
+    ax_d.plot(paper.unloaded_r[pk], paper.unloaded_t_r[pk], "-", color=PAPER_MODEL_COLOR,
+              lw=0.7)
+    ax_d.plot(paper.unloaded_r[pk], paper.unloaded_t_theta[pk], "--", color=PAPER_MODEL_COLOR,
+              lw=0.7, label=f"paper's model, N = {paper.n}")
     if np.isfinite(run.unloaded_hoop_zero):
         ax_d.axvline(run.unloaded_hoop_zero, color="0.4", lw=0.6, ls=":")
     ax_d.set_xlim(0.0, run.unloaded_radius * 1.02)

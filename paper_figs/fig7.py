@@ -95,7 +95,7 @@ from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate
 from symbolic.errors import check_int
 
-from ._common import WELL_POSED_COLOR, check_quality, new_figure, save
+from ._common import WELL_POSED_COLOR, WELL_POSED_GRIDS, check_quality, new_figure, save
 
 __all__ = ["SIGMAS", "MARK", "SETTINGS", "GROWTH_GRADIENT", "WellPosedLines", "SigmaPanel",
            "Fig7Data", "compute", "plot"]
@@ -109,12 +109,12 @@ KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
 #: preset (N = 16, four chi, bracket 0.05)
 SETTINGS = {
     "draft": {"n": 16, "chi": (0.0, 2.0, 6.5, 10.0), "tol": 0.05, "jobs": 2, "inset_n": 25,
-              "wellposed_n": (50, 100), "wellposed_chi": (2.0, 10.0),
+              "wellposed_n": WELL_POSED_GRIDS["draft"], "wellposed_chi": (2.0, 10.0),
               "wellposed_tol": 1e-2},
     "paper": {"n": preset("default").n,
               "chi": (0.0, 0.5) + tuple(float(c) for c in range(1, 11)),
               "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100,
-              "wellposed_n": (100, 200),
+              "wellposed_n": WELL_POSED_GRIDS["paper"],
               "wellposed_chi": (0.5,) + tuple(float(c) for c in range(1, 11)),
               "wellposed_tol": 1e-4},
 }

@@ -74,7 +74,15 @@ from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
 from spheroid.scenarios import FIG8A, FIG8B
 from spheroid.solver import simulate
 
-from ._common import WELL_POSED_COLOR, check_quality, new_figure, save
+from ._common import (
+    PAPER_MODEL_COLOR,
+    PAPER_MODEL_N,
+    WELL_POSED_COLOR,
+    WELL_POSED_GRIDS,
+    check_quality,
+    new_figure,
+    save,
+)
 
 __all__ = ["CHI", "GROWTH_GRADIENT", "KAPPA", "LOAD", "MU_A", "MU_B", "PAPER_MODEL_N", "SIGMA_A",
            "SIGMA_B", "WELL_POSED_N", "WINDOW_A", "WINDOW_B", "Fig8Case", "Fig8Data",
@@ -107,18 +115,15 @@ T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
 #: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
-#: the well-posed model's two grids (coarse, fine) at each quality (``N ell_g >= 5``); A and B
-#: are drawn from the fine one, the long runs of A on both
-WELL_POSED_N = {"draft": (50, 100), "paper": (100, 200)}
-#: the paper's model, thin, in A and B: the paper's likely resolution (as Figs. 6 and 7)
-PAPER_MODEL_N = 50
+#: the well-posed model's two grids at each quality (:data:`paper_figs._common.WELL_POSED_GRIDS`);
+#: A and B are drawn from the fine one, the long runs of A on both
+WELL_POSED_N = WELL_POSED_GRIDS
 #: grids of the paper's model's long runs of A (thin lines: where its front stops moves with N)
 _LONG = {"draft": (25, 50), "paper": (25, 50, 100, 200)}
 _LONG_SAMPLES = {"draft": 600, "paper": 1500}
 
 NECROTIC_COLOR = "#9fb8e0"
 PROLIFERATING_COLOR = "#f4c2c2"
-PAPER_COLOR = "0.15"
 
 
 def parameters(panel: str, growth_gradient: float = 0.0) -> SpheroidParameters:
@@ -291,8 +296,8 @@ def _case(panel: str, growth_gradient: float, n: int, window: float, t_end: floa
     marks = run.material_points(MARKED, seed=MARK_SEED)
     r = marks.r
     full_t = whole.t
-    full_nec = whole.necrotic_radius(NECROTIC_TOL)
-    all_r = whole.material_points(MARKED, seed=MARK_SEED).r
+    full_nec = necrotic if whole is run else whole.necrotic_radius(NECROTIC_TOL)
+    all_r = r if whole is run else whole.material_points(MARKED, seed=MARK_SEED).r
     all_steps = np.diff(all_r, axis=0)
     moves_in = np.any(all_steps < 0, axis=0)
     first_in = [float(full_t[1:][all_steps[:, q] < 0][0]) for q in np.flatnonzero(moves_in)]
@@ -337,20 +342,13 @@ def window_difference(coarse: Fig8Case, fine: Fig8Case) -> WindowDifference:
         necrotic_onset=float(onset))
 
 
-def _resorbed_core_radius(run) -> np.ndarray:
-    """``Profiles.resorbed_core_radius`` at every record, from the growth state alone."""
-    n = run.n
-    living = run.y[:, :n] + 2.0 * run.y[:, n:] >= np.log(run.outcome_options.resorbed_size)
-    return np.where(living.any(axis=1), np.argmax(living, axis=1), n) / n
-
-
 def _front_study(growth_gradient: float, grids, samples: int) -> FrontStudy:
     t_common = np.linspace(0.0, T_LONG, samples)
     rows = []
     for n in grids:
         run = simulate(parameters("A", growth_gradient), n=n, t_end=T_LONG, g0=G0,
                        max_records=20000, progress=sys.stderr.isatty())
-        front = _resorbed_core_radius(run)
+        front = run.resorbed_core_radii()
         k = np.clip(np.searchsorted(run.t, t_common, side="right") - 1, 0, len(run.t) - 1)
         front_c, volume_c = front[k], run.volume_ratio[k]
         if run.outcome != "size_control":  # nothing is known after an undecided end
@@ -400,10 +398,10 @@ def _radius_panel(ax, case: Fig8Case, paper: Fig8Case, *, shade_necrotic: bool) 
     ax.plot([], [], color="0.45", lw=0.8, label="material points")
     ax.plot(t, case.radius, color=WELL_POSED_COLOR, lw=2.2, label=r"spheroid radius $\hat b$")
     ax.plot(t, case.necrotic, color=WELL_POSED_COLOR, lw=1.4, ls="--", label="necrotic radius")
-    ax.plot(paper.t, paper.radius, color=PAPER_COLOR, lw=0.8,
+    ax.plot(paper.t, paper.radius, color=PAPER_MODEL_COLOR, lw=0.8,
             label=f"paper's model, N = {paper.n}: $\\hat b$ (thin)")
     if np.any(paper.necrotic > 0):
-        ax.plot(paper.t, paper.necrotic, color=PAPER_COLOR, lw=0.8, ls="--",
+        ax.plot(paper.t, paper.necrotic, color=PAPER_MODEL_COLOR, lw=0.8, ls="--",
                 label="paper's model: necrotic radius")
     for ts in case.snap_t:
         ax.axvline(ts, color="0.3", lw=0.5, ls=":")
@@ -499,10 +497,10 @@ def _long_panel(ax_front, ax_volume, paper: FrontStudy, wellposed: FrontStudy,
 def _after_window(ax, case: Fig8Case, paper: Fig8Case) -> None:
     ax.semilogy(case.full_t, case.full_radius, color=WELL_POSED_COLOR, lw=2.2,
                 label=r"$\hat b$")
-    ax.semilogy(paper.full_t, paper.full_radius, color=PAPER_COLOR, lw=0.8,
+    ax.semilogy(paper.full_t, paper.full_radius, color=PAPER_MODEL_COLOR, lw=0.8,
                 label=f"paper's model, N = {paper.n}: $\\hat b$")
     nec = paper.full_necrotic
-    ax.semilogy(paper.full_t[nec > 0], nec[nec > 0], color=PAPER_COLOR, lw=0.8, ls="--",
+    ax.semilogy(paper.full_t[nec > 0], nec[nec > 0], color=PAPER_MODEL_COLOR, lw=0.8, ls="--",
                 label="paper's model: necrotic radius")
     if np.any(case.full_necrotic > 0):
         nec = case.full_necrotic

@@ -366,6 +366,19 @@ class SpheroidRun:
         return self._profiles(disc, self.y[index], eq.z)
 
     # ------------------------------------------------------------------ necrotic core
+    def _living(self) -> np.ndarray:
+        """``(m, n)``: the cells that carry material at every record (``Profiles.living``)."""
+        n = self.n
+        return (self.y[:, :n] + 2.0 * self.y[:, n:]
+                >= math.log(self.outcome_options.resorbed_size))
+
+    def resorbed_core_radii(self) -> np.ndarray:
+        """``Profiles.resorbed_core_radius`` (initial radius of the resorbed core's outer edge, 0:
+        none) at every recorded time, from the growth state alone."""
+        living = self._living()
+        n = self.n
+        return np.where(living.any(axis=1), np.argmax(living, axis=1), n) / n
+
     def necrotic_radius(self, necrotic_tol: float = 1e-4) -> np.ndarray:
         """Current radius of the necrotic core at every recorded time (see the module
         docstring); 0 when the centre grows."""
@@ -391,7 +404,7 @@ class SpheroidRun:
         rho = self.z[:, 1::2]
         rho_in = np.concatenate((np.full((m, 1), -np.inf), rho[:, :-1]), axis=1)
         r = np.exp((np.logaddexp(3 * rho_in, 3 * rho) - math.log(2.0)) / 3.0)
-        living = self.y[:, :n] + 2 * self.y[:, n:] >= math.log(self.outcome_options.resorbed_size)
+        living = self._living()
         return _necrotic_radii(r, phi[:, 0::4] + 2 * phi[:, 1::4], living, np.exp(rho[:, -1]),
                                necrotic_tol)
 

@@ -4,27 +4,16 @@ parameter, the kernels that run it, and the default that leaves the paper's mode
 
 import numpy as np
 import pytest
+from jacobian_checks import (
+    assert_jacobians_match_central_differences,
+    central,
+    dense_from_band,
+)
 
 from spheroid.discretization import Discretization, Grid
 from spheroid.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
-
-
-def _central(fun, x, j, h=1e-6):
-    up, down = x.copy(), x.copy()
-    up[j] += h
-    down[j] -= h
-    return (fun(up) - fun(down)) / (2 * h)
-
-
-def _dense_from_band(ab, upper, size):
-    dense = np.zeros((size, size))
-    for row_in_ab in range(ab.shape[0]):
-        offset = upper - row_in_ab
-        for col in range(max(0, offset), min(size, size + offset)):
-            dense[col - offset, col] = ab[row_in_ab, col]
-    return dense
 
 
 def test_parameter_is_validated():
@@ -107,18 +96,8 @@ def test_jacobians_match_central_differences(rng, anisotropy):
     lin = disc.linearize(y, z)
     raw, factor, _ = disc.damping(lin)
     assert np.sum(factor < 1) >= 2  # the damping acts
-    f_y, f_z = disc.rate_jacobians(lin)
-    for analytic, fun, x in (
-        (f_y, lambda yy: disc.rates(disc.linearize(yy, z)), y),
-        (f_z, lambda zz: disc.rates(disc.linearize(y, zz)), z),
-    ):
-        numeric = np.column_stack([_central(fun, x, j) for j in range(x.size)])
-        np.testing.assert_allclose(analytic, numeric, atol=1e-7 * np.max(np.abs(analytic)))
+    assert_jacobians_match_central_differences(disc, y, z)
     xx = disc.combine(y, z)
-    phi = lambda v: disc.dae_residual(disc.linearize(*disc.split(v)))[0]  # noqa: E731
-    numeric = np.column_stack([_central(phi, xx, j) for j in range(xx.size)])
-    dense = _dense_from_band(disc.dae_jacobian_banded(lin), disc.DAE_UPPER, 4 * n)
-    np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
     # the compiled Jacobian against central differences of the compiled residual
     compiled = pytest.importorskip("spheroid.compiled")
     per_cell, par = compiled.model_arrays(disc)
@@ -129,9 +108,9 @@ def test_jacobians_match_central_differences(rng, anisotropy):
         assert compiled.dae_residual(v, per_cell, par, w, out, scale)
         return out
 
-    numeric = np.column_stack([_central(phi_compiled, xx, j) for j in range(xx.size)])
+    numeric = np.column_stack([central(phi_compiled, xx, j) for j in range(xx.size)])
     assert compiled.dae_jacobian(xx, per_cell, par, w, band)
-    dense = _dense_from_band(band, compiled.UPPER, 4 * n)
+    dense = dense_from_band(band, compiled.UPPER, 4 * n)
     np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
 
 

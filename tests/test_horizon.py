@@ -262,3 +262,13 @@ def test_interpolated_front_converges_where_the_cell_count_cannot_tell():
     assert front.converged and front.observed_order > 1.0
     assert all(0.91 < v < 0.92 for v in front.values)
     assert result.quantities["resorbed_fraction"].converged
+
+
+def test_resorbed_core_radii_are_the_profiles_at_every_record():
+    """``SpheroidRun.resorbed_core_radii`` (all records at once, used by Fig. 8's long runs)
+    equals ``Profiles.resorbed_core_radius`` record by record, on a run whose core is
+    resorbed."""
+    run = simulate(_params(mu=1.0, sigma=0.15, chi=6.5), n=25, t_end=200.0, max_records=400)
+    each = [run.profiles(i).resorbed_core_radius for i in range(len(run.t))]
+    assert max(each) > 0
+    np.testing.assert_array_equal(run.resorbed_core_radii(), each)

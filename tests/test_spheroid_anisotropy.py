@@ -3,17 +3,11 @@ parameters, the Jacobian terms it adds (against finite differences), and its lim
 
 import numpy as np
 import pytest
+from jacobian_checks import assert_jacobians_match_central_differences
 
 from spheroid.discretization import Discretization, Grid, anisotropy_ramp
 from spheroid.parameters import ELL_DEFAULT, SpheroidParameters
 from symbolic.errors import ParameterError
-
-
-def _central(fun, x, j, h=1e-6):
-    up, down = x.copy(), x.copy()
-    up[j] += h
-    down[j] -= h
-    return (fun(up) - fun(down)) / (2 * h)
 
 
 def _state(disc, rng):
@@ -59,25 +53,7 @@ def test_rate_jacobians_match_finite_differences(rng, core_radius):
     y, z = _state(disc, rng)
     lin = disc.linearize(y, z)
     assert np.ptp(lin.sigma) > 0.1  # the ramp acts on this grid
-    f_y, f_z = disc.rate_jacobians(lin)
-    for analytic, fun, x in (
-        (f_y, lambda yy: disc.rates(disc.linearize(yy, z)), y),
-        (f_z, lambda zz: disc.rates(disc.linearize(y, zz)), z),
-    ):
-        numeric = np.column_stack([_central(fun, x, j) for j in range(x.size)])
-        np.testing.assert_allclose(analytic, numeric, atol=1e-7 * np.max(np.abs(analytic)))
-    # the combined system, in band storage
-    xx = disc.combine(y, z)
-    phi = lambda v: disc.dae_residual(disc.linearize(*disc.split(v)))[0]  # noqa: E731
-    numeric = np.column_stack([_central(phi, xx, j) for j in range(xx.size)])
-    ab = disc.dae_jacobian_banded(lin)
-    dense = np.zeros_like(numeric)
-    u = disc.DAE_UPPER
-    for row_in_ab in range(ab.shape[0]):
-        offset = u - row_in_ab
-        for col in range(max(0, offset), min(4 * n, 4 * n + offset)):
-            dense[col - offset, col] = ab[row_in_ab, col]
-    np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
+    assert_jacobians_match_central_differences(disc, y, z)
 
 
 def test_large_ell_is_isotropic_and_small_ell_is_the_paper_model(rng):

@@ -26,6 +26,17 @@ def _state(disc, rng, resorbed):
     return y, z
 
 
+def _compiled_system(x, per_cell, par):
+    """The compiled residual, its row scales and its banded Jacobian at ``x`` (each kernel
+    reporting finite values)."""
+    n = per_cell.shape[1]
+    w, phi, scale = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
+    ab = np.empty((10, 4 * n))
+    assert compiled.dae_residual(x, per_cell, par, w, phi, scale)
+    assert compiled.dae_jacobian(x, per_cell, par, w, ab)
+    return phi, scale, ab
+
+
 @pytest.mark.parametrize("resorbed", [False, True])
 @pytest.mark.parametrize("core_radius, anisotropy", [(0.0, {}), (0.3, {}),
                                                      (0.0, {"anisotropy": "current", "ell": 0.3}),
@@ -40,7 +51,6 @@ def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anis
                                 **gradient)
     disc = Discretization(Grid(12), params)
     per_cell, par = compiled.model_arrays(disc)
-    n = disc.n
     damped = 0
     for _ in range(5):
         y, z = _state(disc, rng, resorbed)
@@ -51,10 +61,7 @@ def test_residual_and_jacobian_agree_with_numpy(rng, resorbed, core_radius, anis
             ab = disc.dae_jacobian_banded(lin)
             _, factor, _ = disc.damping(lin)
         damped += np.count_nonzero((factor > 0) & (factor < 1))
-        w, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-        ab_c = np.empty((10, 4 * n))
-        assert compiled.dae_residual(x, per_cell, par, w, phi_c, scale_c)
-        assert compiled.dae_jacobian(x, per_cell, par, w, ab_c)
+        phi_c, scale_c, ab_c = _compiled_system(x, per_cell, par)
         # relative to the size of the terms each row balances
         assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))
         np.testing.assert_allclose(scale_c, scale, rtol=1e-12)
@@ -68,7 +75,6 @@ def test_cells_beyond_the_linear_range_agree_with_numpy(rng):
     beyond the range of the linear-space form is taken in logarithms, with the same values."""
     disc = Discretization(Grid(12), SpheroidParameters(sigma=0.3, mu=-1.0))
     per_cell, par = compiled.model_arrays(disc)
-    n = disc.n
     y, z = _state(disc, rng, False)
     z[2 * 3] = 160.0
     z[2 * 7 + 1] = 210.0
@@ -77,10 +83,7 @@ def test_cells_beyond_the_linear_range_agree_with_numpy(rng):
         lin = disc.linearize(y, z)
         phi, scale = disc.dae_residual(lin)
         ab = disc.dae_jacobian_banded(lin)
-    w, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-    ab_c = np.empty((10, 4 * n))
-    assert compiled.dae_residual(x, per_cell, par, w, phi_c, scale_c)
-    assert compiled.dae_jacobian(x, per_cell, par, w, ab_c)
+    phi_c, scale_c, ab_c = _compiled_system(x, per_cell, par)
     assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))
     np.testing.assert_allclose(scale_c, scale, rtol=1e-12)
     # column by column, relative to the largest entry of the column
