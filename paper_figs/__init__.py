@@ -11,7 +11,7 @@ Importing this package is free (it imports nothing).
 
 #: figure qualities: ``draft`` (coarse grids, quick) and ``paper`` (finer grids and tolerances)
 QUALITIES = ("draft", "paper")
-#: the accuracy preset (:mod:`spheroid.presets`) whose grid a full-spheroid figure uses at each
+#: the accuracy preset (:mod:`spheroid.integrate.presets`) whose grid a full-spheroid figure uses at each
 #: quality; a figure that departs from it (Fig. 7's draft sweep, coarser than any preset, is a
 #: sketch of the phase diagram) says so where it sets its grid
 QUALITY_PRESETS = {"draft": "default", "paper": "accurate"}

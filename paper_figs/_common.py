@@ -50,7 +50,7 @@ WELL_POSED_COLOR = "#5b2a86"
 PAPER_MODEL_COLOR = "0.15"
 #: the well-posed model's two grids (coarse, fine) at each quality in Figs. 6, 7 and 8: both
 #: resolve ``growth_gradient = 0.1`` (``N ell_g >= 5``,
-#: :data:`spheroid.grid_dependence.RESOLVED_CELLS`); the fine one is drawn, the coarse one gives
+#: :data:`spheroid.results.grid_dependence.RESOLVED_CELLS`); the fine one is drawn, the coarse one gives
 #: the grid difference each panel states
 WELL_POSED_GRIDS = {"draft": (50, 100), "paper": (100, 200)}
 #: the paper's model's grid where Figs. 6 and 8 draw it for comparison: the paper's likely

@@ -4,7 +4,7 @@ Caption parameters: ``kappa = 1``, ``chi = 6.5``, ``mu* = 2``, ``sigma* = 0.15``
 (compression); the full radial spheroid (:func:`spheroid.solver.simulate`, BDF, time of the
 tensor growth law) from a noisy initial growth field: ``|G| = 1`` plus smooth seeded noise of
 amplitude ``NOISE = 0.05`` in ``log gamma_R`` and ``log gamma_theta`` (``SEED = 1``;
-:func:`spheroid.initial.initial_growth`, the same continuous field on every grid). Each run goes
+:func:`spheroid.model.initial.initial_growth`, the same continuous field on every grid). Each run goes
 on until the steady test (``max |d log gamma/dt| < 1e-6`` in every living cell) decides size
 control.
 
@@ -44,8 +44,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
-from spheroid.scenarios import FIG6
+from spheroid.model.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
+from spheroid.model.scenarios import FIG6
 from spheroid.solver import simulate
 
 from ._common import (
@@ -61,7 +61,7 @@ __all__ = ["CHI", "GROWTH_GRADIENT", "KAPPA", "LOAD", "MU", "NOISE", "PAPER_MODE
            "SIGMA", "Fig6Data", "Fig6Run", "GridDifference", "compute", "parameters", "plot",
            "run_case"]
 
-#: the caption's parameters (:data:`spheroid.scenarios.FIG6`)
+#: the caption's parameters (:data:`spheroid.model.scenarios.FIG6`)
 MU, CHI, SIGMA, KAPPA, LOAD = (FIG6.params.mu, FIG6.params.chi, FIG6.params.sigma,
                                FIG6.params.kappa, FIG6.params.load)
 NOISE = 0.05
@@ -73,7 +73,7 @@ T_SHOW = 12.0  # time axis of A (the run goes on, with relative volume changes b
 #: times at which A compares the volumes of the two grids
 VOLUME_TIMES = np.linspace(0.0, T_SHOW, 121)
 FINAL_COLOR = "#d9467a"  # rose: the final (equilibrium) state, as in the caption
-#: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)
+#: the well-posed model's gradient length (:data:`spheroid.model.parameters.GROWTH_GRADIENT_WELL_POSED`)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
 #: the well-posed model's two grids at each quality (:data:`paper_figs._common.WELL_POSED_GRIDS`)
 WELL_POSED_N = WELL_POSED_GRIDS

@@ -8,7 +8,7 @@ the ``sigma* = 0`` lines dashed; black dots at ``mu* = 2, chi = 6.5``; insets: t
 
 What is drawn in (B) and (C). Two models, because the paper's model does not have grid-converged
 collapse lines for ``sigma* != 0``: its collapse fronts are placed by the grid
-(:func:`spheroid.grid_dependence.line_grid_dependence`; docs/numerics.md, "Phase boundaries with
+(:func:`spheroid.results.grid_dependence.line_grid_dependence`; docs/numerics.md, "Phase boundaries with
 sigma* != 0"), only its unbounded line converges.
 
 * The regions, coloured as in the paper, and the thin black lines with dots: the paper's model
@@ -29,7 +29,7 @@ sigma* != 0"), only its unbounded line converges.
   well-posed model: a gradient regularisation of the growth law"), whose collapse, survival and
   unbounded lines converge at second order. Its collapse and unbounded lines are computed on two
   grids, both resolving ``ell_g`` by at least
-  :data:`spheroid.grid_dependence.RESOLVED_CELLS` cells: ``N = 50`` and ``100`` in the draft,
+  :data:`spheroid.results.grid_dependence.RESOLVED_CELLS` cells: ``N = 50`` and ``100`` in the draft,
   ``100`` and ``200`` in the paper build (which also has a longer ``chi`` list and a finer
   tolerance); the bold line is the finer grid's, the band between the two grids'
   values is the error band (thinner than the line), and the largest difference of each line
@@ -88,10 +88,10 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import process_pool
-from spheroid.grid_dependence import line_grid_dependence
-from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
-from spheroid.presets import preset
-from spheroid.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
+from spheroid.results.grid_dependence import line_grid_dependence
+from spheroid.model.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
+from spheroid.integrate.presets import preset
+from spheroid.model.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate
 from symbolic.errors import check_int
 
@@ -119,7 +119,7 @@ SETTINGS = {
               "wellposed_tol": 1e-4},
 }
 #: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
-#: (:class:`~spheroid.parameters.SpheroidParameters` ``growth_gradient``)
+#: (:class:`~spheroid.model.parameters.SpheroidParameters` ``growth_gradient``)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
 
 
@@ -136,7 +136,7 @@ class WellPosedLines:
     mu_unbounded: np.ndarray
     converged: np.ndarray  # both sides converged on both grids at this chi
     #: side -> why the line on the coarser grid is not grid-converged (None for both sides:
-    #: ``ell_g`` resolved), from :func:`spheroid.grid_dependence.line_grid_dependence`
+    #: ``ell_g`` resolved), from :func:`spheroid.results.grid_dependence.line_grid_dependence`
     grid_dependent: dict
 
     def difference(self, side: str) -> float:
@@ -166,7 +166,7 @@ class SigmaPanel:
     inset_outcome: str
     wellposed: WellPosedLines
     #: side -> why the paper model's line at ``n`` is not grid-converged (None: it converges),
-    #: from :func:`spheroid.grid_dependence.line_grid_dependence`
+    #: from :func:`spheroid.results.grid_dependence.line_grid_dependence`
     grid_dependent: dict
 
 
@@ -339,7 +339,7 @@ def _draw_undecided(ax, panel: SigmaPanel) -> None:
 
 def _draw_paper_lines(ax, panel: SigmaPanel, chi, lower, middle, upper) -> None:
     """The paper model's lines, thin: solid where grid-converged, dash-dotted (collapse) or
-    dotted (survival) where :func:`spheroid.grid_dependence.line_grid_dependence` flags them."""
+    dotted (survival) where :func:`spheroid.results.grid_dependence.line_grid_dependence` flags them."""
     styles = {"collapse": "-.", "survival": ":", "unbounded": "-"}
     for side, values in (("collapse", lower), ("survival", middle), ("unbounded", upper)):
         dependent = panel.grid_dependent[side] is not None

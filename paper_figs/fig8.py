@@ -69,9 +69,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from spheroid.outcome import OutcomeOptions
-from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
-from spheroid.scenarios import FIG8A, FIG8B
+from spheroid.integrate.outcome import OutcomeOptions
+from spheroid.model.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
+from spheroid.model.scenarios import FIG8A, FIG8B
 from spheroid.solver import simulate
 
 from ._common import (
@@ -88,7 +88,7 @@ __all__ = ["CHI", "GROWTH_GRADIENT", "KAPPA", "LOAD", "MU_A", "MU_B", "PAPER_MOD
            "SIGMA_B", "WELL_POSED_N", "WINDOW_A", "WINDOW_B", "Fig8Case", "Fig8Data",
            "FrontStudy", "WindowDifference", "compute", "parameters", "plot"]
 
-#: the caption's parameters (:data:`spheroid.scenarios.FIG8A`, :data:`spheroid.scenarios.FIG8B`)
+#: the caption's parameters (:data:`spheroid.model.scenarios.FIG8A`, :data:`spheroid.model.scenarios.FIG8B`)
 CHI, KAPPA, LOAD = FIG8A.params.chi, FIG8A.params.kappa, FIG8A.params.load
 MU_A, SIGMA_A = FIG8A.params.mu, FIG8A.params.sigma
 MU_B, SIGMA_B = FIG8B.params.mu, FIG8B.params.sigma
@@ -113,7 +113,7 @@ T_END_B = FIG8B.t_end  # B runs on after the window until its outcome is decided
 OUTCOME_B = OutcomeOptions(certain_growth_size=1e8)
 T_LONG = 1000.0  # horizon of the long runs of A
 NECROTIC_TOL = 1e-4
-#: the well-posed model's gradient length (:data:`spheroid.parameters.GROWTH_GRADIENT_WELL_POSED`)
+#: the well-posed model's gradient length (:data:`spheroid.model.parameters.GROWTH_GRADIENT_WELL_POSED`)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
 #: the well-posed model's two grids at each quality (:data:`paper_figs._common.WELL_POSED_GRIDS`);
 #: A and B are drawn from the fine one, the long runs of A on both

@@ -2,14 +2,14 @@
 
 The ODE state is ``y = (log gamma_R, log gamma_theta)`` per cell (log-growth variables: a cell can
 be resorbed, ``|G| -> 0``, or grow without bound without overflow). Every evaluation of
-``dy/dt`` solves the elastic equilibrium (:mod:`spheroid.elastic`) warm-started from the previous
+``dy/dt`` solves the elastic equilibrium (:mod:`spheroid.model.elastic`) warm-started from the previous
 evaluation. Implicit integrators get the exact Jacobian by the implicit-function theorem,
 
 .. math:: \\frac{dF}{dy} = F_y - F_z\\, E_z^{-1} E_y ,
 
 with one banded factorisation and ``2N`` banded solves. The driver steps a
 :class:`scipy.integrate.OdeSolver` one step at a time, checks the terminal conditions of
-:mod:`spheroid.outcome` after every step, and records the state (thinned to at most
+:mod:`spheroid.integrate.outcome` after every step, and records the state (thinned to at most
 ``max_records``).
 
 Time is the time of the tensor growth law; with ``sigma* = 0`` and a uniform start the volume
@@ -36,21 +36,21 @@ from symbolic.errors import (
     short_repr,
 )
 
-from .dae import BDFDAE
-from .discretization import Discretization, Grid
-from .elastic import Equilibrium, EquilibriumSolver
-from .horizon import ResorptionClock
-from .initial import initial_growth
-from .kernel_layout import LOWER, UPPER, model_arrays
-from .limits import check_homogeneous_load
-from .methods import IMPLICIT_METHODS, METHODS
-from .observers import notify_run
-from .outcome import OutcomeOptions, classify_state
-from .parameters import SpheroidParameters
-from .presets import preset
-from .progress import progress_bar
-from .result import RunStatus, SolverStats
-from .stepping import Stepper
+from .integrate.dae import BDFDAE
+from .model.discretization import Discretization, Grid
+from .model.elastic import Equilibrium, EquilibriumSolver
+from .results.horizon import ResorptionClock
+from .model.initial import initial_growth
+from .model.layout import LOWER, UPPER, model_arrays
+from .model.limits import check_homogeneous_load
+from .integrate.methods import IMPLICIT_METHODS, METHODS
+from .integrate.observers import notify_run
+from .integrate.outcome import OutcomeOptions, classify_state
+from .model.parameters import SpheroidParameters
+from .integrate.presets import preset
+from .integrate.progress import progress_bar
+from .results.run import RunStatus, SolverStats
+from .integrate.stepping import Stepper
 
 __all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
 
@@ -89,7 +89,7 @@ class GrowthSystem:
     def equilibrium(self, y: np.ndarray, guess: np.ndarray | None = None) -> Equilibrium:
         """Elastic equilibrium at ``y``, warm-started from the last one computed (and returned
         as is when ``y`` is that same state); ``guess``: a first Newton start tried before it
-        (:meth:`spheroid.elastic.EquilibriumSolver.solve`)."""
+        (:meth:`spheroid.model.elastic.EquilibriumSolver.solve`)."""
         if self._last is not None and np.array_equal(y, self._y):
             return self._last
         eq = self.solver.solve(y, self._z, self._y, guess=guess)
@@ -114,7 +114,7 @@ class GrowthSystem:
 
 class _BandedJacobian:
     r"""``dF/dy`` of the nested formulation kept implicit, as the banded ``dPhi/dx`` of the
-    combined system at ``(y, z(y))`` (:func:`spheroid.compiled.dae_jacobian`).
+    combined system at ``(y, z(y))`` (:func:`spheroid.kernels.compiled.dae_jacobian`).
 
     scipy's BDF only forms ``I - c J``, factorises it and solves with it. ``c J`` and
     ``I - c J`` are represented here by ``(band, c)``: by the implicit-function theorem,
@@ -145,10 +145,10 @@ class _BandedIdentity:
 
 class _BandedNested:
     """Banded Jacobian, factorisation and solve of the nested formulation for scipy's BDF,
-    evaluated with compiled kernels (:class:`spheroid.aot.Kernels`, default numba's)."""
+    evaluated with compiled kernels (:class:`spheroid.kernels.aot.Kernels`, default numba's)."""
 
     def __init__(self, system: GrowthSystem, kernels=None):
-        from . import aot
+        from .kernels import aot
 
         kernels = aot.kernels("numba") if kernels is None else kernels
         self.system, self._compiled, self._factor = system, kernels, kernels.iteration_matrix
@@ -186,9 +186,9 @@ class _BandedNested:
 
 
 class _NestedStepper(Stepper):
-    """A scipy OdeSolver on the nested formulation as a :class:`~spheroid.stepping.Stepper`
+    """A scipy OdeSolver on the nested formulation as a :class:`~spheroid.integrate.stepping.Stepper`
     (its evaluations are counted by the :class:`GrowthSystem`). With ``banded``, compiled
-    kernels (:class:`spheroid.aot.Kernels`), scipy's BDF works with the banded matrices of
+    kernels (:class:`spheroid.kernels.aot.Kernels`), scipy's BDF works with the banded matrices of
     :class:`_BandedNested` in place of the dense
     ``dF/dy`` (same linear systems, so the same steps to round-off)."""
 
@@ -230,15 +230,15 @@ class _NestedStepper(Stepper):
 
 
 def _use_compiled(kernels: str, method: str):
-    """The compiled kernels the run evaluates the model with (:class:`spheroid.aot.Kernels`),
-    or None for the numpy reference of :mod:`spheroid.discretization`."""
+    """The compiled kernels the run evaluates the model with (:class:`spheroid.kernels.aot.Kernels`),
+    or None for the numpy reference of :mod:`spheroid.model.discretization`."""
     check_choice("kernels", kernels, KERNELS)
     if method not in ("BDF-DAE", "IDA") or kernels == "numpy":
         if kernels in ("numba", "aot"):
             raise ParameterError(f"`kernels` = {kernels!r} needs method BDF-DAE or IDA, got "
                                  f"{method!r}")
         return None
-    from . import aot
+    from .kernels import aot
 
     if method == "IDA" and kernels == "auto":
         kernels = "numba"  # IDA calls the residual and Jacobian from Python: numba's kernels
@@ -256,7 +256,7 @@ def _use_compiled(kernels: str, method: str):
 class _Integration:
     """The steppers of one run: the chosen method, with a detour on the nested formulation over
     a fold of the elastic equilibrium where the combined DAE integrator cannot follow it (module
-    docstring of :mod:`spheroid.dae`)."""
+    docstring of :mod:`spheroid.integrate.dae`)."""
 
     def __init__(self, method, compiled, system, y0, z0, t_end, rtol, atol):
         self.method, self.compiled, self.system = method, compiled, system
@@ -270,11 +270,11 @@ class _Integration:
     def _dae(self, t, y, z) -> Stepper:
         disc, kw = self.system.disc, {"rtol": self.rtol, "atol": self.atol}
         if self.method == "IDA":
-            from .ida import IDAStepper
+            from .integrate.ida import IDAStepper
             return IDAStepper(disc, t, y, z, self.t_end, compiled=self.compiled is not None,
                               **kw)
         if self.compiled is not None:
-            from .dae_kernels import CompiledBDFDAE
+            from .integrate.dae_kernels import CompiledBDFDAE
             return CompiledBDFDAE(disc, t, y, z, self.t_end, kernels=self.compiled, **kw)
         return BDFDAE(disc, t, y, z, self.t_end, **kw)
 
@@ -419,26 +419,26 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     params : physical parameters (default: the paper's Fig. 6 scenario).
     n : number of grid cells (``>= 8``; default from ``accuracy``).
     t_end : end time (time of the tensor growth law; default 100, or ``observe_at``).
-    g0, noise, seed : initial growth (see :func:`spheroid.initial.initial_growth`).
+    g0, noise, seed : initial growth (see :func:`spheroid.model.initial.initial_growth`).
     y0 : explicit initial state ``(log gamma_R, log gamma_theta)`` per cell (overrides g0/noise).
     z0 : elastic state of ``y0`` (``SpheroidRun.z[-1]`` of the run that ended there), a warm
         start for continuing a run.
     method : integrator, one of :data:`METHODS`. The default, ``"BDF-DAE"``
-        (:mod:`spheroid.dae`), integrates growth and equilibrium together; ``"IDA"``
-        (:mod:`spheroid.ida`, needs scikit-sundae) is SUNDIALS' DAE integrator on the same
+        (:mod:`spheroid.integrate.dae`), integrates growth and equilibrium together; ``"IDA"``
+        (:mod:`spheroid.integrate.ida`, needs scikit-sundae) is SUNDIALS' DAE integrator on the same
         residual and Jacobian; the others run scipy's integrators on the nested formulation.
         Implicit methods approach a stiff steady state cleanly; an explicit method runs at its
         stability limit there and leaves rates of about ``lambda_max * rtol`` (measured ``1e-5``
         at ``rtol = 1e-6`` for ``sigma* = -0.4``), above the steady-state threshold.
     kernels : ``"auto"`` (the default: the compiled kernels, ahead-of-time from the cache of
-        :mod:`spheroid.aot` (built on first use; the process then loads neither numba nor
-        scipy), else numba's just-in-time ones of :mod:`spheroid.compiled`, else numpy),
+        :mod:`spheroid.kernels.aot` (built on first use; the process then loads neither numba nor
+        scipy), else numba's just-in-time ones of :mod:`spheroid.kernels.compiled`, else numpy),
         ``"aot"`` or ``"numba"`` (either of these required) or ``"numpy"`` (the reference
-        implementation of :mod:`spheroid.discretization`). Only BDF-DAE and IDA use them; IDA
+        implementation of :mod:`spheroid.model.discretization`). Only BDF-DAE and IDA use them; IDA
         with ``"auto"`` takes numba's. All compiled kernels give the same run.
     rtol, atol : integrator tolerances on the log-growth variables (default from ``accuracy``).
     accuracy : ``"fast"``, ``"default"`` (the default) or ``"accurate"``
-        (:mod:`spheroid.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
+        (:mod:`spheroid.integrate.presets`); explicit ``n``, ``rtol``, ``atol`` override it.
     outcome : thresholds of the terminal conditions (default: :class:`OutcomeOptions` with the
         steady-state threshold of ``accuracy`` and ``resorbed_size`` raised to the top of the
         damping band for a high ``params.necrotic_floor``).
@@ -452,24 +452,24 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         cubic Hermite interpolant of their states and rates, and the elastic state is solved
         from it. The run stores only the requested times it reached: a run that ends early by
         a terminal condition stops short of the last ones, and its
-        :attr:`~spheroid.result.SpheroidRun.t_final` is the time it ended.
+        :attr:`~spheroid.results.run.SpheroidRun.t_final` is the time it ended.
     progress : draw a progress bar on stderr (rate and time left; nothing when stderr is not
         a terminal).
     raise_on_failure : raise :class:`SolverError` instead of returning an ``undecided`` run
         when the integrator or the elastic solve fails.
-    observe_at : observation time ``T > 0`` of a finite-horizon run (:mod:`spheroid.horizon`):
+    observe_at : observation time ``T > 0`` of a finite-horizon run (:mod:`spheroid.results.horizon`):
         the run ends at ``T`` (``t_end`` is ``T``; an explicit ``t_end`` must equal it, and
         ``t_eval`` must end at it), or earlier at a terminal condition, and
-        :meth:`~spheroid.result.SpheroidRun.horizon` is its state at ``T``: the resorbed
+        :meth:`~spheroid.results.run.SpheroidRun.horizon` is its state at ``T``: the resorbed
         fraction, the interpolated front and ``V/V0``. A run that reaches ``T`` is ``undecided``
         (its long-time outcome is not known) with the reason ``observation time ... reached``.
 
     Returns
     -------
-    spheroid.result.SpheroidRun
+    spheroid.results.run.SpheroidRun
     """
-    call = dict(locals())  # the arguments, for the observers of spheroid.observers
-    from .result import SpheroidRun
+    call = dict(locals())  # the arguments, for the observers of spheroid.integrate.observers
+    from .results.run import SpheroidRun
 
     params = SpheroidParameters() if params is None else params
     if not isinstance(params, SpheroidParameters):

@@ -2,7 +2,7 @@
 
 Written by ``python -m symbolic.codegen`` from the same expressions as
 :mod:`symbolic._generated`, as scalar :mod:`math` functions returning tuples, for the
-compiled kernels of :mod:`spheroid.compiled`; ``tests/test_codegen.py`` checks that this
+compiled kernels of :mod:`spheroid.kernels.compiled`; ``tests/test_codegen.py`` checks that this
 file matches a fresh generation.
 """
 

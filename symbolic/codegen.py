@@ -9,7 +9,7 @@ checks that the committed file is identical, so the file cannot drift from the d
 
 The cell kernels of the spheroid (and the growth penalty ``h``) are written a second time, to
 ``symbolic/_generated_scalar.py``, as scalar functions of :mod:`math` that return tuples: the form
-the compiled kernels of :mod:`spheroid.compiled` hand to ``numba.njit``. Both files come from the
+the compiled kernels of :mod:`spheroid.kernels.compiled` hand to ``numba.njit``. Both files come from the
 same expressions. The scalar module also holds the cell kernels rewritten in the two exponentials
 ``|A| = exp(q)`` and ``alpha_theta^2 = exp(2 b)`` (:func:`in_exponentials`): every other
 exponential of ``eq:constitutive-law`` and of the growth rates is a product of integer powers of
@@ -216,7 +216,7 @@ def build_scalar_source() -> str:
         "",
         "Written by ``python -m symbolic.codegen`` from the same expressions as",
         ":mod:`symbolic._generated`, as scalar :mod:`math` functions returning tuples, for the",
-        "compiled kernels of :mod:`spheroid.compiled`; ``tests/test_codegen.py`` checks that this",
+        "compiled kernels of :mod:`spheroid.kernels.compiled`; ``tests/test_codegen.py`` checks that this",
         "file matches a fresh generation.",
         '"""',
         "",

@@ -24,7 +24,7 @@ settings.register_profile("thorough", derandomize=False, deadline=None, max_exam
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 # the default run uses numba's just-in-time kernels and never builds the ahead-of-time module of
-# spheroid.aot (a build takes half a minute); tests/test_spheroid_aot.py turns it on where needed
+# spheroid.kernels.aot (a build takes half a minute); tests/test_spheroid_aot.py turns it on where needed
 os.environ.setdefault("SIZECONTROL_AOT", "0")
 
 

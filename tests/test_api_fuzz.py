@@ -31,9 +31,9 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIMES, regions
 from analysis.reduced.trajectories import trajectories
 from analysis.runtime.cache import ResultCache
-from spheroid.discretization import Grid
-from spheroid.outcome import OUTCOMES, OutcomeOptions
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Grid
+from spheroid.integrate.outcome import OUTCOMES, OutcomeOptions
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

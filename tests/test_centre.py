@@ -3,7 +3,7 @@
 import numpy as np
 import sympy as sp
 
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic import centre
 from symbolic.model import kappa, mu, sigma

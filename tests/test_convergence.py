@@ -7,7 +7,7 @@ import pytest
 
 from analysis.cli import main
 from analysis.studies.convergence import convergence, verdict
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 
 
 def test_verdict_rule_on_synthetic_sequences():
@@ -87,7 +87,7 @@ def test_lines_and_thresholds_are_checked():
 
 def test_boundary_problem_outcome_follows_the_floor():
     from analysis.phase.boundary import BoundaryProblem
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.integrate.outcome import OutcomeOptions
     from symbolic.errors import ParameterError
 
     problem = BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2)

@@ -1,8 +1,8 @@
-"""The BDF-DAE integrator of :mod:`spheroid.dae` on small semi-explicit index-1 systems with
+"""The BDF-DAE integrator of :mod:`spheroid.integrate.dae` on small semi-explicit index-1 systems with
 known solutions: accuracy against the tolerance, the order of that dependence, step-size and
 order control, a nonlinear algebraic constraint, and a fold of the constraint.
 
-The systems are :class:`~spheroid.dae.DAEProblem` subclasses, so the integrator runs through
+The systems are :class:`~spheroid.integrate.dae.DAEProblem` subclasses, so the integrator runs through
 exactly the code the spheroid runs through. With error-per-step control the local error of a
 BDF step of order ``q`` is ``O(h^(q+1))``, so the step count grows like ``rtol^(-1/(q+1))`` and
 the global error like ``rtol^(q/(q+1))`` (tolerance proportionality, slope just below 1 in a
@@ -14,10 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from spheroid.dae import BDFDAE, MAX_ORDER, DAEProblem, SpheroidDAE
-from spheroid.discretization import Discretization, Grid
-from spheroid.initial import initial_growth
-from spheroid.parameters import SpheroidParameters
+from spheroid.integrate.dae import BDFDAE, MAX_ORDER, DAEProblem, SpheroidDAE
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.initial import initial_growth
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import GrowthSystem
 from symbolic.errors import SolverError
 

@@ -9,8 +9,8 @@ as it would have without one.
 
 import pytest
 
-import spheroid.dae as dae
-from spheroid.parameters import SpheroidParameters
+import spheroid.integrate.dae as dae
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import SolverError
 
@@ -51,7 +51,7 @@ def test_forced_failure_detours_and_resumes(kernels, monkeypatch):
     assert reference.stats.fallback_at is None
     cls = dae.BDFDAE
     if kernels == "numba":
-        from spheroid.dae_kernels import CompiledBDFDAE as cls
+        from spheroid.integrate.dae_kernels import CompiledBDFDAE as cls
     original_step, original_init = cls.step, dae.BDFDAE.__init__
     failures, starts = [], []
 

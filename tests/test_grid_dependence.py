@@ -1,9 +1,9 @@
-"""The flags of quantities that are not grid-converged (spheroid/grid_dependence.py)."""
+"""The flags of quantities that are not grid-converged (spheroid/results/grid_dependence.py)."""
 
 import pytest
 
-from spheroid.grid_dependence import grid_dependence
-from spheroid.parameters import SpheroidParameters
+from spheroid.results.grid_dependence import grid_dependence
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
 
@@ -50,7 +50,7 @@ def test_flags_match_what_the_grid_does(compiled_kernels):
 
 
 def test_phase_lines_flags():
-    from spheroid.grid_dependence import line_grid_dependence
+    from spheroid.results.grid_dependence import line_grid_dependence
 
     paper = SpheroidParameters()
     assert line_grid_dependence(paper, "unbounded", n=50) is None

@@ -10,8 +10,8 @@ from jacobian_checks import (
     dense_from_band,
 )
 
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
@@ -99,7 +99,7 @@ def test_jacobians_match_central_differences(rng, anisotropy):
     assert_jacobians_match_central_differences(disc, y, z)
     xx = disc.combine(y, z)
     # the compiled Jacobian against central differences of the compiled residual
-    compiled = pytest.importorskip("spheroid.compiled")
+    compiled = pytest.importorskip("spheroid.kernels.compiled")
     per_cell, par = compiled.model_arrays(disc)
     w, scale, band = np.empty((n, 12)), np.empty(4 * n), np.empty((10, 4 * n))
 
@@ -126,7 +126,7 @@ def test_compiled_run_matches_numpy_run(floor):
     np.testing.assert_allclose(fast.y, ref.y, rtol=1e-9, atol=1e-9)
     assert fast.volume_ratio[-1] == pytest.approx(ref.volume_ratio[-1], rel=1e-9)
     assert fast.outcome == ref.outcome
-    from spheroid import aot
+    from spheroid.kernels import aot
 
     auto = simulate(params, n=12, t_end=40.0)
     assert "numpy" not in aot.status(), aot.status()
@@ -137,7 +137,7 @@ def test_default_leaves_the_compiled_kernels_alone(rng):
     """``growth_gradient = 0`` is the paper's model in the compiled kernels: the parameter
     vector holds 0 and no term is added, so the residual equals, bit for bit, that of a
     regularised model at a uniform isotropic state (where the regularisation is exactly 0)."""
-    compiled = pytest.importorskip("spheroid.compiled")
+    compiled = pytest.importorskip("spheroid.kernels.compiled")
     n = 12
     y = np.full(2 * n, 0.3)  # lR = lT = 0.3 in every cell
     base = Discretization(Grid(n), SpheroidParameters(sigma=0.3, mu=-1.0))
@@ -169,7 +169,7 @@ def test_regularisation_changes_the_centre_only_slightly_when_small():
 def test_fig6_volume_converges_at_second_order():
     """Fig. 6 with ``ell_g = 0.1`` resorbs nothing and its steady V/V0 converges at second
     order (docs/wellposed_study.md; a tight steady threshold, else it limits the differences)."""
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.integrate.outcome import OutcomeOptions
 
     values = []
     for n in (25, 50, 100):
@@ -200,7 +200,7 @@ def test_aot_run_equals_jit_run(monkeypatch, tmp_path):
     """The ahead-of-time module (built afresh) runs the regularised model as numba's kernels
     do."""
     pytest.importorskip("numba")
-    from spheroid import aot
+    from spheroid.kernels import aot
 
     monkeypatch.setenv("SIZECONTROL_AOT", "1")
     monkeypatch.setenv("SIZECONTROL_KERNELS", str(tmp_path / "kernels"))

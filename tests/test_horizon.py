@@ -1,4 +1,4 @@
-"""Finite-horizon runs (spheroid.horizon, simulate(observe_at=T)) and the finite-horizon boundary
+"""Finite-horizon runs (spheroid.results.horizon, simulate(observe_at=T)) and the finite-horizon boundary
 (analysis.phase.horizon)."""
 
 import json
@@ -10,9 +10,9 @@ import pytest
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.horizon import find_horizon_boundary
 from analysis.studies.convergence import HORIZON_QUANTITIES, convergence
-from spheroid.horizon import HORIZON_STATUSES, ResorptionClock, front_distance
-from spheroid.parameters import SpheroidParameters
-from spheroid.result import SpheroidRun
+from spheroid.results.horizon import HORIZON_STATUSES, ResorptionClock, front_distance
+from spheroid.model.parameters import SpheroidParameters
+from spheroid.results.run import SpheroidRun
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

@@ -36,9 +36,21 @@ def _is_cli(module: str) -> bool:
     return module == TOP_OF_STACK or module.startswith(TOP_OF_STACK + ".")
 
 
+#: the sub-packages of spheroid (one concept each); only the driver sits beside them
+SPHEROID_PACKAGES = ("model", "integrate", "kernels", "results", "steady")
+
+
 def test_the_modules_are_found():
     assert {"symbolic.errors", "spheroid.solver", "analysis.phase.boundary", "analysis.cli",
             "paper_figs.fig6"} <= set(MODULES)
+    assert {f"spheroid.{sub}" for sub in SPHEROID_PACKAGES} <= set(MODULES)
+    assert {"spheroid.model.discretization", "spheroid.integrate.dae", "spheroid.kernels.aot",
+            "spheroid.results.run", "spheroid.steady.newton"} <= set(MODULES)
+
+
+def test_spheroid_is_sub_packages_and_the_driver():
+    top = sorted(m for m in MODULES if m.startswith("spheroid.") and m.count(".") == 1)
+    assert top == sorted(["spheroid.solver"] + [f"spheroid.{s}" for s in SPHEROID_PACKAGES])
     # a lazy import inside a function counts (build is imported inside the figures handler)
     assert "paper_figs.build" in GRAPH["analysis.cli.figures"]
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from symbolic.errors import ParameterError
 
 
@@ -138,7 +138,7 @@ def test_necrotic_floor_parameter():
 
 @pytest.mark.parametrize("floor", [1e-9, 1e-2])
 def test_compiled_damping_agrees_with_numpy(floor):
-    compiled = pytest.importorskip("spheroid.compiled")
+    compiled = pytest.importorskip("spheroid.kernels.compiled")
     disc = Discretization(Grid(10), SpheroidParameters(sigma=0.3, mu=-1.0, necrotic_floor=floor))
     w = disc.floor_width
     y, z = _band_state(disc, (-0.3, 0.0, 0.2 * w, 0.5 * w, 0.8 * w, 1.2 * w))

@@ -352,7 +352,7 @@ def test_fig7_wellposed_lines_agree_on_two_grids(data7):
     that resolve the gradient length, every point converged, and the two grids agree to within
     twice the bisection tolerance (the stated band), far below the paper model's drift."""
     from paper_figs import fig7
-    from spheroid.grid_dependence import RESOLVED_CELLS
+    from spheroid.results.grid_dependence import RESOLVED_CELLS
 
     for panel in data7.panels:
         lines = panel.wellposed
@@ -369,7 +369,7 @@ def test_fig7_wellposed_lines_agree_on_two_grids(data7):
 
 def test_fig7_marks_the_paper_models_grid_dependent_lines(data7, tmp_path, monkeypatch):
     """The paper model's collapse and survival lines are flagged grid-dependent for
-    sigma* != 0 (spheroid.grid_dependence), its unbounded line is not; the legend names the
+    sigma* != 0 (spheroid.results.grid_dependence), its unbounded line is not; the legend names the
     model of every line, and the well-posed lines and their band are drawn."""
     import matplotlib
 

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from spheroid.result import RunStatus, SpheroidRun
-from spheroid.scenarios import FIG6
+from spheroid.results.run import RunStatus, SpheroidRun
+from spheroid.model.scenarios import FIG6
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

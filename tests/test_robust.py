@@ -20,9 +20,9 @@ from analysis.phase.sweep import boundary_sweep
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import CacheWarning, ResultCache
-from spheroid.discretization import Grid
-from spheroid.outcome import OutcomeOptions, classify_state
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Grid
+from spheroid.integrate.outcome import OutcomeOptions, classify_state
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import KAPPA_MAX_FULL, KAPPA_MAX_REDUCED, N_MAX, VALID_RANGES, ParameterError
 
@@ -418,8 +418,8 @@ def test_json_errors_are_one_object(capsys, argv, status, argument):
 
 def test_a_saved_run_loads_back_identical(tmp_path, capsys):
     """The Fig. 6 scenario (the CLI's default parameters), saved by ``simulate --save``."""
-    from spheroid.result import SpheroidRun
-    from spheroid.scenarios import FIG6
+    from spheroid.results.run import SpheroidRun
+    from spheroid.model.scenarios import FIG6
 
     path = tmp_path / "run.npz"
     status, out, err, _ = run_cli(capsys, "simulate", "--n", "12", "--t-end", "2",
@@ -441,7 +441,7 @@ def test_a_saved_run_loads_back_identical(tmp_path, capsys):
 
 
 def test_load_refuses_what_is_not_a_run(tmp_path):
-    from spheroid.result import SpheroidRun
+    from spheroid.results.run import SpheroidRun
 
     path = tmp_path / "x.npz"
     np.savez(path, t=np.zeros(2))

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from jacobian_checks import assert_jacobians_match_central_differences
 
-from spheroid.discretization import Discretization, Grid, anisotropy_ramp
-from spheroid.parameters import ELL_DEFAULT, SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid, anisotropy_ramp
+from spheroid.model.parameters import ELL_DEFAULT, SpheroidParameters
 from symbolic.errors import ParameterError
 
 

@@ -1,4 +1,4 @@
-"""The ahead-of-time kernels of spheroid.aot: the cache key, the fallback to numba's
+"""The ahead-of-time kernels of spheroid.kernels.aot: the cache key, the fallback to numba's
 just-in-time kernels, and (slow: a build takes about half a minute) the run on a freshly built
 module, identical to the just-in-time run, in a process that imports neither numba nor scipy,
 and a whole ``sizecontrol simulate`` process on it that imports none of scipy, sympy, matplotlib
@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from spheroid import aot
+from spheroid.kernels import aot
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
@@ -68,7 +68,7 @@ def test_a_failed_build_falls_back_to_numba_and_says_why(aot_on, monkeypatch, ca
         raise RuntimeError("building the ahead-of-time kernels failed: no C compiler")
 
     monkeypatch.setattr(aot, "build", fail)
-    with caplog.at_level(logging.DEBUG, logger="spheroid.aot"):
+    with caplog.at_level(logging.DEBUG, logger="spheroid.kernels.aot"):
         found = aot.kernels("auto")
     assert found.source == "jit"
     assert "no C compiler" in aot.status() and "just-in-time" in aot.status()
@@ -100,7 +100,7 @@ def test_aot_run_equals_jit_run_without_numba_or_scipy(aot_on):
     np.testing.assert_allclose(a.z, j.z, rtol=1e-12, atol=1e-12)
     assert a.volume_ratio[-1] == pytest.approx(j.volume_ratio[-1], rel=1e-12)
     code = ("import json, sys; from spheroid.solver import simulate; r = simulate(n=25); "
-            "d = r.as_dict(); from spheroid import aot; "
+            "d = r.as_dict(); from spheroid.kernels import aot; "
             "print(json.dumps([aot.status(), d['volume_ratio'], "
             "sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'scipy'))]))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -111,7 +111,7 @@ def test_aot_run_equals_jit_run_without_numba_or_scipy(aot_on):
     assert volume_ratio == pytest.approx(j.volume_ratio[-1], rel=1e-12)
     # the whole ``sizecontrol simulate --n 50 --json`` process on these kernels
     code = ("import json, sys; from analysis.cli import main; status = main(sys.argv[1:]); "
-            "from spheroid import aot; print(json.dumps([status, aot.status(), "
+            "from spheroid.kernels import aot; print(json.dumps([status, aot.status(), "
             "sorted({m.split('.')[0] for m in sys.modules} & set(HEAVY))]))")
     done = subprocess.run([sys.executable, "-c", code.replace("HEAVY", repr(HEAVY)), "simulate",
                            "--n", "50", "--json"], capture_output=True, text=True,

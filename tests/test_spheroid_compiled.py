@@ -1,16 +1,16 @@
-"""The compiled kernels (spheroid.compiled, spheroid.dae_compiled) against the numpy reference of
-spheroid.discretization and spheroid.dae."""
+"""The compiled kernels (spheroid.kernels.compiled, spheroid.kernels.dae_compiled) against the numpy reference of
+spheroid.model.discretization and spheroid.integrate.dae."""
 
 import numpy as np
 import pytest
 
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
 numba = pytest.importorskip("numba")
-compiled = pytest.importorskip("spheroid.compiled")
+compiled = pytest.importorskip("spheroid.kernels.compiled")
 
 
 def _state(disc, rng, resorbed):
@@ -207,7 +207,7 @@ def test_necrotic_radius_from_the_compiled_residual_equals_the_profiles(monkeypa
                                                                          chi, load):
     """The necrotic core over time from the compiled rates, all records at once, is the
     reference computed profile by profile (a core that grows, and one that fills the body)."""
-    import spheroid.result as result
+    import spheroid.results.run as result
 
     run = simulate(SpheroidParameters(mu=mu, sigma=sigma, chi=chi, load=load), n=25, t_end=5.0,
                    kernels="numba")

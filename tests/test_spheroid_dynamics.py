@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from analysis.reduced.fixed_points import fixed_points
 from analysis.reduced.model import ReducedModel, rate
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
 

@@ -9,9 +9,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from analysis.reduced.equilibria import sphere_equilibrium
-from spheroid.discretization import Discretization, Grid
-from spheroid.elastic import EquilibriumSolver
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.elastic import EquilibriumSolver
+from spheroid.model.parameters import SpheroidParameters
 from symbolic.errors import ParameterError
 
 

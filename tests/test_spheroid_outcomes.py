@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

@@ -16,8 +16,8 @@ from analysis.phase.fold import collapse_fold
 from analysis.reduced.fixed_points import fixed_points
 from analysis.reduced.model import ReducedModel, log_slope
 from analysis.reduced.regions import regions
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from spheroid.steady.continuation import _Continuation, continue_branch
 from spheroid.steady.newton import solve_steady

@@ -9,9 +9,9 @@ import pytest
 
 import analysis.phase.boundary as boundary
 from analysis.phase.boundary import STRATEGIES, BoundaryProblem, RunRecord, find_boundary
-from spheroid.discretization import Discretization, Grid
-from spheroid.outcome import OutcomeOptions, classify_state
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.integrate.outcome import OutcomeOptions, classify_state
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
 
@@ -112,9 +112,9 @@ def test_a_stretched_dead_shell_does_not_block_the_certain_growth_test():
 
 
 def test_the_compiled_pre_test_lets_the_stretched_shell_verdict_through():
-    """:func:`spheroid.dae_compiled._may_be_terminal` must not rule out a verdict that
+    """:func:`spheroid.kernels.dae_compiled._may_be_terminal` must not rule out a verdict that
     :func:`classify_state` reaches: the same state as above in the kernel's layout."""
-    dae_compiled = pytest.importorskip("spheroid.dae_compiled")
+    dae_compiled = pytest.importorskip("spheroid.kernels.dae_compiled")
     n = 6
     x = np.zeros(4 * n)
     phi = np.zeros(4 * n)

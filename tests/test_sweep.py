@@ -112,9 +112,9 @@ def test_fn_must_be_callable():
 @pytest.fixture
 def terminal(monkeypatch):
     """stderr taken for a terminal (capsys's is not one)."""
-    import spheroid.progress
+    import spheroid.integrate.progress
 
-    monkeypatch.setattr(spheroid.progress, "_stderr_is_terminal", lambda: True)
+    monkeypatch.setattr(spheroid.integrate.progress, "_stderr_is_terminal", lambda: True)
 
 
 @pytest.mark.parametrize("mode", ["serial", "threads"])

@@ -18,7 +18,7 @@ import os
 import re
 import sys
 
-from spheroid.presets import PRESETS
+from spheroid.integrate.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
            "add_cache", "add_workers", "workers", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
@@ -210,7 +210,7 @@ def add_json(p: argparse.ArgumentParser) -> None:
 
 
 def add_accuracy(p: argparse.ArgumentParser, help_text: str) -> None:
-    """``--accuracy``, its choices the presets of :mod:`spheroid.presets`."""
+    """``--accuracy``, its choices the presets of :mod:`spheroid.integrate.presets`."""
     p.add_argument("--accuracy", choices=tuple(PRESETS), default=None, help=help_text)
 
 
@@ -267,9 +267,9 @@ def save_figure(figure, path: str, **savefig) -> None:
 
 def add_model_variants(p, *, core_radius: float = 0.0) -> None:
     """The flags that choose the model next to the paper's (each default is the paper's model,
-    :class:`spheroid.parameters.SpheroidParameters`): ``--core-radius``, ``--necrotic-floor``,
+    :class:`spheroid.model.parameters.SpheroidParameters`): ``--core-radius``, ``--necrotic-floor``,
     ``--anisotropy`` with ``--ell``, ``--growth-gradient``."""
-    from spheroid.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
+    from spheroid.model.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
 
     p.add_argument("--core-radius", type=float, default=core_radius,
                    help="regularisation: switch sigma* off inside this initial radius "

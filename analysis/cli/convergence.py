@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from spheroid.scenarios import FIG6
+from spheroid.model.scenarios import FIG6
 from symbolic.errors import N_MAX
 
 from ._common import (
@@ -21,7 +21,7 @@ __all__ = ["register"]
 
 def _convergence(args) -> None:
     from analysis.studies.convergence import convergence
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
                                 load=args.load, **model_kwargs(args))

@@ -4,8 +4,8 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 from __future__ import annotations
 
 from analysis.phase import STRATEGIES
-from spheroid.presets import PRESETS
-from spheroid.scenarios import FIG6
+from spheroid.integrate.presets import PRESETS
+from spheroid.model.scenarios import FIG6
 from symbolic.errors import N_MAX
 
 from ._common import (
@@ -34,9 +34,9 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.discretization import resorbed_size_for
-    from spheroid.outcome import OutcomeOptions
-    from spheroid.presets import preset
+    from spheroid.model.discretization import resorbed_size_for
+    from spheroid.integrate.outcome import OutcomeOptions
+    from spheroid.integrate.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
         raise CommandLineError("sizecontrol boundary: argument --resorbed-share: needs "
@@ -140,8 +140,8 @@ def _horizon_boundary(args, problem, cache) -> None:
 
 def _line_flags(problem, sides) -> dict:
     """``{"mu_SIDE": reason}`` for the lines of ``problem`` that are not grid-converged
-    (:func:`spheroid.grid_dependence.line_grid_dependence`)."""
-    from spheroid.grid_dependence import line_grid_dependence
+    (:func:`spheroid.results.grid_dependence.line_grid_dependence`)."""
+    from spheroid.results.grid_dependence import line_grid_dependence
 
     params = problem.params(0.0)
     flags = {}

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from spheroid.methods import METHODS
-from spheroid.presets import PRESETS
-from spheroid.scenarios import FIG6
+from spheroid.integrate.methods import METHODS
+from spheroid.integrate.presets import PRESETS
+from spheroid.model.scenarios import FIG6
 from symbolic.errors import N_MAX
 
 from ._common import (
@@ -24,7 +24,7 @@ __all__ = ["register"]
 
 
 def _simulate(args) -> None:
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
@@ -65,7 +65,7 @@ def _simulate(args) -> None:
 
 def register(sub) -> None:
     """Add ``simulate`` to the ``sizecontrol`` subparsers ``sub``; its defaults are the paper's
-    Fig. 6 scenario (:data:`spheroid.scenarios.FIG6`)."""
+    Fig. 6 scenario (:data:`spheroid.model.scenarios.FIG6`)."""
     fig6 = FIG6.params
     p = sub.add_parser("simulate", help="simulate the growing spheroid (full model)")
     p.add_argument("--mu", type=float, default=fig6.mu,
@@ -100,6 +100,6 @@ def register(sub) -> None:
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
     p.add_argument("--save", type=output_file(".npz"), default=None,
-                   help="also save the run to this .npz file (format: spheroid.io)")
+                   help="also save the run to this .npz file (format: spheroid.results.io)")
     add_json(p)
     p.set_defaults(handler=_simulate)

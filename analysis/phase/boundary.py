@@ -81,7 +81,7 @@ Resolution
 ----------
 A run a distance ``delta`` below a fold passes the fold's ghost with rates of about ``delta``
 per growth component; where that is below the steady-state threshold ``steady_rate`` of
-:class:`spheroid.outcome.OutcomeOptions` (1e-6 by default) it is taken for a steady state. So
+:class:`spheroid.integrate.outcome.OutcomeOptions` (1e-6 by default) it is taken for a steady state. So
 a collapse boundary is resolved to about ``steady_rate`` in ``mu*``, whatever ``tol`` (measured:
 ``chi = 2, sigma* = 0, N = 50``: ``mu_collapse - 5e-7`` ends ``size_control`` at V/V0 = 0.50,
 ``mu_collapse - 2e-6`` collapses; the bisections with ``tol = 1e-6`` end 0.8e-6 to 1.4e-6
@@ -110,9 +110,9 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
-from spheroid.discretization import resorbed_size_for
-from spheroid.outcome import OutcomeOptions
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import resorbed_size_for
+from spheroid.integrate.outcome import OutcomeOptions
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import METHODS, simulate
 from symbolic.errors import (
     ATOL_MIN,
@@ -146,14 +146,14 @@ class BoundaryProblem:
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
     core_radius : regularisation of the centre (0: the paper's model).
     anisotropy, ell : the model of the deviatoric homeostatic stress
-        (:class:`~spheroid.parameters.SpheroidParameters`).
+        (:class:`~spheroid.model.parameters.SpheroidParameters`).
     necrotic_floor, growth_gradient : the resorption floor ``|G|_min`` and the length of the
         growth law's gradient regularisation (0: the paper's model), as in
-        :class:`~spheroid.parameters.SpheroidParameters`.
+        :class:`~spheroid.model.parameters.SpheroidParameters`.
     method, rtol, atol : integrator and tolerances.
     t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
     outcome : terminal conditions of the runs. Its ``resorbed_size`` must reach the top of the
-        resorption floor's damping band (:attr:`spheroid.discretization.Discretization.
+        resorption floor's damping band (:attr:`spheroid.model.discretization.Discretization.
         resorbed_size`; above ``1e-6`` only for a high ``necrotic_floor``): the default is raised
         to it, an explicit ``outcome`` below it is refused.
     """

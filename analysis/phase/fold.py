@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from spheroid.steady.continuation import Branch, BranchPoint, continue_branch
 from spheroid.steady.newton import SteadyState, solve_steady

@@ -4,7 +4,7 @@ at the observation time ``T``.
 The long-time lines of :mod:`analysis.phase.boundary` (complete collapse, survival) move with the
 grid without limit for ``sigma* != 0`` (docs/numerics.md, "Phase boundaries with sigma* != 0"),
 because the long-time resorbed core does. An experiment lasts a stated time: here each run ends at
-``T`` (``simulate(observe_at=T)``, :mod:`spheroid.horizon`) and the boundary is where the
+``T`` (``simulate(observe_at=T)``, :mod:`spheroid.results.horizon`) and the boundary is where the
 resorbed fraction at ``T`` (by initial volume, interpolated between the cells' resorption times)
 crosses ``share`` (default 1/2): below it more than ``share`` is resorbed at ``T`` (the lower
 side), above it at most ``share``. A run that collapses completely before ``T`` is on the lower
@@ -20,7 +20,7 @@ The same guarantee as :func:`analysis.phase.boundary.find_boundary`: a bracket `
 ends are verified to lie on the lower and the upper side at every step (``check`` sees every
 bracket), reported once ``hi - lo <= tol``. The indicator ``f(mu) = fraction(mu, T) - share`` is
 signed and continuous in ``mu*`` except for small jumps (a cell's resorption at ``T``,
-:mod:`spheroid.horizon`), so
+:mod:`spheroid.results.horizon`), so
 
 * the bracket search starts at the analytic ``sigma* = 0`` collapse line plus 0.15 times the
   analytic size-control interval (or ``start``: the measured lines lie near there, and runs
@@ -53,7 +53,7 @@ __all__ = ["HorizonRecord", "HorizonPoint", "observe", "find_horizon_boundary", 
 @dataclass(frozen=True)
 class HorizonRecord:
     """One run observed at ``T`` (what the cache stores): its
-    :class:`~spheroid.horizon.HorizonState` in brief."""
+    :class:`~spheroid.results.horizon.HorizonState` in brief."""
 
     mu: float
     status: str

@@ -62,11 +62,11 @@ from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map, resolve_workers
-from spheroid.discretization import Grid
-from spheroid.outcome import OUTCOMES
-from spheroid.parameters import SpheroidParameters
-from spheroid.presets import preset
-from spheroid.scenarios import FIG6
+from spheroid.model.discretization import Grid
+from spheroid.integrate.outcome import OUTCOMES
+from spheroid.model.parameters import SpheroidParameters
+from spheroid.integrate.presets import preset
+from spheroid.model.scenarios import FIG6
 from spheroid.solver import simulate
 from symbolic.errors import (
     KAPPA_MAX_REDUCED,
@@ -136,12 +136,12 @@ class MapCell:
     Parameters
     ----------
     mu, chi, sigma, kappa, load : physical parameters (``load`` is ``p_ext``), validated as in
-        :class:`spheroid.parameters.SpheroidParameters`.
+        :class:`spheroid.model.parameters.SpheroidParameters`.
     n : grid cells (``>= 8``).
     t_end : end time of the run (it stops earlier at a decided outcome).
     max_steps : step limit, the wall-clock guard (default, or None: :func:`step_budget`).
     group, label : where the cell belongs in the map and what it varies (descriptive only).
-    accuracy : the tolerance preset of the run (:mod:`spheroid.presets`: ``rtol``, ``atol`` and
+    accuracy : the tolerance preset of the run (:mod:`spheroid.integrate.presets`: ``rtol``, ``atol`` and
         the steady-state threshold; the cell's ``n`` overrides the preset's grid).
     expect : the statuses (:data:`STATUSES`) the cell is expected to end with; empty: no
         expectation.
@@ -394,7 +394,7 @@ def run_cell(cell: MapCell) -> dict:
     Returns
     -------
     dict
-        ``cell`` (its fields), ``outcome`` (an outcome of :data:`spheroid.outcome.OUTCOMES`, or
+        ``cell`` (its fields), ``outcome`` (an outcome of :data:`spheroid.integrate.outcome.OUTCOMES`, or
         ``"error"`` for a :class:`~symbolic.errors.SizeControlError`, whose message is in
         ``reason`` and ``error``, its class in ``error_type``), ``decided`` (outcome is
         ``collapse``, ``size_control`` or ``unbounded``), ``reason``, ``t_final``, ``seconds``

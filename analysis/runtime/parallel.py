@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import wait as connection_wait
 from typing import Any, TypeVar
 
-from spheroid.progress import ProgressBar, progress_bar
+from spheroid.integrate.progress import ProgressBar, progress_bar
 from symbolic.errors import ParameterError, SolverError, check_int
 
 __all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
@@ -115,7 +115,7 @@ def parallel_map(fn: Callable[[T], R], items: Iterable[T], *, executor: Executor
     jobs : number of worker processes when ``executor`` is None; must be 1 with an executor,
         which has its own number of workers. A ``dask.distributed`` ``Client`` here is taken as
         the ``executor``.
-    progress : draw a progress bar on stderr (:mod:`spheroid.progress`: items done, rate and
+    progress : draw a progress bar on stderr (:mod:`spheroid.integrate.progress`: items done, rate and
         time left), updated as items finish; nothing when stderr is not a terminal.
     label : text shown in the progress bar.
 

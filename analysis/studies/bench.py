@@ -69,7 +69,7 @@ def bench_simulate(repeat: int = 3, sizes=(25, 50, 100, 200),
     iterations, the speed ratio of the first method over the others, and the whole
     ``sizecontrol simulate`` process at ``N = 50`` (the goals: under 1 s, and growth no faster
     than linear in ``N``)."""
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     rows = []
@@ -161,15 +161,15 @@ def bench_boundary(repeat: int = 1, *, chi_count: int = 21, sigma: float = 0.15,
 
 
 def bench_presets(repeat: int = 3) -> dict:
-    """Each accuracy preset (:mod:`spheroid.presets`) on the Fig. 6 scenario (uniform start) and
+    """Each accuracy preset (:mod:`spheroid.integrate.presets`) on the Fig. 6 scenario (uniform start) and
     on its regularised variant (``core_radius = 0.1``): median in-Python time, the whole
     ``sizecontrol simulate --accuracy ...`` process, and the error against references computed
     here by Richardson extrapolation (order 2) of BDF-DAE runs at ``rtol = 1e-10`` on
     ``N = 100, 200, 400``: the edge hoop stress of the paper model (its volume has no clean limit,
     the resorbed core changes with N) and the volume ratio of the regularised model."""
     from analysis.studies.tradeoff import richardson
-    from spheroid.parameters import SpheroidParameters
-    from spheroid.presets import PRESETS
+    from spheroid.model.parameters import SpheroidParameters
+    from spheroid.integrate.presets import PRESETS
     from spheroid.solver import simulate
 
     workloads = {"fig6": (SpheroidParameters(), "hoop_stress_edge"),

@@ -29,12 +29,12 @@ the final growth field re-equilibrated at ``p_ext = 0``, ``SpheroidRun.unloaded`
 edge and in the innermost living cell; Fig. 6D and Table 1), all at the end of the run (a steady
 state, or ``t_end``).
 
-Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.horizon`):
+Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.results.horizon`):
 ``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
 times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
 core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``),
 ``radius`` (the body's current outer radius) and ``necrotic_radius`` (current outer radius of the
-shrinking region around the centre, :func:`spheroid.result.necrotic_radius`; Fig. 8), all
+shrinking region around the centre, :func:`spheroid.results.run.necrotic_radius`; Fig. 8), all
 at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
 (:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
 """
@@ -75,9 +75,9 @@ HORIZON_QUANTITIES = {
 
 
 def _necrotic_radius(profiles) -> float:
-    """The current outer radius of the necrotic core (:func:`spheroid.result.necrotic_radius`,
+    """The current outer radius of the necrotic core (:func:`spheroid.results.run.necrotic_radius`,
     the shrinking region around the centre, with its default threshold)."""
-    from spheroid.result import necrotic_radius
+    from spheroid.results.run import necrotic_radius
 
     return necrotic_radius(profiles)
 
@@ -171,7 +171,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
 
     Parameters
     ----------
-    params : :class:`~spheroid.parameters.SpheroidParameters` (default: Fig. 6).
+    params : :class:`~spheroid.model.parameters.SpheroidParameters` (default: Fig. 6).
     n : grid sizes, increasing (at least two; three for an observed order).
     quantities : names from :data:`QUANTITIES`, or :data:`HORIZON_QUANTITIES` with
         ``observe_at`` (default: all).
@@ -179,7 +179,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         end. Not with ``observe_at``.
     observe_at : observation time ``T`` of a finite-horizon study: every run ends at ``T``
         (``simulate(observe_at=T)``) and the quantities are those of its
-        :class:`~spheroid.horizon.HorizonState`.
+        :class:`~spheroid.results.horizon.HorizonState`.
     boundary : with ``observe_at``, also the finite-horizon boundary in ``mu*`` at each grid:
         keyword arguments of :func:`analysis.phase.horizon.find_horizon_boundary` (``tol``,
         ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
@@ -191,7 +191,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         ``mu_collapse``, ... (the midpoint of each verified bracket; an undecided point is not
         finite, hence ``not_converged``). Choose ``line_tol`` well below the differences.
     steady_rate, unbounded_volume : thresholds of the outcome test
-        (:class:`~spheroid.outcome.OutcomeOptions`) for the runs and the lines (None: the
+        (:class:`~spheroid.integrate.outcome.OutcomeOptions`) for the runs and the lines (None: the
         defaults). The default steady threshold ``1e-6`` leaves a steady ``V/V0`` about
         ``1e-6 / lambda`` from the steady state, which is the size of the grid differences of a
         converging model at ``N = 400``; the volume cap ``1e4 V0`` decides ``unbounded``.
@@ -202,7 +202,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
     from symbolic.errors import ParameterError, check_real
 
@@ -295,8 +295,8 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
     at the top of the floor's damping band (as :func:`spheroid.solver.simulate` chooses it)."""
     if steady_rate is None and unbounded_volume is None:
         return None
-    from spheroid.discretization import resorbed_size_for
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.model.discretization import resorbed_size_for
+    from spheroid.integrate.outcome import OutcomeOptions
 
     chosen = {}
     if steady_rate is not None:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 _CHILD = """
 import hashlib, json, sys, time
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 case, kernels = sys.argv[1], sys.argv[2]
 simulate(n=8, t_end=1e-3, kernels=kernels)  # loads the compiled kernels
@@ -47,9 +47,9 @@ print(json.dumps({"seconds": seconds, "steps": run.stats.steps, "outcome": run.o
 _KERNELS = """
 import json, time
 import numpy as np
-from spheroid import compiled
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.kernels import compiled
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 run = simulate(SpheroidParameters(), n=400, t_end=50.0, kernels="numba")
 disc = Discretization(Grid(400), SpheroidParameters())

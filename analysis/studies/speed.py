@@ -44,11 +44,14 @@ _FIG6_T_END = 500.0
 GOALS = {"n400": 10.0, "process": 4.0}
 
 # runs in the measured checkout, which may be an earlier one (SpheroidParameters lived in
-# spheroid.discretization there)
+# spheroid/parameters.py, and before that in spheroid/discretization.py)
 _CHILD = """
 import json, os, sys, time
 import spheroid
-if os.path.exists(os.path.join(os.path.dirname(spheroid.__file__), "parameters.py")):
+_here = os.path.dirname(spheroid.__file__)
+if os.path.exists(os.path.join(_here, "model", "parameters.py")):
+    from spheroid.model.parameters import SpheroidParameters
+elif os.path.exists(os.path.join(_here, "parameters.py")):
     from spheroid.parameters import SpheroidParameters
 else:  # by the checkout's files: an import error could be answered by another installation
     from spheroid.discretization import SpheroidParameters
@@ -70,10 +73,10 @@ import numpy
 marks.append(("import numpy", time.perf_counter()))
 import analysis.cli, analysis.cli.simulate, spheroid.solver
 marks.append(("import analysis.cli, analysis.cli.simulate, spheroid.solver", time.perf_counter()))
-from spheroid import aot
+from spheroid.kernels import aot
 aot.kernels("auto")
 marks.append(("load the compiled kernels (" + aot.status() + ")", time.perf_counter()))
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 run = simulate(SpheroidParameters(), n=50, t_end=500)
 marks.append(("simulate(n=50, t_end=500)", time.perf_counter()))
@@ -85,7 +88,7 @@ print(json.dumps([(name, t - marks[i][1]) for i, (name, t) in enumerate(marks[1:
 
 def _env(kernels: str | None = None, bytecode: str | None = None) -> dict:
     """The environment of a measured process (added to this one's): ``kernels`` the folder of
-    its ahead-of-time kernels (:func:`spheroid.aot.cache_folder`); bytecode written to and read
+    its ahead-of-time kernels (:func:`spheroid.kernels.aot.cache_folder`); bytecode written to and read
     from the folder ``bytecode``, or (None) not written at all."""
     env = ({"PYTHONDONTWRITEBYTECODE": "1", "PYTHONPYCACHEPREFIX": ""} if bytecode is None
            else {"PYTHONDONTWRITEBYTECODE": "", "PYTHONPYCACHEPREFIX": bytecode})
@@ -104,7 +107,7 @@ def _baseline_run(baseline: str, n: int) -> dict:
 
 
 def _run(n: int, **kwargs) -> dict:
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     start = time.perf_counter()
@@ -120,7 +123,7 @@ _PROCESS = """
 import json, sys
 from analysis.cli import main
 code = main()
-aot = sys.modules.get("spheroid.aot")
+aot = sys.modules.get("spheroid.kernels.aot") or sys.modules.get("spheroid.aot")
 kernels = ("aot" if aot is not None and getattr(aot, "loaded", lambda: None)() is not None
            else "numba (jit)" if "numba" in sys.modules else "numpy")
 print(json.dumps({"kernels": kernels, "scipy": "scipy" in sys.modules,

@@ -32,9 +32,9 @@ import numpy as np
 from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.studies.convergence import verdict
 from analysis.studies.tradeoff.numerics import observed_order
-from spheroid.discretization import Discretization, resorbed_size_for
-from spheroid.outcome import OutcomeOptions
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, resorbed_size_for
+from spheroid.integrate.outcome import OutcomeOptions
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
 SCENARIOS = {"fig6": dict(sigma=0.15, mu=2.0, chi=6.5), "mu1": dict(sigma=0.15, mu=1.0, chi=6.5),

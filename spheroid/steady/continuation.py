@@ -44,7 +44,7 @@ import numpy as np
 
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
 
-from ..discretization import Discretization
+from ..model.discretization import Discretization
 from .newton import check_state, diagnose, frozen_system, newton_solve
 from .system import Evaluation, SteadySystem, linear_stability
 

@@ -2,7 +2,7 @@
 
 On (S1) with the banded ``dPhi/dx`` (``(l, u) = (4, 5)``, LAPACK ``dgbtrf``/``dgbtrs``), steps
 limited to ``max_step`` in the (all logarithmic) unknowns and an Armijo backtracking on the
-residual scaled by the size of the terms of each row, as in :mod:`spheroid.elastic`.
+residual scaled by the size of the terms of each row, as in :mod:`spheroid.model.elastic`.
 Resorbed cells make (S1) singular: the option ``freeze_resorbed`` replaces their rate rows by the
 limit they tend to (docs/numerics.md, "Steady states").
 """
@@ -17,7 +17,7 @@ import numpy as np
 
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
 
-from ..discretization import Discretization
+from ..model.discretization import Discretization
 from .system import Evaluation, SteadySystem, floor_values, linear_stability, resorbed_cells
 
 __all__ = ["SteadyState", "check_state", "diagnose", "frozen_system", "newton_solve",

@@ -1,6 +1,6 @@
 """The steady-state system (S1) of the discrete spheroid and the stability (S2) of its zeros.
 
-A steady state is a zero of the combined system of :mod:`spheroid.discretization`,
+A steady state is a zero of the combined system of :mod:`spheroid.model.discretization`,
 
 .. math:: \\Phi(x; \\mu) = \\begin{pmatrix} F(y, z; \\mu) \\\\ E(y, z) \\end{pmatrix} = 0,
           \\qquad x = (\\log\\gamma_{R,k}, \\log\\gamma_{\\theta,k}, q_k, \\rho_k)_{k=1..N},
@@ -32,7 +32,7 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 
 from symbolic.errors import SolverError
 
-from ..discretization import Discretization, Linearization
+from ..model.discretization import Discretization, Linearization
 
 __all__ = ["Evaluation", "NEUTRAL_TOLERANCE", "SteadySystem", "floor_values", "reduced_jacobian",
            "resorbed_cells", "linear_stability"]
@@ -203,7 +203,7 @@ class SteadySystem:
 def resorbed_cells(disc: Discretization, x: np.ndarray, *, resorbed_size: float = 1e-6
                    ) -> np.ndarray:
     """Cells with ``|G| < resorbed_size`` that still shrink: the criterion of
-    :mod:`spheroid.outcome`, applied to the undamped rates (they keep their sign at the floor,
+    :mod:`spheroid.integrate.outcome`, applied to the undamped rates (they keep their sign at the floor,
     where the damped ones vanish)."""
     y, z = disc.split(x)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

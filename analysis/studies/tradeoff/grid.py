@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from spheroid.scenarios import FIG6
+from spheroid.model.scenarios import FIG6
 from symbolic.errors import ParameterError, check_int, check_real
 
 from .. import WORKLOADS

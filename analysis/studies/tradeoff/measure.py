@@ -3,12 +3,12 @@
 The workloads (:data:`analysis.studies.WORKLOADS`):
 
 ``fig6``
-    The Fig. 6 trajectory (:data:`spheroid.scenarios.FIG6`, uniform start ``g0 = 1``, so
+    The Fig. 6 trajectory (:data:`spheroid.model.scenarios.FIG6`, uniform start ``g0 = 1``, so
     ``V0`` is the same on every grid) with the paper's unregularised model. Quantities: the
     final volume ratio ``V/V0`` and the edge hoop stress ``profiles().hoop_stress_edge`` of the
     final (steady) state.
 ``fig6-core``
-    The same with the regularised centre (:data:`spheroid.scenarios.FIG6_CORE`).
+    The same with the regularised centre (:data:`spheroid.model.scenarios.FIG6_CORE`).
 ``boundary``
     One boundary point at the Fig. 6 ``chi`` and ``sigma*`` by bisection on long-time outcomes
     (:func:`analysis.phase.boundary.find_boundary`), the ``survival`` and the ``collapse`` side.
@@ -35,7 +35,7 @@ How things are measured
   when one run took longer than the memory budget (a quarter of the time limit).
 * Right-hand-side evaluations: ``run.stats.nfev`` (residual evaluations for BDF-DAE), summed
   over all runs of a bisection or continuation (counted by an observer of ``simulate``,
-  :mod:`spheroid.observers`); the continuation's Newton iterations are given apart.
+  :mod:`spheroid.integrate.observers`); the continuation's Newton iterations are given apart.
 * ``atol = 1e-3 rtol`` throughout (the package default pair is ``1e-6, 1e-9``), so that a
   tight ``rtol`` is not capped by a fixed ``atol``.
 """
@@ -48,7 +48,7 @@ import time
 import tracemalloc
 from dataclasses import dataclass, replace
 
-from spheroid.scenarios import FIG6, FIG6_CORE
+from spheroid.model.scenarios import FIG6, FIG6_CORE
 from symbolic.errors import ParameterError, check_int
 
 from .grid import BOUNDARY_CHI, BOUNDARY_SIGMA, Setting
@@ -83,8 +83,8 @@ class _RunCount:
 @contextlib.contextmanager
 def _counting_runs():
     """Count the runs of a bisection or continuation inside the block, with their evaluations
-    and steps, and remember the call of the costliest (:mod:`spheroid.observers`)."""
-    from spheroid.observers import observe_runs
+    and steps, and remember the call of the costliest (:mod:`spheroid.integrate.observers`)."""
+    from spheroid.integrate.observers import observe_runs
 
     record = _RunCount()
 

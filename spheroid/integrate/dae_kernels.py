@@ -1,9 +1,9 @@
 """BDF-DAE whose steps run in compiled code, ahead-of-time or just-in-time.
 
-:class:`CompiledBDFDAE` is :class:`spheroid.dae.BDFDAE` with :meth:`~CompiledBDFDAE.step` one
-call of the compiled ``bdf_step`` (:mod:`spheroid.dae_compiled`, a transcription of
-:meth:`spheroid.dae.BDFDAE.step`), taken from a :class:`spheroid.aot.Kernels`: the cached
-ahead-of-time module of :mod:`spheroid.aot` (no numba in the process) or numba's dispatchers.
+:class:`CompiledBDFDAE` is :class:`spheroid.integrate.dae.BDFDAE` with :meth:`~CompiledBDFDAE.step` one
+call of the compiled ``bdf_step`` (:mod:`spheroid.kernels.dae_compiled`, a transcription of
+:meth:`spheroid.integrate.dae.BDFDAE.step`), taken from a :class:`spheroid.kernels.aot.Kernels`: the cached
+ahead-of-time module of :mod:`spheroid.kernels.aot` (no numba in the process) or numba's dispatchers.
 Both are the same functions, so both give the same run; this module itself imports neither
 numba nor scipy.
 """
@@ -16,9 +16,9 @@ import numpy as np
 
 from symbolic.errors import SolverError
 
-from . import aot
+from ..kernels import aot
 from .dae import BDFDAE
-from .kernel_layout import (
+from ..model.layout import (
     _H,
     _NEWTON,
     _NFEV,
@@ -72,16 +72,16 @@ class _Start(BDFDAE):
 
 
 class CompiledBDFDAE(Stepper):
-    """:class:`spheroid.dae.BDFDAE` whose :meth:`step` runs in compiled code.
+    """:class:`spheroid.integrate.dae.BDFDAE` whose :meth:`step` runs in compiled code.
 
     Parameters
     ----------
-    disc, t0, y0, z0, t_bound, rtol, atol : as for :class:`spheroid.dae.BDFDAE`.
-    kernels : :class:`spheroid.aot.Kernels` (default: numba's just-in-time kernels).
+    disc, t0, y0, z0, t_bound, rtol, atol : as for :class:`spheroid.integrate.dae.BDFDAE`.
+    kernels : :class:`spheroid.kernels.aot.Kernels` (default: numba's just-in-time kernels).
 
     The start (consistent derivative, first step size) is the numpy class's own; the arrays of
     the integration then live in this object and ``bdf_step`` updates them in place. The
-    attributes are those of :class:`spheroid.stepping.Stepper`.
+    attributes are those of :class:`spheroid.integrate.stepping.Stepper`.
     """
 
     def __init__(self, disc, t0, y0, z0, t_bound, *, rtol=1e-6, atol=1e-9, kernels=None):
@@ -97,7 +97,7 @@ class CompiledBDFDAE(Stepper):
         self._w = np.empty((disc.n, 12))
         self._phi = np.empty(size)
         self._rowscale = np.empty(size)
-        # the iteration matrix's factors, column-major (spheroid.compiled.band_factor_columns)
+        # the iteration matrix's factors, column-major (spheroid.kernels.compiled.band_factor_columns)
         self._lu_work = np.zeros((size, 2 * LOWER + UPPER + 1))
         self._piv = np.zeros(size, dtype=np.int64)
         self._fs = np.array([start.t, start.h, start.t_bound, rtol, atol, start.newton_tol])

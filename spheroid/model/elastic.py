@@ -1,9 +1,9 @@
 """Elastic equilibrium of the spheroid for given growth fields (the "spatial problem").
 
-Newton's method on the banded system of :mod:`spheroid.discretization` with
+Newton's method on the banded system of :mod:`spheroid.model.discretization` with
 
 * an analytic banded Jacobian (``O(N)`` per iteration), solved by ``scipy.linalg.solve_banded``
-  or, given compiled kernels (:class:`spheroid.aot.Kernels`), by their banded LU (the algorithm
+  or, given compiled kernels (:class:`spheroid.kernels.aot.Kernels`), by their banded LU (the algorithm
   of LAPACK's, without importing scipy);
 * steps limited to ``max_step`` in the logarithmic unknowns (a step never multiplies a stretch or
   a radius by more than ``e^max_step``) and an Armijo backtracking line search on the scaled
@@ -50,7 +50,7 @@ class EquilibriumSolver:
         of the terms of each equation (:meth:`Discretization.residual_and_scale`).
     maxiter : Newton iterations per solve.
     max_step : largest change of any logarithmic unknown in one iteration.
-    kernels : compiled kernels (:class:`spheroid.aot.Kernels`) whose banded LU solves the
+    kernels : compiled kernels (:class:`spheroid.kernels.aot.Kernels`) whose banded LU solves the
         Newton systems; None (the default): ``scipy.linalg.solve_banded``.
     """
 

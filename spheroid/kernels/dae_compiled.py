@@ -1,15 +1,15 @@
 """BDF-DAE with each whole step compiled (optional, needs numba: ``pip install .[fast]``).
 
-The method is exactly that of :mod:`spheroid.dae` (variable-order BDF in backward-difference
+The method is exactly that of :mod:`spheroid.integrate.dae` (variable-order BDF in backward-difference
 form, one simplified Newton iteration on ``M (x - x_pred + psi) = c Phi(x)`` with the banded
 matrix ``M - c dPhi/dx``, error control on the growth variables, the same step-size and order
-rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.dae.BDFDAE.step`
-that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.compiled`, so a step
+rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`
+that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.kernels.compiled`, so a step
 makes one call from Python instead of some two hundred numpy calls. The numpy class stays the
 reference; ``tests/test_spheroid_compiled.py`` checks that both give the same run.
 
 The stepper that drives these functions from Python is
-:class:`spheroid.dae_kernels.CompiledBDFDAE`; :mod:`spheroid.aot` compiles the same functions
+:class:`spheroid.integrate.dae_kernels.CompiledBDFDAE`; :mod:`spheroid.kernels.aot` compiles the same functions
 ahead of time, so that a run need not import numba.
 """
 
@@ -30,8 +30,8 @@ from .compiled import (
     dae_jacobian,
     dae_residual,
 )
-from .dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
-from .kernel_layout import (
+from ..integrate.dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
+from ..model.layout import (
     _ATOL,
     _H,
     _JAC_CURRENT,
@@ -78,7 +78,7 @@ _CHUNK = 128
 @njit(cache=True, error_model="numpy")
 def _change_step(dd, order, factor):
     # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
-    # a process on the ahead-of-time module of spheroid.aot does not otherwise import)
+    # a process on the ahead-of-time module of spheroid.kernels.aot does not otherwise import)
     r, u = _rescale_matrix(order, factor), _rescale_matrix(order, 1.0)
     k = order + 1
     transform = np.zeros((k, k))
@@ -116,7 +116,7 @@ def _norm_growth(factor, v, scale):
 @njit(cache=True, error_model="numpy")
 def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
             x, d, step, x_eval, phi_eval):
-    """One simplified Newton iteration (:meth:`spheroid.dae.BDFDAE._newton`); returns
+    """One simplified Newton iteration (:meth:`spheroid.integrate.dae.BDFDAE._newton`); returns
     ``(converged, iterations)``, the solution in ``x`` and ``x - x_pred`` in ``d``, and, if it
     converged, the last evaluated iterate and its ``Phi`` in ``x_eval``, ``phi_eval`` (the
     state the outcome checks look at; a failed iteration leaves them). ``inv_scale`` holds
@@ -193,7 +193,7 @@ def _iteration_matrix(jac, c, lu, piv):
 @njit(cache=True, error_model="numpy")
 def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
-    :func:`spheroid.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
+    :func:`spheroid.kernels.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
     size = jac.shape[1]
     neg_c = -c
     for j in range(size):
@@ -209,13 +209,13 @@ def _iteration_matrix_columns(jac, c, lut, piv):
 
 @njit(cache=True, error_model="numpy")
 def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_eval, phi_eval):
-    """Advance by one accepted step; a transcription of :meth:`spheroid.dae.BDFDAE.step`.
+    """Advance by one accepted step; a transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`.
 
     ``fs = (t, h, t_bound, rtol, atol, newton_tol)`` and ``ist = (order, equal steps,
     Jacobian current, LU valid, nfev, njev, nlu, Newton iterations)`` are updated in place, as are
     the state ``x``, the differences ``dd``, the Jacobian ``jac`` and the factors ``lu, piv`` of
     the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
-    :func:`spheroid.compiled.band_factor_columns`).
+    :func:`spheroid.kernels.compiled.band_factor_columns`).
     ``x_eval, phi_eval`` receive the last evaluated iterate of the converged Newton iteration
     and its ``Phi``. Returns ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
@@ -334,7 +334,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
 
 @njit(cache=True, error_model="numpy")
 def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
-    """Whether :func:`spheroid.outcome.classify_state` can decide anything at this observation:
+    """Whether :func:`spheroid.integrate.outcome.classify_state` can decide anything at this observation:
     the same tests on ``thresholds = log(collapse_volume), log(unbounded_volume),
     log(certain_growth_size), steady_rate, log(resorbed_size)`` without building the verdict."""
     log_volume = 3.0 * x_eval[-1] - log_volume0

@@ -91,7 +91,7 @@ def classify_state(volume_ratio: float, rates: np.ndarray, log_g: np.ndarray,
     """
     # "not growing" is about the cell's volume, d log|G|/dt = rate_R + 2 rate_theta, below
     # steady_rate (a rate the steady test takes for zero). It includes a zero rate: below the
-    # floor of spheroid.discretization a shrinking cell's rates are damped to exactly 0 (a start
+    # floor of spheroid.model.discretization a shrinking cell's rates are damped to exactly 0 (a start
     # below the floor, g0 = 1e-9, is such a cell). The shape of a dead cell does not count: a
     # crushed shell around a growing core is stretched tangentially (d log gamma_theta/dt > 0)
     # at a constant volume and is still resorbed

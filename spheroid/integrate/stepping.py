@@ -1,9 +1,9 @@
 """The contract between :func:`spheroid.solver.simulate` and its integrators.
 
-Every integrator of the growth/equilibrium system (the combined BDF-DAE of :mod:`spheroid.dae`,
-its compiled twin :mod:`spheroid.dae_compiled`, SUNDIALS IDA in :mod:`spheroid.ida`, scipy's
+Every integrator of the growth/equilibrium system (the combined BDF-DAE of :mod:`spheroid.integrate.dae`,
+its compiled twin :mod:`spheroid.kernels.dae_compiled`, SUNDIALS IDA in :mod:`spheroid.integrate.ida`, scipy's
 integrators on the nested formulation in :mod:`spheroid.solver`) is a :class:`Stepper`: the
-driver calls :meth:`Stepper.step` until a terminal condition of :mod:`spheroid.outcome` holds,
+driver calls :meth:`Stepper.step` until a terminal condition of :mod:`spheroid.integrate.outcome` holds,
 and reads only the attributes listed here (as scipy's ``OdeSolver`` states its own).
 """
 
@@ -56,7 +56,7 @@ class Stepper:
         return self.y.copy(), self.z.copy()
 
     def may_be_terminal(self, volume0: float, options, chi: float) -> bool:
-        """``False`` only if :func:`spheroid.outcome.classify_state` certainly decides nothing at
+        """``False`` only if :func:`spheroid.integrate.outcome.classify_state` certainly decides nothing at
         :meth:`observed` (with initial volume ``volume0``, thresholds ``options`` and growth
         penalty ``chi``): a cheap pre-test a compiled stepper may offer. Default ``True``."""
         return True

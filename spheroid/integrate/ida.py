@@ -1,13 +1,13 @@
 """SUNDIALS IDA on the discrete spheroid (optional, needs scikit-sundae: ``pip install .[ida]``).
 
-IDA integrates the same semi-explicit DAE as :mod:`spheroid.dae`,
+IDA integrates the same semi-explicit DAE as :mod:`spheroid.integrate.dae`,
 
 .. math:: F(x, x') = \\begin{pmatrix} y' - \\dot y(y, z) \\\\ E(y, z) \\end{pmatrix} = 0,
 
 (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` for the growth rows, the discrete
 force balance and kinematics for the elastic rows) with its banded direct solver on
 ``dF/dx + c_j dF/dx'``, assembled from the same banded Jacobian ``d Phi / d x``. With numba the
-residual and Jacobian are the compiled kernels of :mod:`spheroid.compiled`, otherwise the numpy
+residual and Jacobian are the compiled kernels of :mod:`spheroid.kernels.compiled`, otherwise the numpy
 reference. IDA runs in one-step mode, so the driver checks the terminal conditions after every
 internal step, as for the other integrators.
 """
@@ -25,14 +25,14 @@ __all__ = ["IDAStepper"]
 
 
 class IDAStepper(Stepper):
-    """One-step IDA from a consistent state ``(y0, z0)`` (see :class:`spheroid.stepping.Stepper`).
+    """One-step IDA from a consistent state ``(y0, z0)`` (see :class:`spheroid.integrate.stepping.Stepper`).
 
     Parameters
     ----------
     disc : the discretisation.
     t0, y0, z0, t_bound : start time, consistent initial state, end time.
     rtol, atol : tolerances (IDA controls all variables; ``atol`` applies to each).
-    compiled : evaluate with :mod:`spheroid.compiled` (needs numba).
+    compiled : evaluate with :mod:`spheroid.kernels.compiled` (needs numba).
     """
 
     def __init__(self, disc, t0, y0, z0, t_bound, *, rtol=1e-6, atol=1e-9, compiled=False):
@@ -52,7 +52,7 @@ class IDAStepper(Stepper):
         self._scale = np.empty(size)
         self._ab = np.empty((disc.DAE_LOWER + disc.DAE_UPPER + 1, size))
         if compiled:
-            from . import compiled as kernels
+            from ..kernels import compiled as kernels
 
             self._per_cell, self._par = kernels.model_arrays(disc)
             self._w = np.empty((disc.n, 12))

@@ -1,6 +1,6 @@
 """Compiled kernels of the discrete spheroid (optional, needs numba: ``pip install .[fast]``).
 
-The numpy implementation of :mod:`spheroid.discretization` is the reference; this module
+The numpy implementation of :mod:`spheroid.model.discretization` is the reference; this module
 evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
 
 * :func:`dae_residual`: the semi-explicit system ``M x' = Phi(x)`` (growth rates
@@ -30,7 +30,7 @@ where the package directory is read-only, in its user-wide cache directory; ``NU
 overrides both.
 
 The state ``x`` is in the per-cell ordering ``(lR_k, lT_k, q_k, rho_k)`` of
-:meth:`spheroid.discretization.Discretization.combine`; the model enters as the arrays of
+:meth:`spheroid.model.discretization.Discretization.combine`; the model enters as the arrays of
 :func:`model_arrays`.
 """
 
@@ -43,7 +43,7 @@ from numba import njit
 
 from symbolic import _generated_scalar as _scalar
 
-from .kernel_layout import LOWER, UPPER, model_arrays
+from ..model.layout import LOWER, UPPER, model_arrays
 
 __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
            "band_factor_columns", "band_solve_columns", "BAND_ROWS", "LOWER", "UPPER"]
@@ -123,7 +123,7 @@ def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
 @njit(cache=True, inline="always", error_model="numpy")
 def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mean, sigma0,
           kappa, mu, ell, full, r, e, hoop_exp, det_a):
-    """The quantities of a cell of :class:`~spheroid.discretization.Linearization`,
+    """The quantities of a cell of :class:`~spheroid.model.discretization.Linearization`,
     ``(log|G|, s, sc, b, U, r_k^2, kinematic residual, T_R, T_theta, m_R, m_theta, theta, phi,
     r_k)`` (``s, sc`` of :func:`_logistic`)
     (``b``, ``theta`` and ``phi``, which only the Jacobian needs, if ``full``, else zeros),
@@ -305,7 +305,7 @@ def _damping(log_g, raw_r, raw_t, log_floor, width):
 
 @njit(cache=True, error_model="numpy")
 def _deviatoric(log_g, factor, log_floor, width):
-    """``f_d`` and its derivative (:meth:`~spheroid.discretization.Discretization.deviatoric_factor`)."""
+    """``f_d`` and its derivative (:meth:`~spheroid.model.discretization.Discretization.deviatoric_factor`)."""
     xa = min(max(2.0 * (log_g - log_floor) / width - 1.0, 0.0), 1.0)
     if xa >= 1.0:
         return 1.0, 0.0
@@ -315,7 +315,7 @@ def _deviatoric(log_g, factor, log_floor, width):
 
 @njit(cache=True, error_model="numpy")
 def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
-    """The damped rates as ``P raw`` (:meth:`~spheroid.discretization.Discretization.mixing`):
+    """The damped rates as ``P raw`` (:meth:`~spheroid.model.discretization.Discretization.mixing`):
     ``(P_RR, P_RT, P_TR, P_TT, G_R, G_T)``."""
     dev, ddev = _deviatoric(log_g, factor, log_floor, width)
     a, c = dev, (factor - dev) / 3.0
@@ -327,7 +327,7 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
 @njit(cache=True, error_model="numpy")
 def _gradient(x, k, n, ell_g, v0):
     """The gradient regularisation of the growth law in the rates of cell ``k``
-    (:meth:`~spheroid.discretization.Discretization.gradient_rates`, the tensor Laplacian
+    (:meth:`~spheroid.model.discretization.Discretization.gradient_rates`, the tensor Laplacian
     ``ell_g^2 (Delta lR - 4 (lR - lT)/R^2, Delta lT + 2 (lR - lT)/R^2)`` of the growth laws
     ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` in finite volumes) from the
     ``lR, lT`` of the cell and its neighbours in ``x``: ``(g_R, g_theta, inner, outer,
@@ -378,7 +378,7 @@ def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
 @njit(cache=True, error_model="numpy")
 def _fade(log_g, log_floor, width):
     """The factor on the gradient regularisation's rates of a cell and its derivative
-    (:meth:`~spheroid.discretization.Discretization.gradient_fade`)."""
+    (:meth:`~spheroid.model.discretization.Discretization.gradient_fade`)."""
     x = min(max((log_g - log_floor) / width, 0.0), 1.0)
     if x >= 1.0:
         return 1.0, 0.0
@@ -425,7 +425,7 @@ def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, 
 def dae_residual(x, per_cell, par, w, phi, scale):
     """``Phi(x)`` and its row scales into ``phi`` and ``scale``; returns whether every entry of
     ``phi`` is finite. Same values as
-    :meth:`~spheroid.discretization.Discretization.dae_residual`, in one pass from the centre
+    :meth:`~spheroid.model.discretization.Discretization.dae_residual`, in one pass from the centre
     outwards: the force balance of cell ``k`` (``eq:full-sphere-stress-balance``, row
     ``4k+2``) is written once cell ``k+1`` is known; with the gradient regularisation of the
     growth law, whose rates couple each cell to both neighbours, a second pass then writes the
@@ -493,7 +493,7 @@ def _gradient_pass(x, per_cell, par, w, phi):
 @njit(cache=True, error_model="numpy")
 def dae_jacobian(x, per_cell, par, w, ab):
     """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
-    finite. Same values as :meth:`~spheroid.discretization.Discretization.dae_jacobian_banded`."""
+    finite. Same values as :meth:`~spheroid.model.discretization.Discretization.dae_jacobian_banded`."""
     n = per_cell.shape[1]
     ex = _cells(x, per_cell, par, w)
     ab[:, :] = 0.0

@@ -1,8 +1,8 @@
-"""What a :class:`spheroid.result.SpheroidRun` is shown as beyond its summary: the figure of
-:meth:`~spheroid.result.SpheroidRun.plot`, the dataset of
-:meth:`~spheroid.result.SpheroidRun.to_xarray` and the paths of
-:meth:`~spheroid.result.SpheroidRun.material_points` (their documentation is there). Apart from
-:mod:`spheroid.result`, so that a run that only reports its summary (``sizecontrol simulate``)
+"""What a :class:`spheroid.results.run.SpheroidRun` is shown as beyond its summary: the figure of
+:meth:`~spheroid.results.run.SpheroidRun.plot`, the dataset of
+:meth:`~spheroid.results.run.SpheroidRun.to_xarray` and the paths of
+:meth:`~spheroid.results.run.SpheroidRun.material_points` (their documentation is there). Apart from
+:mod:`spheroid.results.run`, so that a run that only reports its summary (``sizecontrol simulate``)
 does not compile this code.
 """
 
@@ -12,13 +12,13 @@ from dataclasses import asdict
 
 import numpy as np
 
-from .discretization import LOG3
+from ..model.discretization import LOG3
 
 __all__ = ["material_paths", "to_xarray", "plot"]
 
 
 def material_paths(run, count: int, seed: int):
-    """``(R, t, r, polar)`` of :class:`spheroid.result.MaterialPoints` for ``run``."""
+    """``(R, t, r, polar)`` of :class:`spheroid.results.run.MaterialPoints` for ``run``."""
     rng = np.random.default_rng(seed)
     R = np.sort(np.cbrt(rng.random(count)))
     polar = rng.uniform(0.0, 2.0 * np.pi, count)
@@ -39,7 +39,7 @@ def material_paths(run, count: int, seed: int):
 
 
 def to_xarray(run):
-    """:meth:`spheroid.result.SpheroidRun.to_xarray` of ``run``."""
+    """:meth:`spheroid.results.run.SpheroidRun.to_xarray` of ``run``."""
     try:
         import xarray as xr
     except ImportError:
@@ -85,7 +85,7 @@ def to_xarray(run):
 
 
 def plot(run, axes=None, snapshots: int = 5):
-    """:meth:`spheroid.result.SpheroidRun.plot` of ``run``; returns the array of Axes."""
+    """:meth:`spheroid.results.run.SpheroidRun.plot` of ``run``; returns the array of Axes."""
     import matplotlib.pyplot as plt
 
     if axes is None:

@@ -25,11 +25,11 @@ import numpy as np
 
 from symbolic.errors import ParameterError, check_real
 
-from .discretization import Discretization, Grid
-from .elastic import EquilibriumSolver
+from ..model.discretization import Discretization, Grid
+from ..model.elastic import EquilibriumSolver
 from .grid_dependence import grid_dependence
-from .outcome import OutcomeOptions
-from .parameters import SpheroidParameters
+from ..integrate.outcome import OutcomeOptions
+from ..model.parameters import SpheroidParameters
 
 __all__ = ["RunStatus", "Profiles", "MaterialPoints", "SpheroidRun"]
 
@@ -216,7 +216,7 @@ class SpheroidRun:
     observe_at : the observation time of a finite-horizon run (``simulate(observe_at=T)``), or
         None; :meth:`horizon` reads the state there.
     resorbed_at : time at which each cell was resorbed (``inf``: not resorbed), from the
-        accepted steps (:class:`spheroid.horizon.ResorptionClock`); None for an archive
+        accepted steps (:class:`spheroid.results.horizon.ResorptionClock`); None for an archive
         written without it.
     """
 
@@ -246,7 +246,7 @@ class SpheroidRun:
 
     # ------------------------------------------------------------------ basics
     def save(self, path) -> str:
-        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`); returns it."""
+        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.results.io`); returns it."""
         from .io import write_archive
 
         metadata = {"params": asdict(self.params), "n": self.grid.n, "method": self.method,
@@ -308,7 +308,7 @@ class SpheroidRun:
         return np.exp(3.0 * self.z[:, -1]) / self.volume0
 
     def horizon(self, observe_at: float | None = None):
-        """The finite-horizon state (:class:`spheroid.horizon.HorizonState`): resorbed
+        """The finite-horizon state (:class:`spheroid.results.horizon.HorizonState`): resorbed
         fraction, interpolated front and ``V/V0`` at the observation time.
 
         ``observe_at`` defaults to the run's own (``simulate(observe_at=T)``), else its end
@@ -359,7 +359,7 @@ class SpheroidRun:
         """The growth fields of state ``index`` re-equilibrated with ``p_ext = 0``: the residual
         stress (paper, Fig. 6D)."""
         disc = self._disc(load=0.0)
-        from . import aot
+        from ..kernels import aot
 
         # the banded LU of the ahead-of-time kernels if this process has them (no scipy)
         eq = EquilibriumSolver(disc, kernels=aot.loaded()).solve(self.y[index], self.z[index])
@@ -391,7 +391,7 @@ class SpheroidRun:
             return out
         # the compiled residual's rate rows are the growth rates (the same values, fewer calls),
         # and the rest of the computation is done for all records at once
-        from .kernel_layout import model_arrays
+        from ..model.layout import model_arrays
 
         per_cell, par = model_arrays(disc)
         n, m = self.n, len(self.t)
@@ -411,7 +411,7 @@ class SpheroidRun:
     # ------------------------------------------------------------------ material points
     def material_points(self, count: int = 100, seed: int = 0) -> MaterialPoints:
         """Paths of ``count`` points placed uniformly at random in the initial ball (seeded)."""
-        from .run_views import material_paths
+        from .views import material_paths
 
         return MaterialPoints(*material_paths(self, count, seed))
 
@@ -450,7 +450,7 @@ class SpheroidRun:
         ImportError
             if xarray is not installed (the message says how to install it).
         """
-        from .run_views import to_xarray
+        from .views import to_xarray
 
         return to_xarray(self)
 
@@ -488,7 +488,7 @@ class SpheroidRun:
 
         Returns the array of Axes.
         """
-        from .run_views import plot
+        from .views import plot
 
         return plot(self, axes, snapshots)
 
@@ -538,10 +538,10 @@ def _necrotic_radii(r, growth_rate, living, radius, necrotic_tol: float) -> np.n
 def _compiled_residual():
     """The compiled DAE residual this process already has (ahead-of-time, or numba's if numba
     is loaded), else None: nothing is imported or compiled for it."""
-    from . import aot
+    from ..kernels import aot
 
     kernels = aot.loaded()
     if kernels is not None:
         return kernels.dae_residual
-    compiled = sys.modules.get("spheroid.compiled")
+    compiled = sys.modules.get("spheroid.kernels.compiled")
     return None if compiled is None else compiled.dae_residual

@@ -2,7 +2,7 @@
 
 Every figure, benchmark, study and command-line default that runs one of these imports it from
 here. A :class:`Scenario` is a point in parameter space with the end time its runs use; grids and
-tolerances come from :mod:`spheroid.presets`.
+tolerances come from :mod:`spheroid.integrate.presets`.
 
 * :data:`FIG6` -- the paper's realistic scenario (Fig. 6): ``kappa = 1, chi = 6.5, mu* = 2,
   sigma* = 0.15, p_ext = -1``; these are also the defaults of :class:`SpheroidParameters`.

@@ -95,7 +95,7 @@ it was not, and a dead cell whose volumetric rate hovered at 0 made the state sl
 switch with steps of ``1e-10`` (measured: ``sigma* = -0.4``, ``chi = 9``, ``mu* = -0.344``,
 ``N = 50``, stuck at ``t = 4.0886`` until the step limit). The cell keeps at most ``1e-7``
 of its initial mass, it transmits the force of its neighbours as before, and it regrows if its
-volumetric rate turns positive (isotropically in the lower half of the band). :mod:`spheroid.outcome` counts cells below ``1e-6`` as
+volumetric rate turns positive (isotropically in the lower half of the band). :mod:`spheroid.integrate.outcome` counts cells below ``1e-6`` as
 resorbed, before this damping acts.
 
 The floor is ``params.necrotic_floor``: a high floor (``1e-3 ... 1e-1``) models necrotic tissue
@@ -131,7 +131,7 @@ sign of a cell's volumetric rate. (A regularisation damped by that switching fac
 there by ``(1 - f)`` times its deviatoric share; a crushed body whose dead cells sat at the
 switch took steps of 1e-8 until the step limit: sigma* = -0.4, chi = 6, N = 200.) It couples each
 cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``) only: offsets ``+-4`` in the per-cell
-ordering, inside the DAE band ``(4, 5)``. The compiled kernels (:mod:`spheroid.compiled`)
+ordering, inside the DAE band ``(4, 5)``. The compiled kernels (:mod:`spheroid.kernels.compiled`)
 evaluate the same terms.
 """
 
@@ -277,7 +277,7 @@ class Linearization:
 
 def resorbed_size_for(necrotic_floor: float) -> float:
     """``|G|`` below which a cell counts as resorbed with the resorption floor
-    ``necrotic_floor``: ``1e-6`` (the default of :class:`~spheroid.outcome.OutcomeOptions`) or
+    ``necrotic_floor``: ``1e-6`` (the default of :class:`~spheroid.integrate.outcome.OutcomeOptions`) or
     the top of the floor's damping band (:attr:`Discretization.floor_width`), if higher."""
     log_floor = math.log(check_real("necrotic_floor", necrotic_floor, lower=0.0,
                                     lower_open=True, upper=0.5))

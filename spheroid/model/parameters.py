@@ -1,10 +1,10 @@
 """The physical parameters of the spheroid: :class:`SpheroidParameters`, validated at
 construction (non-dimensional, shear modulus 1; docs/design.md, "The model").
 
-Its defaults are the paper's realistic scenario (Fig. 6, :data:`spheroid.scenarios.FIG6`). The
+Its defaults are the paper's realistic scenario (Fig. 6, :data:`spheroid.model.scenarios.FIG6`). The
 deviatoric homeostatic stress comes in two models (:data:`ANISOTROPY_MODELS`): the paper's
 uniform ``sigma*`` (``eq:deviatoric-hydrostatic-splot``) and one that vanishes smoothly at the
-centre over a length ``ell`` of the current configuration (:mod:`spheroid.discretization`,
+centre over a length ``ell`` of the current configuration (:mod:`spheroid.model.discretization`,
 "Anisotropy in the current configuration").
 """
 
@@ -61,7 +61,7 @@ class SpheroidParameters:
     growth_gradient : the length ``ell_g >= 0`` of a gradient regularisation of the growth law
         (initial radius): the free energy gains ``(ell_g^2 / 2) |Grad log G|^2`` per initial
         volume, so the growth law ``eq:full-sphere-gamma-R``, ``-Theta`` gains the tensor
-        Laplacian ``ell_g^2 Lap(log G)`` (:mod:`spheroid.discretization`, "Gradient
+        Laplacian ``ell_g^2 Lap(log G)`` (:mod:`spheroid.model.discretization`, "Gradient
         regularisation of the growth law"). ``0`` (the default) is the paper's local law.
         Only the numpy kernels implement it (:func:`spheroid.solver.simulate`).
     """

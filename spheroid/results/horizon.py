@@ -4,12 +4,12 @@ For ``sigma* != 0`` the long-time state of the paper's model (resorbed core, par
 depends on the grid without limit (docs/numerics.md, "A well-posed anisotropy"); the state at a
 fixed time converges. :func:`spheroid.solver.simulate` with ``observe_at=T`` integrates to ``T``
 (or stops earlier at a terminal condition) and records the time at which every cell was
-resorbed; :meth:`spheroid.result.SpheroidRun.horizon` reads the state of this module from it.
+resorbed; :meth:`spheroid.results.run.SpheroidRun.horizon` reads the state of this module from it.
 
 Resorption times
 ----------------
 A cell is resorbed at the first time its ``log|G|`` falls below ``log(resorbed_size)``
-(:class:`spheroid.outcome.OutcomeOptions`), interpolated linearly in ``log|G|`` within the
+(:class:`spheroid.integrate.outcome.OutcomeOptions`), interpolated linearly in ``log|G|`` within the
 accepted step in which it crosses (a cell collapses fast once it starts: ``log|G|`` goes from
 about ``-0.5`` to the floor within a few time units, so the crossing time is sharp).
 
@@ -138,7 +138,7 @@ class HorizonState:
 
 def horizon_state(run, observe_at: float) -> HorizonState:
     """:class:`HorizonState` of the last recorded state of ``run`` (a
-    :class:`~spheroid.result.SpheroidRun`), observed at ``observe_at``."""
+    :class:`~spheroid.results.run.SpheroidRun`), observed at ``observe_at``."""
     prof = run.profiles()
     n = run.n
     dead = ~prof.living

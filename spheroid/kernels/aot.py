@@ -1,6 +1,6 @@
 """The compiled kernels ahead of time: a cached extension module, so a run need not load numba.
 
-The just-in-time kernels of :mod:`spheroid.compiled` and :mod:`spheroid.dae_compiled` cost a
+The just-in-time kernels of :mod:`spheroid.kernels.compiled` and :mod:`spheroid.kernels.dae_compiled` cost a
 process about 0.3 s before the first step even when numba's on-disk cache is warm (importing
 numba, then loading the cached machine code). This module compiles *the same functions*
 (their ``.py_func``, with the explicit signatures of :data:`SIGNATURES`) with ``numba.pycc``
@@ -13,15 +13,15 @@ The module is a cache, never part of the installed package (which may be read-on
   ``aot/`` in the per-user cache folder of :func:`platformdirs.user_cache_dir` (apart from the
   result cache of ``$SIZECONTROL_CACHE``: compiled code is not a result, and a fresh result
   cache must not mean a fresh build), and ``<key>`` (:func:`cache_key`)
-  is a sha256 of the compiled sources (``spheroid/compiled.py``, ``spheroid/dae_compiled.py``,
-  ``spheroid/kernel_layout.py``, ``symbolic/_generated_scalar.py``, this file), the numba and
+  is a sha256 of the compiled sources (``spheroid/kernels/compiled.py``, ``spheroid/kernels/dae_compiled.py``,
+  ``spheroid/model/layout.py``, ``symbolic/_generated_scalar.py``, this file), the numba and
   numpy versions and the Python ABI: any change of these builds a new module;
-* it is built on first use by ``kernels="auto"`` (or beforehand by ``python -m spheroid.aot
+* it is built on first use by ``kernels="auto"`` (or beforehand by ``python -m spheroid.kernels.aot
   build``), in a subprocess, into a temporary folder renamed into place when complete, so that
   concurrent builds and interrupted ones leave no partial module;
 * building needs numba and a C compiler. Without them, or if the build fails, :func:`kernels`
   returns the just-in-time kernels (or ``None`` without numba: the numpy path) and says why in
-  a debug message of the ``spheroid.aot`` logger and in :func:`status`; it never raises for
+  a debug message of the ``spheroid.kernels.aot`` logger and in :func:`status`; it never raises for
   ``"auto"``. ``SIZECONTROL_AOT=0`` turns the ahead-of-time module off (no build, no use).
 """
 
@@ -53,8 +53,8 @@ SIGNATURES = {
     "dae_residual": ("compiled", "dae_residual", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F1}, {_F1})"),
     "dae_jacobian": ("compiled", "dae_jacobian", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F2})"),
 }
-_SOURCES = ("spheroid/compiled.py", "spheroid/dae_compiled.py", "spheroid/kernel_layout.py",
-            "symbolic/_generated_scalar.py", "spheroid/aot.py")
+_SOURCES = ("spheroid/kernels/compiled.py", "spheroid/kernels/dae_compiled.py", "spheroid/model/layout.py",
+            "symbolic/_generated_scalar.py", "spheroid/kernels/aot.py")
 #: seconds a build may take before it counts as failed
 BUILD_TIMEOUT = 900.0
 
@@ -66,9 +66,9 @@ class Kernels:
     Attributes
     ----------
     source : ``"aot"`` (the cached extension module) or ``"jit"`` (numba's dispatchers).
-    bdf_step, may_be_terminal, iteration_matrix : :mod:`spheroid.dae_compiled`'s ``bdf_step``,
+    bdf_step, may_be_terminal, iteration_matrix : :mod:`spheroid.kernels.dae_compiled`'s ``bdf_step``,
         ``_may_be_terminal``, ``_iteration_matrix``.
-    band_factor, band_solve, dae_residual, dae_jacobian : those of :mod:`spheroid.compiled`.
+    band_factor, band_solve, dae_residual, dae_jacobian : those of :mod:`spheroid.kernels.compiled`.
     """
 
     source: str
@@ -98,13 +98,13 @@ def status() -> str:
 
 
 def _debug(message: str) -> None:
-    """A debug message of the ``spheroid.aot`` logger (logging is imported only then)."""
+    """A debug message of the ``spheroid.kernels.aot`` logger (logging is imported only then)."""
     import logging
 
     logging.getLogger(__name__).debug(message)
 
 
-_ROOT = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 
 
 def _root() -> str:
@@ -228,7 +228,7 @@ def _compile_into(folder: Path) -> None:
     cc.output_dir = str(folder)
     cc.verbose = False
     for exported, (module, function, signature) in SIGNATURES.items():
-        dispatcher = getattr(importlib.import_module(f"spheroid.{module}"), function)
+        dispatcher = getattr(importlib.import_module(f"spheroid.kernels.{module}"), function)
         cc.export(exported, signature)(dispatcher.py_func)
     cc.compile()
 
@@ -237,7 +237,7 @@ def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path
     """Build the module for the current :func:`cache_key` (if it is not there yet) and return
     its path.
 
-    The compilation runs in a subprocess (``python -m spheroid.aot compile TMP``) into a
+    The compilation runs in a subprocess (``python -m spheroid.kernels.aot compile TMP``) into a
     temporary folder next to the final one, which is renamed into place when complete.
 
     Parameters
@@ -270,7 +270,7 @@ def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [str(_root())] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
         try:
-            done = subprocess.run([sys.executable, "-m", "spheroid.aot", "compile", str(tmp)],
+            done = subprocess.run([sys.executable, "-m", "spheroid.kernels.aot", "compile", str(tmp)],
                                   capture_output=True, text=True, timeout=timeout, env=env,
                                   cwd=str(tmp))
         except subprocess.TimeoutExpired:
@@ -390,7 +390,7 @@ def _main(argv: list[str]) -> int:
         path = build()
         print(f"{path} ({time.perf_counter() - start:.1f} s)")
         return 0
-    print("usage: python -m spheroid.aot [build]", file=sys.stderr)
+    print("usage: python -m spheroid.kernels.aot [build]", file=sys.stderr)
     return 2
 
 

@@ -1,4 +1,4 @@
-"""The file format of a saved :class:`spheroid.result.SpheroidRun`: a NumPy ``.npz`` archive.
+"""The file format of a saved :class:`spheroid.results.run.SpheroidRun`: a NumPy ``.npz`` archive.
 
 The format is open and self-describing: any NumPy (``numpy.load``) reads it, no pickle involved
 (``allow_pickle=False`` on both sides). The archive holds
@@ -9,12 +9,12 @@ name                shape, type         meaning
 ``t``               ``(m,)`` float      recorded times
 ``y``               ``(m, 2n)`` float   growth state: ``log gamma_R`` then ``log gamma_theta``
                                         of the ``n`` cells
-``z``               ``(m, 2n)`` float   elastic state of the run (as :mod:`spheroid.elastic`)
+``z``               ``(m, 2n)`` float   elastic state of the run (as :mod:`spheroid.model.elastic`)
 ``metadata``        0-d str             JSON: ``format`` (``"sizecontrol-run"``),
                                         ``version`` (1), ``params``, ``n``, ``method``,
                                         ``rtol``, ``atol``, ``outcome_options``, ``volume0``,
                                         ``outcome``, ``reason``, ``stats``, ``status``
-                                        (:class:`~spheroid.result.RunStatus` as an
+                                        (:class:`~spheroid.results.run.RunStatus` as an
                                         integer), ``t_stop`` (the last two may be absent
                                         and are then derived)
 ==================  ==================  ====================================================

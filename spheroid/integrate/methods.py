@@ -1,7 +1,7 @@
 """Names of the time integrators of :func:`spheroid.solver.simulate` (importing this is free).
 
 ``BDF-DAE`` (the default) is the package's own variable-order BDF on the growth/equilibrium DAE
-(:mod:`spheroid.dae`); ``IDA`` is SUNDIALS' DAE integrator on the same system (:mod:`spheroid.ida`,
+(:mod:`spheroid.integrate.dae`); ``IDA`` is SUNDIALS' DAE integrator on the same system (:mod:`spheroid.integrate.ida`,
 optional scikit-sundae); the others are scipy's integrators on the nested formulation, in which
 every evaluation of the growth rates solves the elastic equilibrium (the implicit ones with the
 analytic Jacobian).

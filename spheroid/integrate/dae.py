@@ -4,7 +4,7 @@ The discrete spheroid is a semi-explicit index-1 DAE
 
 .. math:: \\dot y = F(y, z), \\qquad 0 = E(y, z),
 
-with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.discretization`). The
+with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.model.discretization`). The
 nested formulation of :mod:`spheroid.solver` solves ``E = 0`` by Newton's method inside every
 evaluation of ``F``; here growth and equilibrium are solved *together*: each BDF step solves
 ``M (x - x_pred + psi) = c Phi(x)`` (``M = diag(1, 0)`` per growth/elastic pair) for the combined
@@ -46,7 +46,7 @@ import numpy as np
 
 from symbolic.errors import SolverError
 
-from .discretization import Discretization, Linearization
+from ..model.discretization import Discretization, Linearization
 from .stepping import Stepper
 
 __all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]
@@ -134,7 +134,7 @@ class DAEProblem:
 
     def observed(self, point):
         """What the driver's outcome test reads at an :meth:`evaluate` result
-        (:meth:`spheroid.stepping.Stepper.observed`); only the spheroid defines it."""
+        (:meth:`spheroid.integrate.stepping.Stepper.observed`); only the spheroid defines it."""
         raise NotImplementedError(f"{type(self).__name__} defines no observed quantities")
 
 
@@ -185,7 +185,7 @@ class BDFDAE(Stepper):
     Parameters
     ----------
     problem : DAEProblem or Discretization
-        The system; a :class:`~spheroid.discretization.Discretization` is wrapped in
+        The system; a :class:`~spheroid.model.discretization.Discretization` is wrapped in
         :class:`SpheroidDAE`.
     t0 : float
         Initial time.

@@ -17,7 +17,7 @@ below (each one backed by a table of docs/numerics.md, re-runnable with
   ``V/V0`` and every measure of the resorbed region, and the centre stresses (the innermost living
   cell sits at the grid's front). At a finite horizon (``undecided`` at ``t_end``, or
   ``simulate(observe_at=T)``) the whole-cell measures are quantised to the cell width, and
-  ``V/V0`` and the interpolated front of :meth:`spheroid.result.SpheroidRun.horizon` converge in
+  ``V/V0`` and the interpolated front of :meth:`spheroid.results.run.SpheroidRun.horizon` converge in
   some cases and not in others (sigma* = -0.4, chi = 4, T = 200: the front settles to 2.4e-5 at
   N = 800, V/V0 at order 1.2; sigma* = 0.15, chi = 6.5, T = 50 and T = 200: neither, the
   T = 200 values moving back at N = 800): they are flagged with that reason.
@@ -111,14 +111,14 @@ def grid_dependence(params, *, outcome: str, resorbed_cells: int,
 
     Parameters
     ----------
-    params : the run's :class:`spheroid.parameters.SpheroidParameters`.
+    params : the run's :class:`spheroid.model.parameters.SpheroidParameters`.
     n : the run's number of cells (None: the resolution of ``growth_gradient`` is not judged).
     outcome : the run's outcome (``"undecided"`` at ``t_end`` is a finite-horizon state).
     resorbed_cells : number of resorbed cells in the final state.
 
     Returns
     -------
-    dict mapping the keys of :meth:`spheroid.result.SpheroidRun.as_dict` (``"unloaded"`` centre
+    dict mapping the keys of :meth:`spheroid.results.run.SpheroidRun.as_dict` (``"unloaded"`` centre
     stress as ``"unloaded.hoop_stress_centre"``) to the reason; empty if every reported number is
     known to converge.
     """
