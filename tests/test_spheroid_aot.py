@@ -16,7 +16,7 @@ import sys
 import numpy as np
 import pytest
 
-from spheroid.kernels import aot
+from spheroid.kernels import aot, closure
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 
@@ -36,7 +36,7 @@ def aot_on(monkeypatch, tmp_path):
 
 
 def _copy_sources(root):
-    for name in aot._SOURCES:
+    for name in closure.sources():
         (root / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(os.path.join(aot._root(), name), root / name)
 

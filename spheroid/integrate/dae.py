@@ -46,18 +46,20 @@ import numpy as np
 
 from symbolic.errors import SolverError
 
+from ..kernels.bdf_constants import (
+    ALPHA,
+    ERROR_CONST,
+    GAMMA,
+    MAX_FACTOR,
+    MAX_ORDER,
+    MIN_FACTOR,
+    NEWTON_MAXITER,
+)
 from ..model.discretization import Discretization, Linearization
 from .stepping import Stepper
 
 __all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]
 
-MAX_ORDER = 5
-NEWTON_MAXITER = 6
-MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
-
-_GAMMA = np.concatenate(([0.0], np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
-_ALPHA = _GAMMA.copy()  # plain BDF: alpha_k = gamma_k
-_ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
 
 
 def _rescale_matrix(order: int, factor: float) -> np.ndarray:
@@ -373,8 +375,8 @@ class BDFDAE(Stepper):
             t_new = t + h
             x_pred = np.sum(self.differences[: order + 1], axis=0)
             scale = self.atol + self.rtol * np.abs(x_pred)
-            psi = self.differences[1: order + 1].T @ _GAMMA[1: order + 1] / _ALPHA[order]
-            c = h / _ALPHA[order]
+            psi = self.differences[1: order + 1].T @ GAMMA[1: order + 1] / ALPHA[order]
+            c = h / ALPHA[order]
             converged = False
             while not converged:
                 if self._lu is None:
@@ -399,7 +401,7 @@ class BDFDAE(Stepper):
                 self._jac_current = False
                 continue
             scale = self.atol + self.rtol * np.abs(x_new)
-            error = _ERROR_CONST[order] * d
+            error = ERROR_CONST[order] * d
             error_norm = self._norm(error, scale, diff)
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
             if error_norm > 1.0:
@@ -427,9 +429,9 @@ class BDFDAE(Stepper):
         # order selection from the error estimates of orders order-1, order, order+1
         norms = [np.inf, error_norm, np.inf]
         if order > 1:
-            norms[0] = self._norm(_ERROR_CONST[order - 1] * dd[order], scale, diff)
+            norms[0] = self._norm(ERROR_CONST[order - 1] * dd[order], scale, diff)
         if order < MAX_ORDER:
-            norms[2] = self._norm(_ERROR_CONST[order + 1] * dd[order + 2], scale, diff)
+            norms[2] = self._norm(ERROR_CONST[order + 1] * dd[order + 2], scale, diff)
         with np.errstate(divide="ignore"):
             factors = np.array(norms) ** (-1.0 / (order + np.arange(3)))
         delta = int(np.argmax(factors)) - 1

@@ -1,28 +1,19 @@
 """The compiled kernels ahead of time: a cached extension module, so a run need not load numba.
 
-The just-in-time kernels of :mod:`spheroid.kernels.compiled` and :mod:`spheroid.kernels.dae_compiled` cost a
-process about 0.3 s before the first step even when numba's on-disk cache is warm (importing
-numba, then loading the cached machine code). This module compiles *the same functions*
-(their ``.py_func``, with the explicit signatures of :data:`SIGNATURES`) with ``numba.pycc``
-into an extension module that needs only numpy to import; a run on it computes what the
-just-in-time run computes, operation for operation.
+This module compiles the ``.py_func`` of the just-in-time kernels (:data:`SIGNATURES`) with
+``numba.pycc`` into an extension module that needs only numpy to import; a run on it computes
+what the just-in-time run computes, operation for operation. It saves a process the import of
+numba and the load of its cache (docs/numerics.md, "Compiled kernels", with the measurement).
 
-The module is a cache, never part of the installed package (which may be read-only):
-
-* its folder is ``<kernels>/<key>/``, where ``<kernels>`` is ``$SIZECONTROL_KERNELS`` or
-  ``aot/`` in the per-user cache folder of :func:`platformdirs.user_cache_dir` (apart from the
-  result cache of ``$SIZECONTROL_CACHE``: compiled code is not a result, and a fresh result
-  cache must not mean a fresh build), and ``<key>`` (:func:`cache_key`)
-  is a sha256 of the compiled sources (``spheroid/kernels/compiled.py``, ``spheroid/kernels/dae_compiled.py``,
-  ``spheroid/model/layout.py``, ``symbolic/_generated_scalar.py``, this file), the numba and
-  numpy versions and the Python ABI: any change of these builds a new module;
-* it is built on first use by ``kernels="auto"`` (or beforehand by ``python -m spheroid.kernels.aot
-  build``), in a subprocess, into a temporary folder renamed into place when complete, so that
-  concurrent builds and interrupted ones leave no partial module;
-* building needs numba and a C compiler. Without them, or if the build fails, :func:`kernels`
-  returns the just-in-time kernels (or ``None`` without numba: the numpy path) and says why in
-  a debug message of the ``spheroid.kernels.aot`` logger and in :func:`status`; it never raises for
-  ``"auto"``. ``SIZECONTROL_AOT=0`` turns the ahead-of-time module off (no build, no use).
+* The module is a cache in ``<kernels>/<key>/``: ``<kernels>`` is ``$SIZECONTROL_KERNELS`` or
+  ``aot/`` in :func:`platformdirs.user_cache_dir`; ``<key>`` (:func:`cache_key`) hashes the
+  import closure of the compiled modules (:mod:`spheroid.kernels.closure`), the numba and numpy
+  versions and the Python ABI.
+* It is built on first use by ``kernels="auto"`` (or by ``python -m spheroid.kernels.aot
+  build``) in a subprocess, into a temporary folder renamed into place when complete.
+* Without numba or a C compiler, or if the build fails, :func:`kernels` returns numba's
+  just-in-time kernels (or None without numba) and says why in :func:`status`; it never raises
+  for ``"auto"``. ``SIZECONTROL_AOT=0`` turns the module off.
 """
 
 from __future__ import annotations
@@ -31,6 +22,8 @@ import os
 import sys
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
+
+from . import closure
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -53,8 +46,6 @@ SIGNATURES = {
     "dae_residual": ("compiled", "dae_residual", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F1}, {_F1})"),
     "dae_jacobian": ("compiled", "dae_jacobian", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F2})"),
 }
-_SOURCES = ("spheroid/kernels/compiled.py", "spheroid/kernels/dae_compiled.py", "spheroid/model/layout.py",
-            "symbolic/_generated_scalar.py", "spheroid/kernels/aot.py")
 #: seconds a build may take before it counts as failed
 BUILD_TIMEOUT = 900.0
 
@@ -104,12 +95,9 @@ def _debug(message: str) -> None:
     logging.getLogger(__name__).debug(message)
 
 
-_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
-
-
 def _root() -> str:
     """The folder that holds the packages (``spheroid/``, ``symbolic/``)."""
-    return _ROOT
+    return closure.ROOT
 
 
 def _numba_version() -> str | None:
@@ -145,44 +133,24 @@ def _extension_suffix() -> str:
     return importlib.machinery.EXTENSION_SUFFIXES[0]
 
 
-def _sha256():
-    """A new sha256 hash object. The builtin implementation (the one :mod:`hashlib` falls back
-    to) serves: importing hashlib loads OpenSSL, which takes longer than hashing these sources."""
-    try:
-        from _sha2 import sha256  # Python >= 3.12
-    except ImportError:
-        try:
-            from _sha256 import sha256
-        except ImportError:
-            from hashlib import sha256
-    return sha256()
-
-
 def cache_key() -> str | None:
     """The sha256 (hex, first 24 digits) that names the module of these sources and versions;
     None without numba (nothing can be built, and nothing built elsewhere is trusted).
 
-    The digest is computed once per process and again only when a source's ``os.stat``
-    (size, modification and change times) differs from the one it was computed from."""
+    The sources are the import closure of the compiled modules
+    (:func:`spheroid.kernels.closure.source_key`): an edit to any module whose values the
+    kernels read builds a new module."""
     numba_version = _numba_version()
     if numba_version is None:
         return None
-    root = _root()
-    stamp = [os.fspath(root), numba_version]
-    for name in _SOURCES:
-        info = os.stat(os.path.join(root, name))
-        stamp.append((info.st_size, info.st_mtime_ns, info.st_ctime_ns, info.st_ino))
+    stamp = (closure.source_key(_root()), numba_version)
     if _memo.get("key_stamp") == stamp:
         return _memo["key"]
     import numpy
 
-    digest = _sha256()
-    for name in _SOURCES:
-        digest.update(name.encode())
-        with open(os.path.join(root, name), "rb") as source:
-            digest.update(source.read())
-    for part in (numba_version, numpy.__version__, sys.implementation.cache_tag,
-                 _extension_suffix(), sys.platform):
+    digest = closure._sha256()
+    for part in (*stamp, numpy.__version__, sys.implementation.cache_tag, _extension_suffix(),
+                 sys.platform):
         digest.update(b"\0" + str(part).encode())
     _memo["key_stamp"], _memo["key"] = stamp, digest.hexdigest()[:24]
     return _memo["key"]
@@ -222,15 +190,24 @@ def _compile_into(folder: Path) -> None:
     compiler; runs in the build subprocess)."""
     import importlib
 
-    from numba.pycc import CC
-
-    cc = CC(MODULE_NAME)
+    cc = _pycc()(MODULE_NAME)
     cc.output_dir = str(folder)
     cc.verbose = False
     for exported, (module, function, signature) in SIGNATURES.items():
         dispatcher = getattr(importlib.import_module(f"spheroid.kernels.{module}"), function)
         cc.export(exported, signature)(dispatcher.py_func)
     cc.compile()
+
+
+def _pycc():
+    """``numba.pycc.CC``, imported without its pending-deprecation warning (the build runs in a
+    subprocess whose output is not shown; the warning is about numba's plans, not this build)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*pycc.*", category=Warning)
+        from numba.pycc import CC
+    return CC
 
 
 def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path:

@@ -44,6 +44,7 @@ from numba import njit
 from symbolic import _generated_scalar as _scalar
 
 from ..model.layout import LOWER, UPPER, model_arrays
+from .closure import keyed_cache, kernel
 
 __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
            "band_factor_columns", "band_solve_columns", "BAND_ROWS", "LOWER", "UPPER"]
@@ -51,12 +52,12 @@ __all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_
 _LOG2 = math.log(2.0)
 _LOG3 = math.log(3.0)
 
-_cell_values = njit(cache=True)(_scalar.cell_values)
-_cell_partials = njit(cache=True)(_scalar.cell_partials)
-_cell_values_exp = njit(cache=True)(_scalar.cell_values_exp)
-_cell_partials_exp = njit(cache=True)(_scalar.cell_partials_exp)
-_h = njit(cache=True)(_scalar.h_logistic)
-_log_slope = njit(cache=True)(_scalar.log_slope_logistic)
+_cell_values = keyed_cache(njit(_scalar.cell_values))
+_cell_partials = keyed_cache(njit(_scalar.cell_partials))
+_cell_values_exp = keyed_cache(njit(_scalar.cell_values_exp))
+_cell_partials_exp = keyed_cache(njit(_scalar.cell_partials_exp))
+_h = keyed_cache(njit(_scalar.h_logistic))
+_log_slope = keyed_cache(njit(_scalar.log_slope_logistic))
 
 # per-cell quantities stored by _cells, one column each
 _LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
@@ -68,7 +69,7 @@ _S, _SC = _THETA, _PHI
 _KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL, _ELL_G = range(8)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _logaddexp(x, y):
     """``log(e^x + e^y)`` as numpy computes it (exact for ``x = -inf``)."""
     if x == y:
@@ -81,7 +82,7 @@ def _logaddexp(x, y):
     return tmp
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _anisotropy(rho_in, rho, sigma, ell):
     """``sigma S(r_c/ell)`` of a cell and its derivatives with respect to ``rho_{k-1}`` and
     ``rho_k`` (``S(x) = 1 - exp(-x^2)``, ``r_c^3 = (r_{k-1}^3 + r_k^3)/2``); ``sigma`` and zeros
@@ -106,7 +107,7 @@ _LOG_V_RANGE = 600.0
 _LOG_G_RANGE = 700.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
     """:func:`_cell`'s values for any state (``-inf`` for the centre's ``rho_in``): the
     geometry by ``logaddexp`` and the stresses and rates by :func:`_scalar.cell_values`, the
@@ -120,7 +121,7 @@ def _cell_in_logs(l_t, q, rho_in, rho, log_v, log_mean, sigma0, kappa, mu, ell):
             m_t, math.exp(rho_in - pair), math.exp(3.0 * rho_in - outer))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline="always")
 def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mean, sigma0,
           kappa, mu, ell, full, r, e, hoop_exp, det_a):
     """The quantities of a cell of :class:`~spheroid.model.discretization.Linearization`,
@@ -174,7 +175,7 @@ def _cell(l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, log_v0, v0, log_mea
             theta, phi, r)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _kinematic(rho, r, outer):
     """The kinematic residual ``rho_k - log(r_{k-1}^3 + 3 v_k) / 3`` from ``outer = r_{k-1}^3 +
     3 v_k`` and ``r = r_k = exp(rho_k)``. Near a solution ``outer / r^3 = 1 + t`` with small
@@ -200,7 +201,7 @@ _ROUND_SHIFT = 1.5 * 2.0**52  # x + this - this is x rounded to an integer, for 
 _ROUND_SHIFT_BITS = int(np.array(_ROUND_SHIFT).view(np.int64))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _exp_block(v):
     """``v <- exp(v)`` in place, within an ulp or so of :func:`math.exp` for ``|v| <= 700``
     (arguments beyond are clamped to +-700, NaN gives NaN or a finite value: the callers use
@@ -240,7 +241,7 @@ def _exp_block(v):
         v[i] *= shifted[i]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _exponents(x, per_cell):
     """The four exponentials of every cell that :func:`_cell` takes, in one array of ``4n``:
     ``exp(rho_k)``, ``exp(-|log|G_k||)``, ``exp(-2 (lT_k + log(R_{k-1} + R_k)))`` and
@@ -257,7 +258,7 @@ def _exponents(x, per_cell):
     return ex
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _cells(x, per_cell, par, w):
     """Fill ``w`` (shape ``(n, 12)``) with the quantities of every cell (:func:`_cell`) at the
     state ``x``, for the Jacobian; returns the exponentials of :func:`_exponents`."""
@@ -281,7 +282,7 @@ def _cells(x, per_cell, par, w):
     return ex
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _logistic(log_g):
     """``(s, sc) = (g/(1+g), 1/(1+g))`` from ``log g``, with one exponential that cannot
     overflow."""
@@ -292,7 +293,7 @@ def _logistic(log_g):
     return e / (1.0 + e), 1.0 / (1.0 + e)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _damping(log_g, raw_r, raw_t, log_floor, width):
     """Resorption damping factor of a cell and its derivative with respect to ``log|G|``."""
     xf = (log_g - log_floor) / width
@@ -303,7 +304,7 @@ def _damping(log_g, raw_r, raw_t, log_floor, width):
     return 1.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _deviatoric(log_g, factor, log_floor, width):
     """``f_d`` and its derivative (:meth:`~spheroid.model.discretization.Discretization.deviatoric_factor`)."""
     xa = min(max(2.0 * (log_g - log_floor) / width - 1.0, 0.0), 1.0)
@@ -313,7 +314,7 @@ def _deviatoric(log_g, factor, log_floor, width):
     return xa * xa * (3.0 - 2.0 * xa), ddev
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
     """The damped rates as ``P raw`` (:meth:`~spheroid.model.discretization.Discretization.mixing`):
     ``(P_RR, P_RT, P_TR, P_TT, G_R, G_T)``."""
@@ -324,7 +325,7 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
             (da + dc) * raw_r + 2.0 * dc * raw_t, dc * raw_r + (da + 2.0 * dc) * raw_t)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _gradient(x, k, n, ell_g, v0):
     """The gradient regularisation of the growth law in the rates of cell ``k``
     (:meth:`~spheroid.model.discretization.Discretization.gradient_rates`, the tensor Laplacian
@@ -354,7 +355,7 @@ def _gradient(x, k, n, ell_g, v0):
     return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline="always")
 def _damped_rates(log_g, raw_r, raw_t, log_floor, width):
     """The raw rates ``raw_r, raw_t`` of a cell with the resorption damping."""
     factor, _ = _damping(log_g, raw_r, raw_t, log_floor, width)
@@ -365,7 +366,7 @@ def _damped_rates(log_g, raw_r, raw_t, log_floor, width):
     return raw_r, raw_t
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
     """The damped growth rates ``(Phi_R, Phi_theta)`` of a cell from ``log|G|``, its logistic
     ``s, sc`` and its mechanical rates (``eq:full-sphere-gamma-R``,
@@ -375,7 +376,7 @@ def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
     return _damped_rates(log_g, raw_r, raw_t, log_floor, width)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _fade(log_g, log_floor, width):
     """The factor on the gradient regularisation's rates of a cell and its derivative
     (:meth:`~spheroid.model.discretization.Discretization.gradient_fade`)."""
@@ -386,7 +387,7 @@ def _fade(log_g, log_floor, width):
     return x * x * (3.0 - 2.0 * x), dfade
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _growth_rows_gradient(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r, grad_t):
     """:func:`_growth_rows` plus the rates ``grad_r, grad_t`` of the gradient regularisation
     (:func:`_gradient`), faded out across the floor's band (:func:`_fade`)."""
@@ -395,12 +396,12 @@ def _growth_rows_gradient(log_g, s, sc, m_r, m_t, chi, log_floor, width, grad_r,
     return rate_r + fade * grad_r, rate_t + fade * grad_t
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _add(ab, r, c, v):
     ab[UPPER + r - c, c] += v
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre):
     """The gradient regularisation's entries in the rows of cell ``k`` of ``d Phi / d x``
     (``ab``): its linear operator (:func:`_gradient`) times the fade factor (:func:`_fade`), and
@@ -421,7 +422,7 @@ def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, 
         _add(ab, row, lt, 2.0 * dfactor * grad)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def dae_residual(x, per_cell, par, w, phi, scale):
     """``Phi(x)`` and its row scales into ``phi`` and ``scale``; returns whether every entry of
     ``phi`` is finite. Same values as
@@ -473,7 +474,7 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     return nonfinite == 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _gradient_pass(x, per_cell, par, w, phi):
     """The growth rows of :func:`dae_residual` with the gradient regularisation
     (:func:`_growth_rows_gradient`), from the values its first pass left in ``w``; returns 0 if
@@ -490,7 +491,7 @@ def _gradient_pass(x, per_cell, par, w, phi):
     return nonfinite
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def dae_jacobian(x, per_cell, par, w, ab):
     """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
     finite. Same values as :meth:`~spheroid.model.discretization.Discretization.dae_jacobian_banded`."""
@@ -584,7 +585,7 @@ def dae_jacobian(x, per_cell, par, w, ab):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def band_factor(lu, piv, kl, ku):
     """LU factorisation with partial pivoting of a band matrix, in place (LAPACK ``dgbtf2``).
 
@@ -622,7 +623,7 @@ def band_factor(lu, piv, kl, ku):
     return info
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def band_solve(lu, piv, kl, ku, b):
     """Solve ``A x = b`` in place with the factors of :func:`band_factor` (LAPACK ``dgbtrs``)."""
     n = lu.shape[1]
@@ -650,7 +651,7 @@ _KV = LOWER + UPPER
 BAND_ROWS = 2 * LOWER + UPPER + 1
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def band_factor_columns(lut, piv):
     """:func:`band_factor` for ``(kl, ku) = (LOWER, UPPER)`` in column-major band storage
     (``lut`` of shape ``(n, BAND_ROWS)``, its first ``LOWER`` columns zero on entry); the same
@@ -712,7 +713,7 @@ def band_factor_columns(lut, piv):
     return info
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def band_solve_columns(lut, piv, b):
     """Solve ``A x = b`` in place with the factors of :func:`band_factor_columns`.
 
@@ -766,7 +767,7 @@ def band_solve_columns(lut, piv, b):
     _backward_columns(lut, b, _KV)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _forward_columns(lut, piv, b, first):
     """Forward elimination of :func:`band_solve_columns` over the columns ``j >= first``."""
     n = lut.shape[0]
@@ -779,7 +780,7 @@ def _forward_columns(lut, piv, b, first):
             b[j + i] -= lut[j, _KV + i] * bj
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _backward_columns(lut, b, last):
     """Back substitution of :func:`band_solve_columns` over the columns ``j <= last``."""
     for j in range(last, -1, -1):

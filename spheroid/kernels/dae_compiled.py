@@ -18,19 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from . import compiled
-from .compiled import (
-    LOWER,
-    UPPER,
-    band_factor,
-    band_factor_columns,
-    band_solve_columns,
-    dae_jacobian,
-    dae_residual,
-)
-from ..integrate.dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
 from ..model.layout import (
     _ATOL,
     _H,
@@ -52,12 +40,32 @@ from ..model.layout import (
     SINGULAR,
     STEP_TOO_SMALL,
 )
+from . import compiled
+from .compiled import (
+    LOWER,
+    UPPER,
+    band_factor,
+    band_factor_columns,
+    band_solve_columns,
+    dae_jacobian,
+    dae_residual,
+)
+from .bdf_constants import (
+    ALPHA,
+    ERROR_CONST,
+    GAMMA,
+    MAX_FACTOR,
+    MAX_ORDER,
+    MIN_FACTOR,
+    NEWTON_MAXITER,
+)
+from .closure import kernel
 
 __all__ = ["bdf_step", "RUNNING", "FINISHED", "STEP_TOO_SMALL", "JACOBIAN_OVERFLOW",
            "SINGULAR"]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _rescale_matrix(order, factor):
     m = np.zeros((order + 1, order + 1))
     for j in range(order + 1):
@@ -75,7 +83,7 @@ def _rescale_matrix(order, factor):
 _CHUNK = 128
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _change_step(dd, order, factor):
     # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
     # a process on the ahead-of-time module of spheroid.kernels.aot does not otherwise import)
@@ -104,7 +112,7 @@ def _change_step(dd, order, factor):
                     dd[i, c] += tmi * old[m, c - start]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _norm_growth(factor, v, scale):
     """RMS of ``factor v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
     total = 0.0
@@ -113,7 +121,7 @@ def _norm_growth(factor, v, scale):
     return math.sqrt(total / (v.size // 2))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
             x, d, step, x_eval, phi_eval):
     """One simplified Newton iteration (:meth:`spheroid.integrate.dae.BDFDAE._newton`); returns
@@ -165,7 +173,7 @@ def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, 
     return False, NEWTON_MAXITER
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _converged(x, d, step, phi, x_eval, phi_eval):
     """The last Newton update of a converged iteration, the evaluated iterate kept."""
     for i in range(x.size):
@@ -175,7 +183,7 @@ def _converged(x, d, step, phi, x_eval, phi_eval):
         d[i] += step[i]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _iteration_matrix(jac, c, lu, piv):
     """Factorise ``[I - c J_F ; J_E]`` into ``lu``; returns LAPACK's ``info``."""
     size = jac.shape[1]
@@ -190,7 +198,7 @@ def _iteration_matrix(jac, c, lu, piv):
     return band_factor(lu, piv, LOWER, UPPER)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
     :func:`spheroid.kernels.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
@@ -207,7 +215,7 @@ def _iteration_matrix_columns(jac, c, lut, piv):
     return band_factor_columns(lut, piv)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_eval, phi_eval):
     """Advance by one accepted step; a transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`.
 
@@ -248,15 +256,15 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             x_pred[i] = 0.0 + dd[0, i]
             psi[i] = 0.0
         for j in range(1, order + 1):
-            gamma = _GAMMA[j]
+            gamma = GAMMA[j]
             for i in range(size):
                 x_pred[i] += dd[j, i]
                 psi[i] += dd[j, i] * gamma
-        alpha = _ALPHA[order]
+        alpha = ALPHA[order]
         for i in range(size):
             inv_scale[i] = 1.0 / (atol + rtol * abs(x_pred[i]))
             psi[i] /= alpha
-        c = h / _ALPHA[order]
+        c = h / ALPHA[order]
         converged = False
         while not converged:
             if ist[_LU_VALID] == 0:
@@ -287,7 +295,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             continue
         for i in range(size):
             scale[i] = atol + rtol * abs(x_new[i])
-        error_norm = _norm_growth(_ERROR_CONST[order], d, scale)
+        error_norm = _norm_growth(ERROR_CONST[order], d, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
         if error_norm > 1.0:
             factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
@@ -314,9 +322,9 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     # order selection from the error estimates of orders order-1, order, order+1
     norms = np.array([np.inf, error_norm, np.inf])
     if order > 1:
-        norms[0] = _norm_growth(_ERROR_CONST[order - 1], dd[order], scale)
+        norms[0] = _norm_growth(ERROR_CONST[order - 1], dd[order], scale)
     if order < MAX_ORDER:
-        norms[2] = _norm_growth(_ERROR_CONST[order + 1], dd[order + 2], scale)
+        norms[2] = _norm_growth(ERROR_CONST[order + 1], dd[order + 2], scale)
     best, best_factor = 0, -1.0
     for i in range(3):
         f = 0.0 if norms[i] == np.inf else (np.inf if norms[i] == 0.0
@@ -332,7 +340,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     return RUNNING
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
     """Whether :func:`spheroid.integrate.outcome.classify_state` can decide anything at this observation:
     the same tests on ``thresholds = log(collapse_volume), log(unbounded_volume),
