@@ -41,7 +41,7 @@ from .model.discretization import Discretization, Grid
 from .model.elastic import Equilibrium, EquilibriumSolver
 from .results.horizon import ResorptionClock
 from .model.initial import initial_growth
-from .model.layout import LOWER, UPPER, model_arrays
+from .model.layout import LOWER, UPPER, WORK_COLUMNS
 from .model.limits import check_homogeneous_load
 from .integrate.methods import IMPLICIT_METHODS, METHODS
 from .integrate.observers import notify_run
@@ -114,7 +114,7 @@ class GrowthSystem:
 
 class _BandedJacobian:
     r"""``dF/dy`` of the nested formulation kept implicit, as the banded ``dPhi/dx`` of the
-    combined system at ``(y, z(y))`` (:func:`spheroid.kernels.compiled.dae_jacobian`).
+    combined system at ``(y, z(y))`` (:func:`spheroid.kernels.assembly.dae_jacobian`).
 
     scipy's BDF only forms ``I - c J``, factorises it and solves with it. ``c J`` and
     ``I - c J`` are represented here by ``(band, c)``: by the implicit-function theorem,
@@ -153,8 +153,8 @@ class _BandedNested:
         kernels = aot.kernels("numba") if kernels is None else kernels
         self.system, self._compiled, self._factor = system, kernels, kernels.iteration_matrix
         disc = system.disc
-        self._per_cell, self._par = model_arrays(disc)
-        self._w = np.empty((disc.n, 12))
+        self._per_cell, self._par = disc.arrays
+        self._w = np.empty((disc.n, WORK_COLUMNS))
         self._size = 4 * disc.n
 
     def jac(self, t: float, y: np.ndarray) -> _BandedJacobian:
@@ -271,8 +271,7 @@ class _Integration:
         disc, kw = self.system.disc, {"rtol": self.rtol, "atol": self.atol}
         if self.method == "IDA":
             from .integrate.ida import IDAStepper
-            return IDAStepper(disc, t, y, z, self.t_end, compiled=self.compiled is not None,
-                              **kw)
+            return IDAStepper(disc, t, y, z, self.t_end, **kw)
         if self.compiled is not None:
             from .integrate.dae_kernels import CompiledBDFDAE
             return CompiledBDFDAE(disc, t, y, z, self.t_end, kernels=self.compiled, **kw)
@@ -502,7 +501,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     check_seed("seed", seed)
     check_choice("method", method, METHODS)
     compiled = _use_compiled(kernels, method)
-    disc = Discretization(grid, params)
+    disc = Discretization(grid, params, kernels=compiled)
     outcome = (OutcomeOptions(steady_rate=settings.steady_rate, resorbed_size=disc.resorbed_size)
                if outcome is None else outcome)
     check_instance("outcome", outcome, OutcomeOptions)
@@ -575,7 +574,8 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
                       outcome_options=outcome, t=np.array(records.t, dtype=float),
                       y=states(records.y), z=states(records.z), volume0=volume0,
                       outcome=verdict_outcome, reason=reason, stats=stats, status=status,
-                      t_stop=t_stop, observe_at=observe_at, resorbed_at=clock.times.copy())
+                      t_stop=t_stop, observe_at=observe_at, resorbed_at=clock.times.copy(),
+                      model=disc)
     notify_run(run, call)
     return run
 

@@ -4,11 +4,7 @@ parameter, the kernels that run it, and the default that leaves the paper's mode
 
 import numpy as np
 import pytest
-from jacobian_checks import (
-    assert_jacobians_match_central_differences,
-    central,
-    dense_from_band,
-)
+from jacobian_checks import assert_jacobians_match_central_differences
 
 from spheroid.model.discretization import Discretization, Grid
 from spheroid.model.parameters import SpheroidParameters
@@ -29,7 +25,6 @@ def test_default_adds_nothing(rng):
     y = 0.3 * rng.standard_normal(24)
     lin = disc.linearize(y, disc.uniform_guess(y))
     assert not np.any(disc.gradient_rates(lin))
-    assert not np.any(disc.gradient_jacobian())
 
 
 def _operator(n, ell):
@@ -37,6 +32,17 @@ def _operator(n, ell):
     disc = Discretization(Grid(n), SpheroidParameters(growth_gradient=ell))
     z = disc.uniform_guess(np.zeros(2 * n))
     return disc, lambda y: disc.gradient_rates(disc.linearize(y, z))
+
+
+def _operator_matrix(disc):
+    """``d gradient_rates / d y``: the rates' ``dF/dy`` with the regularisation less the one
+    without, at a state far above the resorption floor (where its fade factor is 1)."""
+    n = disc.n
+    y = np.zeros(2 * n)
+    z = disc.uniform_guess(y)
+    plain = Discretization(disc.grid, SpheroidParameters())
+    return (disc.rate_jacobians(disc.linearize(y, z))[0]
+            - plain.rate_jacobians(plain.linearize(y, z))[0])
 
 
 def test_operator_is_the_tensor_laplacian():
@@ -53,7 +59,7 @@ def test_operator_is_the_tensor_laplacian():
     v0 = disc.grid.volumes
     assert abs(np.sum(v0 * (rates[:n] + 2 * rates[n:]))) < 1e-12
     metric = np.concatenate((v0, 2 * v0))
-    a = metric[:, None] * disc.gradient_jacobian()
+    a = metric[:, None] * _operator_matrix(disc)
     np.testing.assert_allclose(a, a.T, atol=1e-12 * np.max(np.abs(a)))
     assert np.max(np.linalg.eigvalsh(a)) < 1e-12 * np.max(np.abs(a))
     errors = []
@@ -97,27 +103,12 @@ def test_jacobians_match_central_differences(rng, anisotropy):
     raw, factor, _ = disc.damping(lin)
     assert np.sum(factor < 1) >= 2  # the damping acts
     assert_jacobians_match_central_differences(disc, y, z)
-    xx = disc.combine(y, z)
-    # the compiled Jacobian against central differences of the compiled residual
-    compiled = pytest.importorskip("spheroid.kernels.compiled")
-    per_cell, par = compiled.model_arrays(disc)
-    w, scale, band = np.empty((n, 12)), np.empty(4 * n), np.empty((10, 4 * n))
-
-    def phi_compiled(v):
-        out = np.empty(4 * n)
-        assert compiled.dae_residual(v, per_cell, par, w, out, scale)
-        return out
-
-    numeric = np.column_stack([central(phi_compiled, xx, j) for j in range(xx.size)])
-    assert compiled.dae_jacobian(xx, per_cell, par, w, band)
-    dense = dense_from_band(band, compiled.UPPER, 4 * n)
-    np.testing.assert_allclose(dense, numeric, atol=1e-7 * np.max(np.abs(dense)))
 
 
 @pytest.mark.parametrize("floor", [1e-9, 1e-3])
 def test_compiled_run_matches_numpy_run(floor):
-    """The compiled BDF-DAE (numba's kernels; "auto" takes compiled kernels too) against the
-    numpy reference: same steps, same states."""
+    """The compiled BDF step (numba's kernels; "auto" takes compiled kernels too) against the
+    Python stepper of spheroid.integrate.dae: same steps, same states."""
     pytest.importorskip("numba")
     params = SpheroidParameters(mu=1.0, growth_gradient=0.1, necrotic_floor=floor)
     ref = simulate(params, n=12, t_end=40.0, kernels="numpy")
@@ -137,7 +128,9 @@ def test_default_leaves_the_compiled_kernels_alone(rng):
     """``growth_gradient = 0`` is the paper's model in the compiled kernels: the parameter
     vector holds 0 and no term is added, so the residual equals, bit for bit, that of a
     regularised model at a uniform isotropic state (where the regularisation is exactly 0)."""
-    compiled = pytest.importorskip("spheroid.kernels.compiled")
+    from spheroid.kernels import assembly
+    from spheroid.model.layout import WORK_COLUMNS
+
     n = 12
     y = np.full(2 * n, 0.3)  # lR = lT = 0.3 in every cell
     base = Discretization(Grid(n), SpheroidParameters(sigma=0.3, mu=-1.0))
@@ -147,10 +140,10 @@ def test_default_leaves_the_compiled_kernels_alone(rng):
     for ell_g in (0.0, 0.2):
         disc = Discretization(Grid(n), SpheroidParameters(sigma=0.3, mu=-1.0,
                                                           growth_gradient=ell_g))
-        per_cell, par = compiled.model_arrays(disc)
+        per_cell, par = disc.arrays
         assert par[-1] == ell_g
         phi, scale = np.empty(4 * n), np.empty(4 * n)
-        assert compiled.dae_residual(x, per_cell, par, np.empty((n, 12)), phi, scale)
+        assert assembly.dae_residual(x, per_cell, par, np.empty((n, WORK_COLUMNS)), phi, scale)
         out.append(phi)
     np.testing.assert_array_equal(out[0], out[1])
 

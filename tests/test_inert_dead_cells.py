@@ -33,7 +33,7 @@ def test_growth_tensor_shape_is_frozen_in_the_lower_half_of_the_band():
     volumetric = rates[k] + 2 * rates[n + k]
     deviatoric = rates[k] - rates[n + k]
     np.testing.assert_allclose(volumetric, factor[k] * (raw[0, k] + 2 * raw[1, k]), rtol=1e-12)
-    dev, _ = disc.deviatoric_factor(lin.log_g[k], factor[k])
+    dev = lin.deviatoric[k]
     np.testing.assert_allclose(deviatoric, dev * (raw[0, k] - raw[1, k]), rtol=1e-8, atol=1e-12)
     # lower half of the band (offsets 1e-3, 0.3, 1.5 < log(100)/2): no deviatoric drift at all,
     # both rates have the sign of the volumetric one; upper half (4.0): partly damped
@@ -134,23 +134,3 @@ def test_necrotic_floor_parameter():
     # the band ends at sqrt(floor): a cell with |G| >= 0.1 is never damped
     assert np.exp(high.log_floor + high.floor_width) == pytest.approx(0.1)
     assert high.resorbed_size == pytest.approx(0.1)
-
-
-@pytest.mark.parametrize("floor", [1e-9, 1e-2])
-def test_compiled_damping_agrees_with_numpy(floor):
-    compiled = pytest.importorskip("spheroid.kernels.compiled")
-    disc = Discretization(Grid(10), SpheroidParameters(sigma=0.3, mu=-1.0, necrotic_floor=floor))
-    w = disc.floor_width
-    y, z = _band_state(disc, (-0.3, 0.0, 0.2 * w, 0.5 * w, 0.8 * w, 1.2 * w))
-    x = disc.combine(y, z)
-    lin = disc.linearize(y, z)
-    phi, scale = disc.dae_residual(lin)
-    ab = disc.dae_jacobian_banded(lin)
-    per_cell, par = compiled.model_arrays(disc)
-    n = disc.n
-    work, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-    ab_c = np.empty((10, 4 * n))
-    assert compiled.dae_residual(x, per_cell, par, work, phi_c, scale_c)
-    assert compiled.dae_jacobian(x, per_cell, par, work, ab_c)
-    assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))
-    np.testing.assert_allclose(ab_c, ab, rtol=1e-12, atol=1e-12 * np.max(np.abs(ab)))

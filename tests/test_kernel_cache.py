@@ -48,7 +48,7 @@ def _in_copy(root, code, env=None):
 
 def test_the_closure_holds_every_module_the_kernels_read():
     files = closure.sources()
-    assert {"spheroid/kernels/compiled.py", "spheroid/kernels/dae_compiled.py",
+    assert {"spheroid/kernels/assembly.py", "spheroid/kernels/dae_compiled.py",
             "spheroid/kernels/bdf_constants.py", "spheroid/model/layout.py",
             "symbolic/_generated_scalar.py", "spheroid/kernels/aot.py"} <= set(files)
     assert not any(f.startswith(("analysis", "paper_figs")) for f in files)
@@ -65,9 +65,9 @@ def test_a_constant_edited_in_a_copy_gives_a_new_ahead_of_time_key(scratch, monk
 
 _STAMP = """
 import json
-from spheroid.kernels import closure, compiled, dae_compiled
+from spheroid.kernels import assembly, closure, dae_compiled
 stamps = {f.__name__: f._cache._cache_file._source_stamp
-          for f in (dae_compiled.bdf_step, compiled.dae_residual, compiled._cell_values)}
+          for f in (dae_compiled.bdf_step, assembly.dae_residual, assembly._cell_values)}
 print(json.dumps({"key": closure.source_key(), "stamps": stamps,
                   "where": dae_compiled.__file__}))
 """

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from jacobian_checks import assert_jacobians_match_central_differences
 
-from spheroid.model.discretization import Discretization, Grid, anisotropy_ramp
+from spheroid.model.discretization import Discretization, Grid
 from spheroid.model.parameters import ELL_DEFAULT, SpheroidParameters
 from symbolic.errors import ParameterError
 
@@ -17,17 +17,32 @@ def _state(disc, rng):
     return y, z
 
 
+def _ramp(rho_in, rho, ell):
+    """``sigma_k / sigma`` of the kernels and its derivatives in ``rho_{k-1}``, ``rho_k``."""
+    from spheroid.kernels.assembly import _anisotropy
+
+    return np.array([_anisotropy(a, b, 1.0, ell) for a, b in zip(rho_in, rho)]).T
+
+
 def test_ramp_is_even_smooth_and_tends_to_one():
+    """``S(r_c/ell) = 1 - exp(-(r_c/ell)^2)`` at the centroid radius ``r_c^3 = (r_{k-1}^3 +
+    r_k^3)/2`` (both node radii equal here, so ``r_c = r``), and its derivatives."""
     log_r = np.log(np.array([1e-6, 0.05, 0.1, 0.3, 1.0]))
-    s, slope = anisotropy_ramp(log_r, 0.1)
+    s, d_in, d_out = _ramp(log_r, log_r, 0.1)
     x = np.exp(log_r) / 0.1
     np.testing.assert_allclose(s, -np.expm1(-x**2), rtol=1e-14)
     assert s[0] == pytest.approx(1e-10, rel=1e-6)  # ~ (r/ell)^2 at the centre
     assert 1 - s[-1] < 1e-40
     h = 1e-6
-    numeric = (anisotropy_ramp(log_r + h, 0.1)[0] - anisotropy_ramp(log_r - h, 0.1)[0]) / (2 * h)
-    np.testing.assert_allclose(slope, numeric, rtol=1e-6, atol=1e-14)
-    assert anisotropy_ramp(-np.inf, 0.1) == (0.0, 0.0)
+    for shift, slope in (((h, 0.0), d_in), ((0.0, h), d_out)):
+        up = _ramp(log_r + shift[0], log_r + shift[1], 0.1)[0]
+        down = _ramp(log_r - shift[0], log_r - shift[1], 0.1)[0]
+        np.testing.assert_allclose(slope, (up - down) / (2 * h), rtol=1e-6, atol=1e-14)
+    # the central cell (r_0 = 0): r_c^3 = r_1^3 / 2, and the paper's model (ell = 0): sigma
+    centre = _ramp(np.array([-np.inf]), np.log([0.1]), 0.1)[:, 0]
+    assert centre[0] == pytest.approx(-np.expm1(-0.5 ** (2 / 3)), rel=1e-14)
+    assert centre[1] == 0.0
+    assert tuple(_ramp([0.0], [0.0], 0.0)[:, 0]) == (1.0, 0.0, 0.0)
 
 
 def test_parameters_are_validated():

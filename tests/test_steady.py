@@ -132,9 +132,13 @@ def test_branch_is_g_plus_stable_then_g_minus_unstable(chi):
     after = branch.points[branch.fold_index + 1:]
     assert len(before) >= 4 and len(after) == 4
     system = SteadySystem(disc)
-    for point in branch.points:
+    for i, point in enumerate(branch.points):
         log_g = point.x[0::4] + 2 * point.x[1::4]
-        assert np.ptp(log_g) < 1e-9 and np.max(np.abs(point.x[0::4] - point.x[1::4])) < 1e-9
+        # uniform to round-off along the branch (measured <= 5e-14); the located fold point, a
+        # solve at a singular Jacobian, only to the accuracy of the fold itself (mu_fold to
+        # 1e-8 above; measured 1e-9 at chi = 2, 4e-11 at chi = 6.5)
+        tol = 1e-8 if i == branch.fold_index else 1e-12
+        assert np.ptp(log_g) < tol and np.max(np.abs(point.x[0::4] - point.x[1::4])) < tol
         assert point.residual < 1e-10
     for point in before:
         fp = fixed_points(MODEL, chi, point.mu)

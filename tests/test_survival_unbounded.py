@@ -135,8 +135,13 @@ def test_deviatoric_damping_does_not_switch_with_the_volumetric_rate():
     (factor = 1) cell, so the rates are continuous where the volumetric rate changes sign."""
     disc = Discretization(Grid(8), SpheroidParameters(mu=0.0, chi=9.0, sigma=-0.4))
     log_g = disc.log_floor + disc.floor_width * np.linspace(0.0, 1.2, 13)
-    shrinking = disc.deviatoric_factor(log_g, np.full(13, 0.5))
-    growing = disc.deviatoric_factor(log_g, np.ones(13))
+    from spheroid.kernels.assembly import _deviatoric
+
+    def deviatoric(factor):
+        return np.array([_deviatoric(g, factor, disc.log_floor, disc.floor_width)
+                         for g in log_g]).T
+
+    shrinking, growing = deviatoric(0.5), deviatoric(1.0)
     np.testing.assert_array_equal(shrinking[0], growing[0])
     np.testing.assert_array_equal(shrinking[1], growing[1])
     assert growing[0][0] == 0.0 and growing[0][-1] == 1.0

@@ -47,13 +47,16 @@ print(json.dumps({"seconds": seconds, "steps": run.stats.steps, "outcome": run.o
 _KERNELS = """
 import json, time
 import numpy as np
-from spheroid.kernels import compiled
+try:  # the one definition of the physics (spheroid/kernels/assembly.py), or an earlier layout
+    from spheroid.kernels import assembly as compiled
+except ImportError:
+    from spheroid.kernels import compiled
 from spheroid.model.discretization import Discretization, Grid
 from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 run = simulate(SpheroidParameters(), n=400, t_end=50.0, kernels="numba")
 disc = Discretization(Grid(400), SpheroidParameters())
-per_cell, par = compiled.model_arrays(disc)
+per_cell, par = disc.arrays if hasattr(disc, "arrays") else compiled.model_arrays(disc)
 x = disc.combine(run.y[-1], run.z[-1])
 w, phi, scale, ab = np.empty((400, 12)), np.empty(1600), np.empty(1600), np.empty((10, 1600))
 residual, jacobian = [], []

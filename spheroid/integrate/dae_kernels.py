@@ -32,7 +32,7 @@ from ..model.layout import (
     SINGULAR,
     STEP_TOO_SMALL,
     UPPER,
-    model_arrays,
+    WORK_COLUMNS,
 )
 from .stepping import Stepper
 
@@ -93,11 +93,11 @@ class CompiledBDFDAE(Stepper):
         self.x = start.x.copy()
         self.differences = start.differences
         self.jac = np.ascontiguousarray(start.jac)
-        self._per_cell, self._par = model_arrays(disc)
-        self._w = np.empty((disc.n, 12))
+        self._per_cell, self._par = disc.arrays
+        self._w = np.empty((disc.n, WORK_COLUMNS))
         self._phi = np.empty(size)
         self._rowscale = np.empty(size)
-        # the iteration matrix's factors, column-major (spheroid.kernels.compiled.band_factor_columns)
+        # the iteration matrix's factors, column-major (spheroid.kernels.banded.band_factor_columns)
         self._lu_work = np.zeros((size, 2 * LOWER + UPPER + 1))
         self._piv = np.zeros(size, dtype=np.int64)
         self._fs = np.array([start.t, start.h, start.t_bound, rtol, atol, start.newton_tol])

@@ -6,9 +6,8 @@ IDA integrates the same semi-explicit DAE as :mod:`spheroid.integrate.dae`,
 
 (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` for the growth rows, the discrete
 force balance and kinematics for the elastic rows) with its banded direct solver on
-``dF/dx + c_j dF/dx'``, assembled from the same banded Jacobian ``d Phi / d x``. With numba the
-residual and Jacobian are the compiled kernels of :mod:`spheroid.kernels.compiled`, otherwise the numpy
-reference. IDA runs in one-step mode, so the driver checks the terminal conditions after every
+``dF/dx + c_j dF/dx'``, assembled from the same banded Jacobian ``d Phi / d x``: the residual and
+Jacobian are the kernels of :mod:`spheroid.kernels.assembly` the discretisation holds. IDA runs in one-step mode, so the driver checks the terminal conditions after every
 internal step, as for the other integrators.
 """
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from symbolic.errors import ParameterError, SolverError
 
+from ..model.layout import LR, LT, SLOTS, WORK_COLUMNS
 from .dae import BDFDAE
 from .stepping import Stepper
 
@@ -32,10 +32,9 @@ class IDAStepper(Stepper):
     disc : the discretisation.
     t0, y0, z0, t_bound : start time, consistent initial state, end time.
     rtol, atol : tolerances (IDA controls all variables; ``atol`` applies to each).
-    compiled : evaluate with :mod:`spheroid.kernels.compiled` (needs numba).
     """
 
-    def __init__(self, disc, t0, y0, z0, t_bound, *, rtol=1e-6, atol=1e-9, compiled=False):
+    def __init__(self, disc, t0, y0, z0, t_bound, *, rtol=1e-6, atol=1e-9):
         try:
             from sksundae.ida import IDA
         except ImportError:
@@ -47,18 +46,13 @@ class IDAStepper(Stepper):
         self.x = start.x.copy()
         size = self.x.size
         self._diff = np.zeros(size, dtype=bool)
-        self._diff[0::4] = self._diff[1::4] = True
+        self._diff[LR::SLOTS] = self._diff[LT::SLOTS] = True
         self._phi = np.empty(size)
         self._scale = np.empty(size)
         self._ab = np.empty((disc.DAE_LOWER + disc.DAE_UPPER + 1, size))
-        if compiled:
-            from ..kernels import compiled as kernels
-
-            self._per_cell, self._par = kernels.model_arrays(disc)
-            self._w = np.empty((disc.n, 12))
-            self._kernels = kernels
-        else:
-            self._kernels = None
+        self._kernels = disc.kernels
+        self._per_cell, self._par = disc.arrays
+        self._w = np.empty((disc.n, WORK_COLUMNS))
         self.nfev = self.njev = 0
         self.status = "running"
         self._solver = IDA(self._residual, jacfn=self._jacobian, rtol=rtol, atol=atol,
@@ -72,14 +66,8 @@ class IDAStepper(Stepper):
     def _evaluate(self, x) -> bool:
         """``Phi(x)`` into ``self._phi``; whether it is finite."""
         self.nfev += 1
-        if self._kernels is not None:
-            return self._kernels.dae_residual(x, self._per_cell, self._par, self._w, self._phi,
-                                              self._scale)
-        y, z = self.disc.split(x)
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            self._lin = self.disc.linearize(y, z)
-            self._phi[:], _ = self.disc.dae_residual(self._lin)
-        return bool(np.all(np.isfinite(self._phi)))
+        return self._kernels.dae_residual(x, self._per_cell, self._par, self._w, self._phi,
+                                          self._scale)
 
     def _residual(self, t, x, xp, res):
         self._evaluate(np.asarray(x))
@@ -88,12 +76,7 @@ class IDAStepper(Stepper):
     def _jacobian(self, t, x, xp, res, cj, jj):
         self.njev += 1
         x = np.ascontiguousarray(x)
-        if self._kernels is not None:
-            self._kernels.dae_jacobian(x, self._per_cell, self._par, self._w, self._ab)
-        else:
-            y, z = self.disc.split(x)
-            with np.errstate(over="ignore", invalid="ignore"):
-                self._ab[:] = self.disc.dae_jacobian_banded(self.disc.linearize(y, z))
+        self._kernels.dae_jacobian(x, self._per_cell, self._par, self._w, self._ab)
         upper, size = self.disc.DAE_UPPER, x.size
         for row_in_ab in range(self._ab.shape[0]):
             offset = upper - row_in_ab  # column - row
@@ -123,7 +106,8 @@ class IDAStepper(Stepper):
 
     def observed(self):
         x, phi = self.x, self._observed_phi
-        return float(x[-1]), np.stack((phi[0::4], phi[1::4])), x[0::4] + 2.0 * x[1::4]
+        return (float(x[-1]), np.stack((phi[LR::SLOTS], phi[LT::SLOTS])),
+                x[LR::SLOTS] + 2.0 * x[LT::SLOTS])
 
     def state(self):
         return self.disc.split(self.x)

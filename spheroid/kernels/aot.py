@@ -41,10 +41,11 @@ SIGNATURES = {
                  f"{_F1}, {_F1}, {_F1}, {_F1})"),
     "may_be_terminal": ("dae_compiled", "_may_be_terminal", f"b1({_F1}, {_F1}, f8, {_F1}, f8)"),
     "iteration_matrix": ("dae_compiled", "_iteration_matrix", f"i8({_F2}, f8, {_F2}, {_I1})"),
-    "band_factor": ("compiled", "band_factor", f"i8({_F2}, {_I1}, i8, i8)"),
-    "band_solve": ("compiled", "band_solve", f"void({_F2}, {_I1}, i8, i8, {_F1})"),
-    "dae_residual": ("compiled", "dae_residual", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F1}, {_F1})"),
-    "dae_jacobian": ("compiled", "dae_jacobian", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F2})"),
+    "band_factor": ("banded", "band_factor", f"i8({_F2}, {_I1}, i8, i8)"),
+    "band_solve": ("banded", "band_solve", f"void({_F2}, {_I1}, i8, i8, {_F1})"),
+    "dae_residual": ("assembly", "dae_residual", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F1}, {_F1})"),
+    "dae_jacobian": ("assembly", "dae_jacobian", f"b1({_F1}, {_F2}, {_F1}, {_F2}, {_F2})"),
+    "cell_table": ("assembly", "cell_table", f"b1({_F1}, {_F2}, {_F1}, {_F2})"),
 }
 #: seconds a build may take before it counts as failed
 BUILD_TIMEOUT = 900.0
@@ -56,10 +57,12 @@ class Kernels:
 
     Attributes
     ----------
-    source : ``"aot"`` (the cached extension module) or ``"jit"`` (numba's dispatchers).
-    bdf_step, may_be_terminal, iteration_matrix : :mod:`spheroid.kernels.dae_compiled`'s ``bdf_step``,
-        ``_may_be_terminal``, ``_iteration_matrix``.
-    band_factor, band_solve, dae_residual, dae_jacobian : those of :mod:`spheroid.kernels.compiled`.
+    source : ``"aot"`` (the cached extension module), ``"jit"`` (numba's dispatchers) or
+        ``"python"`` (the same functions uncompiled: numba is not installed).
+    bdf_step, may_be_terminal, iteration_matrix : :mod:`spheroid.kernels.dae_compiled`'s
+        ``bdf_step``, ``_may_be_terminal``, ``_iteration_matrix``.
+    band_factor, band_solve : those of :mod:`spheroid.kernels.banded`.
+    dae_residual, dae_jacobian, cell_table : those of :mod:`spheroid.kernels.assembly`.
     """
 
     source: str
@@ -70,6 +73,7 @@ class Kernels:
     band_solve: Callable
     dae_residual: Callable
     dae_jacobian: Callable
+    cell_table: Callable
 
 
 _state = {"module": None, "loaded_key": None, "reason": "not looked up yet"}
@@ -312,11 +316,13 @@ def load(*, build_missing: bool = True, folder: Path | None = None):
 
 
 def _jit() -> Kernels:
-    from . import compiled, dae_compiled
+    """numba's dispatchers, or without numba the same functions uncompiled."""
+    from . import assembly, banded, dae_compiled
 
-    return Kernels("jit", dae_compiled.bdf_step, dae_compiled._may_be_terminal,
-                   dae_compiled._iteration_matrix, compiled.band_factor, compiled.band_solve,
-                   compiled.dae_residual, compiled.dae_jacobian)
+    source = "python" if _numba_version() is None else "jit"
+    return Kernels(source, dae_compiled.bdf_step, dae_compiled._may_be_terminal,
+                   dae_compiled._iteration_matrix, banded.band_factor, banded.band_solve,
+                   assembly.dae_residual, assembly.dae_jacobian, assembly.cell_table)
 
 
 def kernels(choice: str = "auto") -> Kernels | None:

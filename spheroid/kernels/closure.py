@@ -21,8 +21,8 @@ __all__ = ["ROOT", "KERNEL_MODULES", "sources", "source_key", "kernel", "keyed_c
 #: the folder that holds the packages (``spheroid/``, ``symbolic/``)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 #: the modules whose functions are compiled (their closure is what the kernels read)
-KERNEL_MODULES = ("spheroid.kernels.compiled", "spheroid.kernels.dae_compiled",
-                  "spheroid.kernels.aot")
+KERNEL_MODULES = ("spheroid.kernels.assembly", "spheroid.kernels.banded",
+                  "spheroid.kernels.dae_compiled", "spheroid.kernels.aot")
 _PACKAGES = ("spheroid", "symbolic")
 _IMPORT = re.compile(r"^[ \t]*(?:from[ \t]+(\.*)([\w.]*)[ \t]+import[ \t]+\(?([\w., \t\n]*?)\)?"
                      r"[ \t]*(?:#.*)?$|import[ \t]+([\w.]+))", re.M)
@@ -120,9 +120,18 @@ def _stamp(files, root):
 
 
 def kernel(**options):
-    """``numba.njit(error_model="numpy", **options)`` with the cache of :func:`keyed_cache`."""
-    from numba import njit
+    """``numba.njit(error_model="numpy", **options)`` with the cache of :func:`keyed_cache`.
 
+    Without numba the function is returned as it is (with ``py_func``, itself): the same code
+    runs uncompiled, a few hundred times slower (docs/numerics.md, "Compiled kernels")."""
+    try:
+        from numba import njit
+    except ImportError:
+        def uncompiled(function):
+            function.py_func = function
+            return function
+
+        return uncompiled
     options.setdefault("error_model", "numpy")
     return lambda function: keyed_cache(njit(**options)(function))
 
@@ -136,6 +145,9 @@ def keyed_cache(dispatcher):
     the source, or the user-wide folder) but is valid only for the current closure. Returns the
     dispatcher.
     """
+    if not hasattr(dispatcher, "py_func"):  # NUMBA_DISABLE_JIT=1: the function itself
+        dispatcher.py_func = dispatcher
+        return dispatcher
     from numba.core import caching
 
     dispatcher._cache = _keyed_function_cache(caching)(dispatcher.py_func)

@@ -4,7 +4,7 @@ The method is exactly that of :mod:`spheroid.integrate.dae` (variable-order BDF 
 form, one simplified Newton iteration on ``M (x - x_pred + psi) = c Phi(x)`` with the banded
 matrix ``M - c dPhi/dx``, error control on the growth variables, the same step-size and order
 rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`
-that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.kernels.compiled`, so a step
+that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.kernels.assembly`, so a step
 makes one call from Python instead of some two hundred numpy calls. The numpy class stays the
 reference; ``tests/test_spheroid_compiled.py`` checks that both give the same run.
 
@@ -20,6 +20,8 @@ import math
 import numpy as np
 
 from ..model.layout import (
+    LOWER,
+    UPPER,
     _ATOL,
     _H,
     _JAC_CURRENT,
@@ -40,16 +42,9 @@ from ..model.layout import (
     SINGULAR,
     STEP_TOO_SMALL,
 )
-from . import compiled
-from .compiled import (
-    LOWER,
-    UPPER,
-    band_factor,
-    band_factor_columns,
-    band_solve_columns,
-    dae_jacobian,
-    dae_residual,
-)
+from . import assembly
+from .assembly import dae_jacobian, dae_residual
+from .banded import band_factor, band_factor_columns, band_solve_columns
 from .bdf_constants import (
     ALPHA,
     ERROR_CONST,
@@ -201,7 +196,7 @@ def _iteration_matrix(jac, c, lu, piv):
 @kernel()
 def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
-    :func:`spheroid.kernels.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
+    :func:`spheroid.kernels.banded.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
     size = jac.shape[1]
     neg_c = -c
     for j in range(size):
@@ -223,7 +218,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     Jacobian current, LU valid, nfev, njev, nlu, Newton iterations)`` are updated in place, as are
     the state ``x``, the differences ``dd``, the Jacobian ``jac`` and the factors ``lu, piv`` of
     the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
-    :func:`spheroid.kernels.compiled.band_factor_columns`).
+    :func:`spheroid.kernels.banded.band_factor_columns`).
     ``x_eval, phi_eval`` receive the last evaluated iterate of the converged Newton iteration
     and its ``Phi``. Returns ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
@@ -358,7 +353,7 @@ def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
         living += 1
         fastest = max(fastest, abs(r_r), abs(r_t))
         if certain:
-            s, sc = compiled._logistic(log_g)
-            floor = chi * compiled._h(s, sc) + 0.5 * chi
+            s, sc = assembly._logistic(log_g)
+            floor = chi * assembly._h(s, sc) + 0.5 * chi
             certain = log_g >= thresholds[2] and min(r_r, r_t) - floor > 0
     return living == 0 or certain or fastest < thresholds[3]

@@ -17,8 +17,7 @@ tolerance keeps round-off near a steady state from counting).
 from __future__ import annotations
 
 import math
-import sys
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from enum import IntEnum
 
 import numpy as np
@@ -27,6 +26,7 @@ from symbolic.errors import ParameterError, check_real
 
 from ..model.discretization import Discretization, Grid
 from ..model.elastic import EquilibriumSolver
+from ..model.layout import LR, LT, SLOTS, WORK_COLUMNS, combine
 from .grid_dependence import grid_dependence
 from ..integrate.outcome import OutcomeOptions
 from ..model.parameters import SpheroidParameters
@@ -218,6 +218,9 @@ class SpheroidRun:
     resorbed_at : time at which each cell was resorbed (``inf``: not resorbed), from the
         accepted steps (:class:`spheroid.results.horizon.ResorptionClock`); None for an archive
         written without it.
+    model : the :class:`~spheroid.model.discretization.Discretization` the run was computed
+        with (for a run read from an archive, the one of its grid and parameters); the profiles
+        and the necrotic core are its views of the recorded states.
     """
 
     params: SpheroidParameters
@@ -237,8 +240,11 @@ class SpheroidRun:
     t_stop: float | None = None
     observe_at: float | None = None
     resorbed_at: np.ndarray | None = None
+    model: Discretization | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
+        if self.model is None:
+            object.__setattr__(self, "model", Discretization(self.grid, self.params))
         status = RunStatus.of(self.outcome, self.reason) if self.status is None else self.status
         object.__setattr__(self, "status", RunStatus(status))
         if self.t_stop is None and len(self.t):
@@ -333,13 +339,9 @@ class SpheroidRun:
                                  "earlier state")
         return horizon_state(self, observe_at)
 
-    def _disc(self, load: float | None = None) -> Discretization:
-        return Discretization(self.grid, self.params, load=load)
-
     def profiles(self, index: int = -1) -> Profiles:
         """Profiles of the recorded state ``index`` (default: the last)."""
-        disc = self._disc()
-        return self._profiles(disc, self.y[index], self.z[index])
+        return self._profiles(self.model, self.y[index], self.z[index])
 
     def _profiles(self, disc: Discretization, y: np.ndarray, z: np.ndarray) -> Profiles:
         lin = disc.linearize(y, z)
@@ -358,11 +360,9 @@ class SpheroidRun:
     def unloaded(self, index: int = -1) -> Profiles:
         """The growth fields of state ``index`` re-equilibrated with ``p_ext = 0``: the residual
         stress (paper, Fig. 6D)."""
-        disc = self._disc(load=0.0)
-        from ..kernels import aot
-
-        # the banded LU of the ahead-of-time kernels if this process has them (no scipy)
-        eq = EquilibriumSolver(disc, kernels=aot.loaded()).solve(self.y[index], self.z[index])
+        disc = self.model.with_load(0.0)
+        # the banded LU of the model's kernels (no scipy)
+        eq = EquilibriumSolver(disc, kernels=disc.kernels).solve(self.y[index], self.z[index])
         return self._profiles(disc, self.y[index], eq.z)
 
     # ------------------------------------------------------------------ necrotic core
@@ -382,30 +382,18 @@ class SpheroidRun:
     def necrotic_radius(self, necrotic_tol: float = 1e-4) -> np.ndarray:
         """Current radius of the necrotic core at every recorded time (see the module
         docstring); 0 when the centre grows."""
-        out = np.zeros(len(self.t))
-        disc = self._disc()
-        residual = _compiled_residual()
-        if residual is None:  # the numpy reference path: the profiles of every record
-            for i in range(len(self.t)):
-                out[i] = necrotic_radius(self._profiles(disc, self.y[i], self.z[i]), necrotic_tol)
-            return out
-        # the compiled residual's rate rows are the growth rates (the same values, fewer calls),
-        # and the rest of the computation is done for all records at once
-        from ..model.layout import model_arrays
-
-        per_cell, par = model_arrays(disc)
+        # the residual's rate rows are the growth rates, for all records at once
+        disc = self.model
         n, m = self.n, len(self.t)
-        x = np.empty((m, 4 * n))
-        x[:, 0::4], x[:, 1::4] = self.y[:, :n], self.y[:, n:]
-        x[:, 2::4], x[:, 3::4] = self.z[:, 0::2], self.z[:, 1::2]
-        w, phi, scale = np.empty((n, 12)), np.empty((m, 4 * n)), np.empty(4 * n)
+        x = combine(self.y, self.z)
+        w, phi, scale = np.empty((n, WORK_COLUMNS)), np.empty((m, SLOTS * n)), np.empty(SLOTS * n)
         for i in range(m):
-            residual(x[i], per_cell, par, w, phi[i], scale)
+            disc.kernels.dae_residual(x[i], *disc.arrays, w, phi[i], scale)
         rho = self.z[:, 1::2]
         rho_in = np.concatenate((np.full((m, 1), -np.inf), rho[:, :-1]), axis=1)
         r = np.exp((np.logaddexp(3 * rho_in, 3 * rho) - math.log(2.0)) / 3.0)
         living = self._living()
-        return _necrotic_radii(r, phi[:, 0::4] + 2 * phi[:, 1::4], living, np.exp(rho[:, -1]),
+        return _necrotic_radii(r, phi[:, LR::SLOTS] + 2 * phi[:, LT::SLOTS], living, np.exp(rho[:, -1]),
                                necrotic_tol)
 
     # ------------------------------------------------------------------ material points
@@ -533,15 +521,3 @@ def _necrotic_radii(r, growth_rate, living, radius, necrotic_tol: float) -> np.n
         crossing = r0 + (r1 - r0) * np.clip(-f0 / np.where(flat, 1.0, f1 - f0), 0.0, 1.0)
     out[i] = np.where(dead, r1, np.where(flat, r0, crossing))
     return out
-
-
-def _compiled_residual():
-    """The compiled DAE residual this process already has (ahead-of-time, or numba's if numba
-    is loaded), else None: nothing is imported or compiled for it."""
-    from ..kernels import aot
-
-    kernels = aot.loaded()
-    if kernels is not None:
-        return kernels.dae_residual
-    compiled = sys.modules.get("spheroid.kernels.compiled")
-    return None if compiled is None else compiled.dae_residual

@@ -46,7 +46,7 @@ def to_xarray(run):
         raise ImportError("SpheroidRun.to_xarray needs xarray: pip install "
                           "'sizecontrol[xarray]'") from None
     n = run.n
-    disc = run._disc()
+    disc = run.model
     profiles = [run._profiles(disc, y, z) for y, z in zip(run.y, run.z)]
 
     def over(attribute):

@@ -1,37 +1,22 @@
-"""Compiled kernels of the discrete spheroid (optional, needs numba: ``pip install .[fast]``).
+"""The discrete spheroid, written once: its residual, Jacobian and per-cell table, compiled.
 
-The numpy implementation of :mod:`spheroid.model.discretization` is the reference; this module
-evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
+The semi-explicit DAE ``M x' = Phi(x)`` of :mod:`spheroid.model.discretization` (growth rates
+``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` with the resorption damping and the
+gradient regularisation of the growth law; the force balance of
+``eq:full-sphere-stress-balance``; the kinematic recurrence) is evaluated here cell by cell:
 
-* :func:`dae_residual`: the semi-explicit system ``M x' = Phi(x)`` (growth rates
-  ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` with the resorption damping and,
-  for ``growth_gradient > 0``, the gradient regularisation of the growth law, the
-  discrete force balance of ``eq:full-sphere-stress-balance`` and the kinematic recurrence) and
-  the scale of every row;
-* :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
-* :func:`band_factor` / :func:`band_solve`: a banded LU with partial pivoting (the algorithm of
-  LAPACK ``dgbtf2``/``dgbtrs``, same storage, same pivots), so that a whole Newton iteration of
-  the integrator runs without returning to Python;
-* :func:`band_factor_columns` / :func:`band_solve_columns`: the same LU for the BDF-DAE's
-  iteration matrix, bandwidths fixed to ``(LOWER, UPPER)``, in column-major band storage (each
-  column of the band contiguous) with reciprocal pivots.
+* :func:`dae_residual` -- ``Phi(x)`` and the scale of every row;
+* :func:`dae_jacobian` -- ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
+* :func:`cell_table` -- every per-cell quantity (stresses, rates, damping factors), which the
+  numpy-facing :class:`~spheroid.model.discretization.Linearization` and the results read.
 
-The per-cell model (stresses, mechanical growth rates, their partial derivatives, the growth
-penalty ``h``) is not written here: it is the generated :mod:`symbolic._generated_scalar`,
-compiled as is, in the form that takes ``exp(q)`` and ``exp(2b)`` (``cell_values_exp``,
-``cell_partials_exp``), with the logarithmic form for cells beyond the range where the products
-of exponentials are safe. A cell's geometry is taken from the node radii ``exp(rho)`` by sums
-and quotients, and the four exponentials of every cell are evaluated in one vectorised block
-(:func:`_exp_block`). ``tests/test_spheroid_compiled.py`` checks that both paths agree to
-``1e-12``.
-
-Compiled code is cached on disk (``cache=True``). Numba writes the cache next to this file, or,
-where the package directory is read-only, in its user-wide cache directory; ``NUMBA_CACHE_DIR``
-overrides both.
-
-The state ``x`` is in the per-cell ordering ``(lR_k, lT_k, q_k, rho_k)`` of
-:meth:`spheroid.model.discretization.Discretization.combine`; the model enters as the arrays of
-:func:`model_arrays`.
+The per-cell model (stresses, mechanical rates, their partial derivatives, ``h``) is the
+generated :mod:`symbolic._generated_scalar`. The state is in the layout of
+:mod:`spheroid.model.layout`; the model enters as its :func:`~spheroid.model.layout.model_arrays`.
+Each function is a numba kernel whose ``.py_func`` is the same code uncompiled (the test
+reference, ``tests/test_spheroid_compiled.py``); the numerics of the cell evaluation (a
+linear-space form with four exponentials per cell, a logarithmic form beyond its safe range)
+are described in docs/numerics.md, "Compiled kernels".
 """
 
 from __future__ import annotations
@@ -39,34 +24,67 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from symbolic import _generated_scalar as _scalar
 
-from ..model.layout import LOWER, UPPER, model_arrays
-from .closure import keyed_cache, kernel
+from ..model.layout import (
+    C_B,
+    C_DEV,
+    C_DFACTOR,
+    C_FACTOR,
+    C_FADE,
+    C_GRAD_R,
+    C_GRAD_T,
+    C_KIN,
+    C_LOG_G,
+    C_M_R,
+    C_M_T,
+    C_PHI,
+    C_Q,
+    C_R_SQ,
+    C_RAW_R,
+    C_RAW_T,
+    C_SIGMA,
+    C_T_R,
+    C_T_T,
+    C_THETA,
+    C_U,
+    LR,
+    LT,
+    P_CHI,
+    P_ELL,
+    P_ELL_G,
+    P_FLOOR_WIDTH,
+    P_KAPPA,
+    P_LOAD,
+    P_LOG_FLOOR,
+    P_MU,
+    PC_LOG_MEAN,
+    PC_LOG_V0,
+    PC_SIGMA,
+    PC_V0,
+    Q,
+    RHO,
+    SLOTS,
+    UPPER,
+)
+from .closure import kernel
 
-__all__ = ["model_arrays", "dae_residual", "dae_jacobian", "band_factor", "band_solve",
-           "band_factor_columns", "band_solve_columns", "BAND_ROWS", "LOWER", "UPPER"]
+__all__ = ["dae_residual", "dae_jacobian", "cell_table"]
 
 _LOG2 = math.log(2.0)
 _LOG3 = math.log(3.0)
 
-_cell_values = keyed_cache(njit(_scalar.cell_values))
-_cell_partials = keyed_cache(njit(_scalar.cell_partials))
-_cell_values_exp = keyed_cache(njit(_scalar.cell_values_exp))
-_cell_partials_exp = keyed_cache(njit(_scalar.cell_partials_exp))
-_h = keyed_cache(njit(_scalar.h_logistic))
-_log_slope = keyed_cache(njit(_scalar.log_slope_logistic))
+_cell_values = kernel(error_model="python")(_scalar.cell_values)
+_cell_partials = kernel(error_model="python")(_scalar.cell_partials)
+_cell_values_exp = kernel(error_model="python")(_scalar.cell_values_exp)
+_cell_partials_exp = kernel(error_model="python")(_scalar.cell_partials_exp)
+_h = kernel(error_model="python")(_scalar.h_logistic)
+_log_slope = kernel(error_model="python")(_scalar.log_slope_logistic)
 
-# per-cell quantities stored by _cells, one column each
-_LOG_G, _B, _U, _R_SQ, _KIN, _T_R, _T_T, _M_R, _M_T, _THETA, _PHI, _Q = range(12)
-_NCOL = 12
 # the columns in which dae_residual keeps, for the pass of the gradient regularisation, the
 # logistic of log|G| (the residual does not use theta and phi)
-_S, _SC = _THETA, _PHI
-# entries of the parameter vector of model_arrays
-_KAPPA, _MU, _CHI, _LOAD, _LOG_FLOOR, _FLOOR_WIDTH, _ELL, _ELL_G = range(8)
+_S, _SC = C_THETA, C_PHI
 
 
 @kernel()
@@ -249,11 +267,11 @@ def _exponents(x, per_cell):
     n = per_cell.shape[1]
     ex = np.empty(4 * n)
     for k in range(n):
-        l_r, l_t = x[4 * k], x[4 * k + 1]
-        ex[k] = x[4 * k + 3]
+        l_r, l_t = x[SLOTS * k + LR], x[SLOTS * k + LT]
+        ex[k] = x[SLOTS * k + RHO]
         ex[n + k] = -abs(l_r + 2.0 * l_t)
-        ex[2 * n + k] = -2.0 * (l_t + _LOG2 + per_cell[1, k])
-        ex[3 * n + k] = x[4 * k + 2]
+        ex[2 * n + k] = -2.0 * (l_t + _LOG2 + per_cell[PC_LOG_MEAN, k])
+        ex[3 * n + k] = x[SLOTS * k + Q]
     _exp_block(ex)
     return ex
 
@@ -263,20 +281,20 @@ def _cells(x, per_cell, par, w):
     """Fill ``w`` (shape ``(n, 12)``) with the quantities of every cell (:func:`_cell`) at the
     state ``x``, for the Jacobian; returns the exponentials of :func:`_exponents`."""
     n = per_cell.shape[1]
-    kappa, mu, ell = par[_KAPPA], par[_MU], par[_ELL]
+    kappa, mu, ell = par[P_KAPPA], par[P_MU], par[P_ELL]
     ex = _exponents(x, per_cell)
     rho_in = -np.inf
     r_in = cube_in = 0.0
     in_range = True  # whether r_in and cube_in hold r_{k-1} and its cube
     for k in range(n):
-        rho = x[4 * k + 3]
-        l_r, l_t, q = x[4 * k], x[4 * k + 1], x[4 * k + 2]
-        (w[k, _LOG_G], _, _, w[k, _B], w[k, _U], w[k, _R_SQ], w[k, _KIN], w[k, _T_R],
-         w[k, _T_T], w[k, _M_R], w[k, _M_T], w[k, _THETA], w[k, _PHI], r) = _cell(
-            l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, per_cell[0, k], per_cell[3, k],
-            per_cell[1, k], per_cell[2, k], kappa, mu, ell, True, ex[k], ex[n + k],
+        rho = x[SLOTS * k + RHO]
+        l_r, l_t, q = x[SLOTS * k + LR], x[SLOTS * k + LT], x[SLOTS * k + Q]
+        (w[k, C_LOG_G], _, _, w[k, C_B], w[k, C_U], w[k, C_R_SQ], w[k, C_KIN], w[k, C_T_R],
+         w[k, C_T_T], w[k, C_M_R], w[k, C_M_T], w[k, C_THETA], w[k, C_PHI], r) = _cell(
+            l_r, l_t, q, rho, rho_in, r_in, cube_in, in_range, per_cell[PC_LOG_V0, k], per_cell[PC_V0, k],
+            per_cell[PC_LOG_MEAN, k], per_cell[PC_SIGMA, k], kappa, mu, ell, True, ex[k], ex[n + k],
             ex[2 * n + k], ex[3 * n + k])
-        w[k, _Q] = q
+        w[k, C_Q] = q
         rho_in, r_in, cube_in = rho, r, r * r * r
         in_range = abs(rho) < _RHO_RANGE
     return ex
@@ -338,18 +356,18 @@ def _gradient(x, k, n, ell_g, v0):
     d_coef = ell_g * ell_g
     h = 1.0 / n
     per_volume = d_coef / v0
-    l_r, l_t = x[4 * k], x[4 * k + 1]
+    l_r, l_t = x[SLOTS * k + LR], x[SLOTS * k + LT]
     lap_r = lap_t = inner = outer = 0.0
     if k > 0:
         node = k / n
         inner = node * node / h * per_volume
-        lap_r += inner * (x[4 * k - 4] - l_r)
-        lap_t += inner * (x[4 * k - 3] - l_t)
+        lap_r += inner * (x[SLOTS * (k - 1) + LR] - l_r)
+        lap_t += inner * (x[SLOTS * (k - 1) + LT] - l_t)
     if k < n - 1:
         node = (k + 1) / n
         outer = node * node / h * per_volume
-        lap_r += outer * (x[4 * k + 4] - l_r)
-        lap_t += outer * (x[4 * k + 5] - l_t)
+        lap_r += outer * (x[SLOTS * (k + 1) + LR] - l_r)
+        lap_t += outer * (x[SLOTS * (k + 1) + LT] - l_t)
     centre = d_coef * h / v0
     d = l_r - l_t
     return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
@@ -407,17 +425,17 @@ def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, 
     (``ab``): its linear operator (:func:`_gradient`) times the fade factor (:func:`_fade`), and
     the factor's derivative with respect to ``log|G|`` times its rates."""
     own = -(inner + outer)
-    lr, lt = 4 * k, 4 * k + 1
+    lr, lt = SLOTS * k + LR, SLOTS * k + LT
     for block in range(2):
-        row, other = 4 * k + block, 4 * k + 1 - block
+        row, other = SLOTS * k + block, SLOTS * k + LT - block
         grad = grad_r if block == 0 else grad_t
         couple = -4.0 * centre if block == 0 else -2.0 * centre
         _add(ab, row, row, factor * (own + couple))
         _add(ab, row, other, factor * -couple)
         if k > 0:
-            _add(ab, row, row - 4, factor * inner)
+            _add(ab, row, row - SLOTS, factor * inner)
         if k < n - 1:
-            _add(ab, row, row + 4, factor * outer)
+            _add(ab, row, row + SLOTS, factor * outer)
         _add(ab, row, lr, dfactor * grad)
         _add(ab, row, lt, 2.0 * dfactor * grad)
 
@@ -433,8 +451,8 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     growth rows. ``w`` is the Jacobian's work array (both kernels take the same arguments):
     only that second pass uses it, for each cell's mechanical rates and logistic."""
     n = per_cell.shape[1]
-    load, chi, log_floor, width = par[_LOAD], par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH]
-    kappa, mu, ell, ell_g = par[_KAPPA], par[_MU], par[_ELL], par[_ELL_G]
+    load, chi, log_floor, width = par[P_LOAD], par[P_CHI], par[P_LOG_FLOOR], par[P_FLOOR_WIDTH]
+    kappa, mu, ell, ell_g = par[P_KAPPA], par[P_MU], par[P_ELL], par[P_ELL_G]
     const = 1.0 + kappa + abs(load)
     rho_in = -np.inf
     r_in = cube_in = 0.0
@@ -443,22 +461,22 @@ def dae_residual(x, per_cell, par, w, phi, scale):
     hoop_in = t_r_in = r_sq_in = 0.0  # of cell k-1
     ex = _exponents(x, per_cell)
     for k in range(n):
-        rho = x[4 * k + 3]
+        rho = x[SLOTS * k + RHO]
         log_g, s, sc, _, u, r_sq, kin, t_r, t_t, m_r, m_t, _, _, r = _cell(
-            x[4 * k], x[4 * k + 1], x[4 * k + 2], rho, rho_in, r_in, cube_in, in_range,
-            per_cell[0, k], per_cell[3, k], per_cell[1, k], per_cell[2, k], kappa, mu, ell, False,
+            x[SLOTS * k + LR], x[SLOTS * k + LT], x[SLOTS * k + Q], rho, rho_in, r_in, cube_in, in_range,
+            per_cell[PC_LOG_V0, k], per_cell[PC_V0, k], per_cell[PC_LOG_MEAN, k], per_cell[PC_SIGMA, k], kappa, mu, ell, False,
             ex[k], ex[n + k], ex[2 * n + k], ex[3 * n + k])
         rate_r, rate_t = _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width)
         if ell_g > 0.0:  # for the second pass
-            w[k, _LOG_G], w[k, _S], w[k, _SC], w[k, _M_R], w[k, _M_T] = log_g, s, sc, m_r, m_t
-        phi[4 * k], phi[4 * k + 1], phi[4 * k + 3] = rate_r, rate_t, kin
-        scale[4 * k] = scale[4 * k + 1] = scale[4 * k + 3] = 1.0
+            w[k, C_LOG_G], w[k, _S], w[k, _SC], w[k, C_M_R], w[k, C_M_T] = log_g, s, sc, m_r, m_t
+        phi[SLOTS * k + LR], phi[SLOTS * k + LT], phi[SLOTS * k + RHO] = rate_r, rate_t, kin
+        scale[SLOTS * k + LR] = scale[SLOTS * k + LT] = scale[SLOTS * k + RHO] = 1.0
         nonfinite += (rate_r - rate_r) + (rate_t - rate_t) + (kin - kin)
         hoop = 2.0 * (t_t - t_r) * u
         if k > 0:  # the force balance of cell k-1, whose outer neighbour is cell k
             balance = r_sq_in * (t_r_in - t_r) + hoop_in + hoop
-            phi[4 * k - 2] = balance
-            scale[4 * k - 2] = (r_sq_in * (abs(t_r_in) + abs(t_r) + const)
+            phi[SLOTS * (k - 1) + Q] = balance
+            scale[SLOTS * (k - 1) + Q] = (r_sq_in * (abs(t_r_in) + abs(t_r) + const)
                                 + abs(hoop_in) + abs(hoop))
             nonfinite += balance - balance
         hoop_in, t_r_in, r_sq_in = hoop, t_r, r_sq
@@ -466,8 +484,8 @@ def dae_residual(x, per_cell, par, w, phi, scale):
         in_range = abs(rho) < _RHO_RANGE
     # the edge: outer stress p_ext, no outer neighbour
     balance = r_sq_in * (t_r_in - load) + hoop_in + 0.0
-    phi[4 * n - 2] = balance
-    scale[4 * n - 2] = r_sq_in * (abs(t_r_in) + abs(load) + const) + abs(hoop_in) + 0.0
+    phi[SLOTS * (n - 1) + Q] = balance
+    scale[SLOTS * (n - 1) + Q] = r_sq_in * (abs(t_r_in) + abs(load) + const) + abs(hoop_in) + 0.0
     nonfinite += balance - balance
     if ell_g > 0.0:
         nonfinite += _gradient_pass(x, per_cell, par, w, phi)
@@ -480,13 +498,13 @@ def _gradient_pass(x, per_cell, par, w, phi):
     (:func:`_growth_rows_gradient`), from the values its first pass left in ``w``; returns 0 if
     they are all finite."""
     n = per_cell.shape[1]
-    chi, log_floor, width, ell_g = par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
+    chi, log_floor, width, ell_g = par[P_CHI], par[P_LOG_FLOOR], par[P_FLOOR_WIDTH], par[P_ELL_G]
     nonfinite = 0.0
     for k in range(n):
-        grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k])
-        rate_r, rate_t = _growth_rows_gradient(w[k, _LOG_G], w[k, _S], w[k, _SC], w[k, _M_R],
-                                               w[k, _M_T], chi, log_floor, width, grad_r, grad_t)
-        phi[4 * k], phi[4 * k + 1] = rate_r, rate_t
+        grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
+        rate_r, rate_t = _growth_rows_gradient(w[k, C_LOG_G], w[k, _S], w[k, _SC], w[k, C_M_R],
+                                               w[k, C_M_T], chi, log_floor, width, grad_r, grad_t)
+        phi[SLOTS * k + LR], phi[SLOTS * k + LT] = rate_r, rate_t
         nonfinite += (rate_r - rate_r) + (rate_t - rate_t)
     return nonfinite
 
@@ -498,34 +516,34 @@ def dae_jacobian(x, per_cell, par, w, ab):
     n = per_cell.shape[1]
     ex = _cells(x, per_cell, par, w)
     ab[:, :] = 0.0
-    chi, load, kappa = par[_CHI], par[_LOAD], par[_KAPPA]
-    log_floor, width, ell_g = par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
+    chi, load, kappa = par[P_CHI], par[P_LOAD], par[P_KAPPA]
+    log_floor, width, ell_g = par[P_LOG_FLOOR], par[P_FLOOR_WIDTH], par[P_ELL_G]
     for k in range(n):
-        lr, lt, q, rho = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
-        q_k, b_k = w[k, _Q], w[k, _B]
+        lr, lt, q, rho = SLOTS * k + LR, SLOTS * k + LT, SLOTS * k + Q, SLOTS * k + RHO
+        q_k, b_k = w[k, C_Q], w[k, C_B]
         if abs(q_k) < _EXP_RANGE and abs(2.0 * b_k) < _EXP_RANGE:
             partials = _cell_partials_exp(q_k, ex[3 * n + k], math.exp(2.0 * b_k), kappa)
         else:
             partials = _cell_partials(q_k, b_k, kappa)
         dtr_dq, dtr_db, dtt_dq, dtt_db, dmr_dq, dmr_db, dmt_dq, dmt_db = partials
-        d = w[k, _T_T] - w[k, _T_R]
+        d = w[k, C_T_T] - w[k, C_T_R]
         dd_dq, dd_db = dtt_dq - dtr_dq, dtt_db - dtr_db
-        th, r_sq, log_g = w[k, _THETA], w[k, _R_SQ], w[k, _LOG_G]
+        th, r_sq, log_g = w[k, C_THETA], w[k, C_R_SQ], w[k, C_LOG_G]
         s, sc = _logistic(log_g)
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
-        raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
+        raw_r, raw_t = w[k, C_M_R] + penalty, w[k, C_M_T] + penalty
         if ell_g > 0.0:  # the regularisation, faded out across the band (_growth_rows_gradient)
-            grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[3, k])
+            grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
             fade, dfade = _fade(log_g, log_floor, width)
             _gradient_jacobian(ab, k, n, fade, dfade, grad_r, grad_t, inner, outer, centre)
         factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
-        rho_prev = x[4 * k - 1] if k > 0 else -np.inf
-        _, ds_in, ds_out = _anisotropy(rho_prev, x[rho], per_cell[2, k], par[_ELL])
+        rho_prev = x[SLOTS * (k - 1) + RHO] if k > 0 else -np.inf
+        _, ds_in, ds_out = _anisotropy(rho_prev, x[rho], per_cell[PC_SIGMA, k], par[P_ELL])
         # growth rates of cell k
         for block in range(2):
-            row = 4 * k + block
+            row = SLOTS * k + block
             p_0 = p_rr if block == 0 else p_tr
             p_1 = p_rt if block == 0 else p_tt
             slope = g_r if block == 0 else g_t
@@ -537,45 +555,45 @@ def dae_jacobian(x, per_cell, par, w, ab):
             _add(ab, row, q, dm_dq)
             _add(ab, row, rho, dm_db * (1.0 - th))
             if k > 0:
-                _add(ab, row, rho - 4, dm_db * th)
+                _add(ab, row, rho - SLOTS, dm_db * th)
             if ds_out != 0.0 or ds_in != 0.0:  # sigma_k(rho_{k-1}, rho_k); d rate / d sigma
                 dm_ds = p_0 - 0.5 * p_1
                 _add(ab, row, rho, dm_ds * ds_out)
                 if k > 0:
-                    _add(ab, row, rho - 4, dm_ds * ds_in)
+                    _add(ab, row, rho - SLOTS, dm_ds * ds_in)
         # cell k's terms in the force balance of its outer node k (row 4k+2)
-        two_u = 2.0 * w[k, _U]
+        two_u = 2.0 * w[k, C_U]
         hoop_dq = two_u * (dd_dq + d)
         hoop_in = two_u * (dd_db - d) * th
         hoop_out = two_u * (dd_db - d) * (1.0 - th)
         hoop_db = two_u * dd_db
         hoop_dv = two_u * d
-        outer_stress = w[k + 1, _T_R] if k < n - 1 else load
-        row = 4 * k + 2
+        outer_stress = w[k + 1, C_T_R] if k < n - 1 else load
+        row = SLOTS * k + Q
         _add(ab, row, q, r_sq * dtr_dq + hoop_dq)
-        _add(ab, row, rho, 2.0 * r_sq * (w[k, _T_R] - outer_stress)
+        _add(ab, row, rho, 2.0 * r_sq * (w[k, C_T_R] - outer_stress)
              + r_sq * dtr_db * (1.0 - th) + hoop_out)
         if k > 0:
-            _add(ab, row, rho - 4, r_sq * dtr_db * th + hoop_in)
+            _add(ab, row, rho - SLOTS, r_sq * dtr_db * th + hoop_in)
         _add(ab, row, lr, hoop_dv)
         _add(ab, row, lt, -(r_sq * dtr_db + hoop_db) + 2.0 * hoop_dv)
         # and in the balance of its inner node k-1 (row 4k-2)
         if k > 0:
-            r_in = w[k - 1, _R_SQ]
-            inner = row - 4
-            _add(ab, inner, rho - 4, -r_in * dtr_db * th + hoop_in)
+            r_in = w[k - 1, C_R_SQ]
+            inner = row - SLOTS
+            _add(ab, inner, rho - SLOTS, -r_in * dtr_db * th + hoop_in)
             _add(ab, inner, q, -r_in * dtr_dq + hoop_dq)
             _add(ab, inner, rho, -r_in * dtr_db * (1.0 - th) + hoop_out)
             _add(ab, inner, lr, hoop_dv)
             _add(ab, inner, lt, -(-r_in * dtr_db + hoop_db) + 2.0 * hoop_dv)
         # kinematic recurrence of cell k (row 4k+3)
-        row = 4 * k + 3
-        ph = w[k, _PHI]
+        row = SLOTS * k + RHO
+        ph = w[k, C_PHI]
         dkin = -(1.0 - ph) / 3.0
         _add(ab, row, rho, 1.0)
         _add(ab, row, q, dkin)
         if k > 0:
-            _add(ab, row, rho - 4, -ph)
+            _add(ab, row, rho - SLOTS, -ph)
         _add(ab, row, lr, dkin)
         _add(ab, row, lt, 2.0 * dkin)
     for i in range(ab.shape[0]):
@@ -586,205 +604,33 @@ def dae_jacobian(x, per_cell, par, w, ab):
 
 
 @kernel()
-def band_factor(lu, piv, kl, ku):
-    """LU factorisation with partial pivoting of a band matrix, in place (LAPACK ``dgbtf2``).
-
-    ``lu`` has ``2 kl + ku + 1`` rows, the matrix in rows ``kl:`` as for ``dgbtrf``; returns 0 or
-    the 1-based index of the first zero pivot."""
-    n = lu.shape[1]
-    kv = ku + kl
-    ju = 0
-    info = 0
-    for j in range(n):
-        km = min(kl, n - 1 - j)
-        jp = 0
-        big = abs(lu[kv, j])
-        for i in range(1, km + 1):
-            if abs(lu[kv + i, j]) > big:
-                big, jp = abs(lu[kv + i, j]), i
-        piv[j] = j + jp
-        if lu[kv + jp, j] == 0.0:
-            if info == 0:
-                info = j + 1
-            continue
-        ju = max(ju, min(j + ku + jp, n - 1))
-        if jp != 0:
-            for c in range(j, ju + 1):
-                a, b = kv + j - c, kv + j + jp - c
-                lu[a, c], lu[b, c] = lu[b, c], lu[a, c]
-        pivot = lu[kv, j]
-        for i in range(1, km + 1):
-            lu[kv + i, j] /= pivot
-        for c in range(j + 1, ju + 1):
-            top = lu[kv + j - c, c]
-            if top != 0.0:
-                for i in range(1, km + 1):
-                    lu[kv + j + i - c, c] -= lu[kv + i, j] * top
-    return info
-
-
-@kernel()
-def band_solve(lu, piv, kl, ku, b):
-    """Solve ``A x = b`` in place with the factors of :func:`band_factor` (LAPACK ``dgbtrs``)."""
-    n = lu.shape[1]
-    kv = ku + kl
-    for j in range(n - 1):
-        lm = min(kl, n - 1 - j)
-        p = piv[j]
-        if p != j:
-            b[p], b[j] = b[j], b[p]
-        for i in range(1, lm + 1):
-            b[j + i] -= lu[kv + i, j] * b[j]
-    for j in range(n - 1, -1, -1):
-        b[j] /= lu[kv, j]
-        bj = b[j]
-        for i in range(max(0, j - kv), j):
-            b[i] -= lu[kv + i - j, j] * bj
-
-
-# the banded LU of the BDF-DAE's iteration matrix, bandwidths (LOWER, UPPER) fixed so that the
-# inner loops have constant length, in "column-major" band storage: row j of ``lut`` is column
-# j of the LAPACK band array of band_factor (``lut[j, KV + r - j] = A[r, j]``, KV = LOWER +
-# UPPER), so that every loop runs over contiguous memory
-_KV = LOWER + UPPER
-#: columns of the column-major band storage
-BAND_ROWS = 2 * LOWER + UPPER + 1
-
-
-@kernel()
-def band_factor_columns(lut, piv):
-    """:func:`band_factor` for ``(kl, ku) = (LOWER, UPPER)`` in column-major band storage
-    (``lut`` of shape ``(n, BAND_ROWS)``, its first ``LOWER`` columns zero on entry); the same
-    pivots, with the multipliers formed by the pivot's reciprocal, which is stored in place of
-    the pivot (for :func:`band_solve_columns`). Returns 0 or the 1-based index of the first zero
-    pivot."""
-    n = lut.shape[0]
-    ju = 0
-    info = 0
-    for j in range(n):
-        km = min(LOWER, n - 1 - j)
-        jp = 0
-        big = abs(lut[j, _KV])
-        if km == LOWER:  # the first largest entry by selects, without a branch per entry
-            for i in range(1, LOWER + 1):
-                a = abs(lut[j, _KV + i])
-                larger = a > big
-                jp = i if larger else jp
-                big = a if larger else big
-        else:
-            for i in range(1, km + 1):
-                if abs(lut[j, _KV + i]) > big:
-                    big, jp = abs(lut[j, _KV + i]), i
-        piv[j] = j + jp
-        if lut[j, _KV + jp] == 0.0:
-            if info == 0:
-                info = j + 1
-            continue
-        ju = max(ju, min(j + UPPER + jp, n - 1))
-        if jp != 0:
-            for c in range(j, ju + 1):
-                a, b = _KV + j - c, _KV + j + jp - c
-                lut[c, a], lut[c, b] = lut[c, b], lut[c, a]
-        inverse = 1.0 / lut[j, _KV]
-        lut[j, _KV] = inverse
-        if km == LOWER:  # the multipliers in local variables
-            l1 = lut[j, _KV + 1] * inverse
-            l2 = lut[j, _KV + 2] * inverse
-            l3 = lut[j, _KV + 3] * inverse
-            l4 = lut[j, _KV + 4] * inverse
-            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3], lut[j, _KV + 4] = l1, l2, l3, l4
-            for c in range(j + 1, ju + 1):
-                base = _KV + j - c
-                top = lut[c, base]
-                if top != 0.0:
-                    lut[c, base + 1] -= l1 * top
-                    lut[c, base + 2] -= l2 * top
-                    lut[c, base + 3] -= l3 * top
-                    lut[c, base + 4] -= l4 * top
-        else:
-            for i in range(1, km + 1):
-                lut[j, _KV + i] *= inverse
-            for c in range(j + 1, ju + 1):
-                top = lut[c, _KV + j - c]
-                if top != 0.0:
-                    base = _KV + j - c
-                    for i in range(1, km + 1):
-                        lut[c, base + i] -= lut[j, _KV + i] * top
-    return info
-
-
-@kernel()
-def band_solve_columns(lut, piv, b):
-    """Solve ``A x = b`` in place with the factors of :func:`band_factor_columns`.
-
-    The same operations as :func:`band_solve`, in the same order; the entries that the next
-    columns update are carried in local variables (the row exchange by selects), so that the
-    recurrence does not wait on memory."""
-    n = lut.shape[0]
-    if n < 2 * _KV:
-        _forward_columns(lut, piv, b, 0)
-        _backward_columns(lut, b, n - 1)
-        return
-    # forward elimination, w0..w4 = b[j..j+4]
-    w0, w1, w2, w3, w4 = b[0], b[1], b[2], b[3], b[4]
-    for j in range(n - LOWER - 1):
-        jp = piv[j] - j
-        t = w1 if jp == 1 else w0
-        t = w2 if jp == 2 else t
-        t = w3 if jp == 3 else t
-        t = w4 if jp == 4 else t
-        w1 = w0 if jp == 1 else w1
-        w2 = w0 if jp == 2 else w2
-        w3 = w0 if jp == 3 else w3
-        w4 = w0 if jp == 4 else w4
-        b[j] = t
-        w0 = w1 - lut[j, _KV + 1] * t
-        w1 = w2 - lut[j, _KV + 2] * t
-        w2 = w3 - lut[j, _KV + 3] * t
-        w3 = w4 - lut[j, _KV + 4] * t
-        w4 = b[j + LOWER + 1]
-    j = n - LOWER - 1
-    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4] = w0, w1, w2, w3, w4
-    _forward_columns(lut, piv, b, j)
-    # back substitution, a0..a9 = b[j], b[j-1], .., b[j-9]
-    a0, a1, a2, a3, a4 = b[n - 1], b[n - 2], b[n - 3], b[n - 4], b[n - 5]
-    a5, a6, a7, a8, a9 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10]
-    for j in range(n - 1, _KV, -1):
-        x = a0 * lut[j, _KV]
-        b[j] = x
-        a0 = a1 - lut[j, _KV - 1] * x
-        a1 = a2 - lut[j, _KV - 2] * x
-        a2 = a3 - lut[j, _KV - 3] * x
-        a3 = a4 - lut[j, _KV - 4] * x
-        a4 = a5 - lut[j, _KV - 5] * x
-        a5 = a6 - lut[j, _KV - 6] * x
-        a6 = a7 - lut[j, _KV - 7] * x
-        a7 = a8 - lut[j, _KV - 8] * x
-        a8 = a9 - lut[j, _KV - 9] * x
-        a9 = b[j - _KV - 1]
-    b[_KV], b[_KV - 1], b[_KV - 2], b[_KV - 3], b[_KV - 4] = a0, a1, a2, a3, a4
-    b[_KV - 5], b[_KV - 6], b[_KV - 7], b[_KV - 8], b[_KV - 9] = a5, a6, a7, a8, a9
-    _backward_columns(lut, b, _KV)
-
-
-@kernel()
-def _forward_columns(lut, piv, b, first):
-    """Forward elimination of :func:`band_solve_columns` over the columns ``j >= first``."""
-    n = lut.shape[0]
-    for j in range(first, n - 1):
-        p = piv[j]
-        if p != j:
-            b[p], b[j] = b[j], b[p]
-        bj = b[j]
-        for i in range(1, min(LOWER, n - 1 - j) + 1):
-            b[j + i] -= lut[j, _KV + i] * bj
-
-
-@kernel()
-def _backward_columns(lut, b, last):
-    """Back substitution of :func:`band_solve_columns` over the columns ``j <= last``."""
-    for j in range(last, -1, -1):
-        bj = b[j] * lut[j, _KV]
-        b[j] = bj
-        for i in range(1, min(_KV, j) + 1):
-            b[j - i] -= lut[j, _KV - i] * bj
+def cell_table(x, per_cell, par, table):
+    """Every per-cell quantity at ``x`` into ``table`` (shape ``(n, TABLE_COLUMNS)``, columns
+    ``C_*`` of :mod:`spheroid.model.layout`): those of the Jacobian's work array, the cell's
+    anisotropy ``sigma_k``, its raw rates ``m + chi h``, the resorption damping ``f``, its
+    derivative and ``f_d``, and the gradient regularisation's rates and fade factor (0 without
+    it); returns whether all are finite."""
+    n = per_cell.shape[1]
+    chi, log_floor, width, ell_g = par[P_CHI], par[P_LOG_FLOOR], par[P_FLOOR_WIDTH], par[P_ELL_G]
+    _cells(x, per_cell, par, table)
+    total = 0.0
+    for k in range(n):
+        rho_prev = x[SLOTS * (k - 1) + RHO] if k > 0 else -np.inf
+        sigma, _, _ = _anisotropy(rho_prev, x[SLOTS * k + RHO], per_cell[PC_SIGMA, k], par[P_ELL])
+        log_g = table[k, C_LOG_G]
+        s, sc = _logistic(log_g)
+        penalty = chi * _h(s, sc)
+        raw_r, raw_t = table[k, C_M_R] + penalty, table[k, C_M_T] + penalty
+        factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
+        dev, _ = _deviatoric(log_g, factor, log_floor, width)
+        grad_r = grad_t = 0.0
+        if ell_g > 0.0:
+            grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
+        fade, _ = _fade(log_g, log_floor, width)
+        table[k, C_SIGMA], table[k, C_RAW_R], table[k, C_RAW_T] = sigma, raw_r, raw_t
+        table[k, C_FACTOR], table[k, C_DFACTOR], table[k, C_DEV] = factor, dfactor, dev
+        table[k, C_GRAD_R], table[k, C_GRAD_T], table[k, C_FADE] = grad_r, grad_t, fade
+    for k in range(n):
+        for c in range(table.shape[1]):
+            total += table[k, c] - table[k, c]
+    return total == 0.0
