@@ -41,7 +41,7 @@ from .model.discretization import Discretization, Grid
 from .model.elastic import Equilibrium, EquilibriumSolver
 from .results.horizon import ResorptionClock
 from .model.initial import initial_growth
-from .model.layout import LOWER, UPPER, WORK_COLUMNS
+from .model.layout import LOWER, LR, LT, SLOTS, UPPER, WORK_COLUMNS
 from .model.limits import check_homogeneous_load
 from .integrate.methods import IMPLICIT_METHODS, METHODS
 from .integrate.observers import notify_run
@@ -180,9 +180,9 @@ class _BandedNested:
         lu, piv = factors
         n = self.system.disc.n
         rhs = np.zeros(self._size)
-        rhs[0::4], rhs[1::4] = b[:n], b[n:]
+        rhs[LR::SLOTS], rhs[LT::SLOTS] = b[:n], b[n:]
         self._compiled.band_solve(lu, piv, LOWER, UPPER, rhs)
-        return np.concatenate((rhs[0::4], rhs[1::4]))
+        return np.concatenate((rhs[LR::SLOTS], rhs[LT::SLOTS]))
 
 
 class _NestedStepper(Stepper):

@@ -56,6 +56,7 @@ from ..kernels.bdf_constants import (
     NEWTON_MAXITER,
 )
 from ..model.discretization import Discretization, Linearization
+from ..model.layout import LR, LT, SLOTS
 from .stepping import Stepper
 
 __all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]
@@ -159,7 +160,7 @@ class SpheroidDAE(DAEProblem):
         self.size = 4 * disc.n
         self.lower, self.upper = disc.DAE_LOWER, disc.DAE_UPPER
         self.differential = np.zeros(self.size, dtype=bool)
-        self.differential[0::4] = self.differential[1::4] = True
+        self.differential[LR::SLOTS] = self.differential[LT::SLOTS] = True
 
     def evaluate(self, x: np.ndarray) -> Linearization:
         return self.disc.linearize(*self.disc.split(x))

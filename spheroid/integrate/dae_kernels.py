@@ -29,7 +29,10 @@ from ..model.layout import (
     FINISHED,
     JACOBIAN_OVERFLOW,
     LOWER,
+    LR,
+    LT,
     SINGULAR,
+    SLOTS,
     STEP_TOO_SMALL,
     UPPER,
     WORK_COLUMNS,
@@ -139,7 +142,8 @@ class CompiledBDFDAE(Stepper):
     def observed(self):
         """``(rho_N, rates, log_g)`` at the last evaluated Newton iterate."""
         xe, pe = self._x_eval, self._phi_eval
-        return float(xe[-1]), np.stack((pe[0::4], pe[1::4])), xe[0::4] + 2.0 * xe[1::4]
+        return (float(xe[-1]), np.stack((pe[LR::SLOTS], pe[LT::SLOTS])),
+                xe[LR::SLOTS] + 2.0 * xe[LT::SLOTS])
 
     t = property(lambda self: float(self._fs[_T]))
     h = property(lambda self: float(self._fs[_H]))

@@ -21,6 +21,11 @@ import numpy as np
 
 from ..model.layout import (
     LOWER,
+    LR,
+    LT,
+    Q,
+    RHO,
+    SLOTS,
     UPPER,
     _ATOL,
     _H,
@@ -111,8 +116,9 @@ def _change_step(dd, order, factor):
 def _norm_growth(factor, v, scale):
     """RMS of ``factor v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
     total = 0.0
-    for i in range(0, v.size, 4):
-        total += (factor * v[i] / scale[i]) ** 2 + (factor * v[i + 1] / scale[i + 1]) ** 2
+    for i in range(0, v.size, SLOTS):
+        total += ((factor * v[i + LR] / scale[i + LR]) ** 2
+                  + (factor * v[i + LT] / scale[i + LT]) ** 2)
     return math.sqrt(total / (v.size // 2))
 
 
@@ -135,11 +141,11 @@ def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, 
         ist[_NFEV] += 1
         if not dae_residual(x, per_cell, par, w, phi, rowscale):
             return False, k + 1
-        for i in range(0, size, 4):  # growth rows 4k, 4k+1; equilibrium rows 4k+2, 4k+3
-            step[i] = c * phi[i] - psi[i] - d[i]
-            step[i + 1] = c * phi[i + 1] - psi[i + 1] - d[i + 1]
-            step[i + 2] = -phi[i + 2]
-            step[i + 3] = -phi[i + 3]
+        for i in range(0, size, SLOTS):  # growth rows, then the equilibrium rows of a cell
+            step[i + LR] = c * phi[i + LR] - psi[i + LR] - d[i + LR]
+            step[i + LT] = c * phi[i + LT] - psi[i + LT] - d[i + LT]
+            step[i + Q] = -phi[i + Q]
+            step[i + RHO] = -phi[i + RHO]
         band_solve_columns(lu, piv, step)
         ist[_NEWTON] += 1
         total = 0.0
@@ -186,9 +192,9 @@ def _iteration_matrix(jac, c, lu, piv):
     for i in range(jac.shape[0]):
         for j in range(size):
             row = j + i - UPPER
-            lu[LOWER + i, j] = -c * jac[i, j] if row % 4 < 2 else jac[i, j]
+            lu[LOWER + i, j] = -c * jac[i, j] if row % SLOTS < Q else jac[i, j]
     for j in range(size):
-        if j % 4 < 2:
+        if j % SLOTS < Q:
             lu[LOWER + UPPER, j] += 1.0
     return band_factor(lu, piv, LOWER, UPPER)
 
@@ -202,10 +208,10 @@ def _iteration_matrix_columns(jac, c, lut, piv):
     for j in range(size):
         for i in range(LOWER):
             lut[j, i] = 0.0
-        first = (j - UPPER) % 4  # row j - UPPER + i of A is a growth row if (first + i) % 4 < 2
+        first = (j - UPPER) % SLOTS  # row j - UPPER + i of A is a growth row if (first + i) % SLOTS < Q
         for i in range(LOWER + UPPER + 1):
-            lut[j, LOWER + i] = (neg_c if (first + i) % 4 < 2 else 1.0) * jac[i, j]
-        if j % 4 < 2:
+            lut[j, LOWER + i] = (neg_c if (first + i) % SLOTS < Q else 1.0) * jac[i, j]
+        if j % SLOTS < Q:
             lut[j, LOWER + UPPER] += 1.0
     return band_factor_columns(lut, piv)
 
@@ -343,11 +349,11 @@ def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
     log_volume = 3.0 * x_eval[-1] - log_volume0
     if log_volume < thresholds[0] or log_volume > thresholds[1]:
         return True
-    n = x_eval.size // 4
+    n = x_eval.size // SLOTS
     living, certain, fastest = 0, True, 0.0
     for k in range(n):
-        r_r, r_t = phi_eval[4 * k], phi_eval[4 * k + 1]
-        log_g = x_eval[4 * k] + 2.0 * x_eval[4 * k + 1]
+        r_r, r_t = phi_eval[SLOTS * k + LR], phi_eval[SLOTS * k + LT]
+        log_g = x_eval[SLOTS * k + LR] + 2.0 * x_eval[SLOTS * k + LT]
         if log_g < thresholds[4] and r_r + 2.0 * r_t < thresholds[3]:
             continue  # resorbed: small and its volume not growing
         living += 1

@@ -45,6 +45,7 @@ import numpy as np
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
 
 from ..model.discretization import Discretization
+from ..model.layout import LR, LT, SLOTS
 from .newton import check_state, diagnose, frozen_system, newton_solve
 from .system import Evaluation, SteadySystem, linear_stability
 
@@ -299,7 +300,7 @@ class _Continuation:
 
 def _fold_mode(disc: Discretization, t_x: np.ndarray) -> tuple[float, float]:
     """Radius and participation of the null vector's growth part (see :class:`Branch`)."""
-    w = t_x[0::4] ** 2 + t_x[1::4] ** 2
+    w = t_x[LR::SLOTS] ** 2 + t_x[LT::SLOTS] ** 2
     w = w / max(float(np.sum(w)), np.finfo(float).tiny)
     return float(np.sum(w * disc.grid.centroids)), float(1.0 / (disc.n * np.sum(w * w)))
 

@@ -18,6 +18,7 @@ import numpy as np
 from symbolic.errors import ParameterError, SolverError, check_int, check_real
 
 from ..model.discretization import Discretization
+from ..model.layout import LR, LT, SLOTS
 from .system import Evaluation, SteadySystem, floor_values, linear_stability, resorbed_cells
 
 __all__ = ["SteadyState", "check_state", "diagnose", "frozen_system", "newton_solve",
@@ -76,7 +77,7 @@ class SteadyState:
     @property
     def log_g(self) -> np.ndarray:
         """``log|G|`` per cell."""
-        return self.x[0::4] + 2.0 * self.x[1::4]
+        return self.x[LR::SLOTS] + 2.0 * self.x[LT::SLOTS]
 
     @property
     def det_g(self) -> np.ndarray:

@@ -33,6 +33,7 @@ from scipy.linalg.lapack import dgbtrf, dgbtrs
 from symbolic.errors import SolverError
 
 from ..model.discretization import Discretization, Linearization
+from ..model.layout import LR, LT, SLOTS
 
 __all__ = ["Evaluation", "NEUTRAL_TOLERANCE", "SteadySystem", "floor_values", "reduced_jacobian",
            "resorbed_cells", "linear_stability"]
@@ -146,7 +147,7 @@ class SteadySystem:
         (``m_R``, ``m_theta`` contain ``+mu``; the damping's switch is a kink, not differentiated)."""
         _, factor, _ = self.at(ev.mu).damping(ev.lin)
         out = np.zeros(self.size)
-        out[0::4] = out[1::4] = np.where(self.frozen, 0.0, factor)
+        out[LR::SLOTS] = out[LT::SLOTS] = np.where(self.frozen, 0.0, factor)
         return out
 
     def raw_rates(self, ev: Evaluation) -> np.ndarray:
