@@ -246,7 +246,7 @@ def _use_compiled(kernels: str, method: str):
         return aot.kernels(kernels)
     except ImportError:
         if kernels == "numba":
-            raise ParameterError("`kernels` = 'numba' needs numba (pip install sizecontrol[fast])"
+            raise ParameterError("`kernels` = 'numba' needs numba (pip install numba)"
                                  ) from None
         return None
     except RuntimeError as exc:

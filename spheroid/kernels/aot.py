@@ -239,7 +239,7 @@ def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path
     key = cache_key()
     if key is None:
         raise RuntimeError("building the ahead-of-time kernels needs numba "
-                           "(pip install sizecontrol[fast])")
+                           "(a core dependency: pip install numba)")
     base = cache_folder() if folder is None else Path(folder)
     final = base / key
     existing = _module_file(final)

@@ -1,4 +1,4 @@
-"""BDF-DAE with each whole step compiled (optional, needs numba: ``pip install .[fast]``).
+"""BDF-DAE with each whole step compiled (numba), one call from Python per step.
 
 The method is exactly that of :mod:`spheroid.integrate.dae` (variable-order BDF in backward-difference
 form, one simplified Newton iteration on ``M (x - x_pred + psi) = c Phi(x)`` with the banded
