@@ -8,7 +8,7 @@ evaluates the same quantities cell by cell in loops compiled by ``numba.njit``:
   for ``growth_gradient > 0``, the gradient regularisation of the growth law, the
   discrete force balance of ``eq:full-sphere-stress-balance`` and the kinematic recurrence) and
   the scale of every row;
-* :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
+* :func:`dae_jacobian`: ``d Phi / d x`` in LAPACK band storage ``(l, u) = (5, 5)``;
 * :func:`band_factor` / :func:`band_solve`: a banded LU with partial pivoting (the algorithm of
   LAPACK ``dgbtf2``/``dgbtrs``, same storage, same pivots), so that a whole Newton iteration of
   the integrator runs without returning to Python;
@@ -325,33 +325,40 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
 
 
 @njit(cache=True, error_model="numpy")
-def _gradient(x, k, n, ell_g, v0):
+def _gradient(x, k, n, ell_g, v0, log_floor, width):
     """The gradient regularisation of the growth law in the rates of cell ``k``
     (:meth:`~spheroid.discretization.Discretization.gradient_rates`, the tensor Laplacian
     ``ell_g^2 (Delta lR - 4 (lR - lT)/R^2, Delta lT + 2 (lR - lT)/R^2)`` of the growth laws
     ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` in finite volumes) from the
     ``lR, lT`` of the cell and its neighbours in ``x``: ``(g_R, g_theta, inner, outer,
-    centre)``, the coefficients those rates are linear in (``inner``, ``outer`` of the cell's
-    faces at ``R = k/n`` and ``(k+1)/n``, ``k`` counted from 0, and 0 at ``R = 0`` and
-    ``R = 1``; ``v0 = V0`` of the cell)."""
+    centre, d_inner, d_outer)``, the coefficients those rates are linear in (``inner``,
+    ``outer`` of the cell's faces at ``R = k/n`` and ``(k+1)/n``, ``k`` counted from 0, each
+    times the fade of the neighbour across it (:func:`_fade`: no flux into dead tissue), and 0
+    at ``R = 0`` and ``R = 1``; ``v0 = V0`` of the cell) and the derivatives of ``inner``,
+    ``outer`` with respect to the neighbour's ``log|G|``."""
     d_coef = ell_g * ell_g
     h = 1.0 / n
     per_volume = d_coef / v0
     l_r, l_t = x[4 * k], x[4 * k + 1]
-    lap_r = lap_t = inner = outer = 0.0
+    lap_r = lap_t = inner = outer = d_inner = d_outer = 0.0
     if k > 0:
         node = k / n
-        inner = node * node / h * per_volume
+        face = node * node / h * per_volume
+        live, dlive = _fade(x[4 * k - 4] + 2.0 * x[4 * k - 3], log_floor, width)
+        inner, d_inner = face * live, face * dlive
         lap_r += inner * (x[4 * k - 4] - l_r)
         lap_t += inner * (x[4 * k - 3] - l_t)
     if k < n - 1:
         node = (k + 1) / n
-        outer = node * node / h * per_volume
+        face = node * node / h * per_volume
+        live, dlive = _fade(x[4 * k + 4] + 2.0 * x[4 * k + 5], log_floor, width)
+        outer, d_outer = face * live, face * dlive
         lap_r += outer * (x[4 * k + 4] - l_r)
         lap_t += outer * (x[4 * k + 5] - l_t)
     centre = d_coef * h / v0
     d = l_r - l_t
-    return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
+    return (lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre, d_inner,
+            d_outer)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -401,24 +408,32 @@ def _add(ab, r, c, v):
 
 
 @njit(cache=True, error_model="numpy")
-def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre):
+def _gradient_jacobian(ab, x, k, n, factor, dfactor, grad):
     """The gradient regularisation's entries in the rows of cell ``k`` of ``d Phi / d x``
-    (``ab``): its linear operator (:func:`_gradient`) times the fade factor (:func:`_fade`), and
-    the factor's derivative with respect to ``log|G|`` times its rates."""
+    (``ab``): its linear operator (:func:`_gradient`, ``grad`` its values) times the fade factor
+    (:func:`_fade`), the factor's derivative with respect to ``log|G|`` times its rates, and the
+    derivatives of the neighbours' fades on the faces."""
+    g_r, g_t, inner, outer, centre, d_inner, d_outer = grad
     own = -(inner + outer)
     lr, lt = 4 * k, 4 * k + 1
     for block in range(2):
         row, other = 4 * k + block, 4 * k + 1 - block
-        grad = grad_r if block == 0 else grad_t
+        rate = g_r if block == 0 else g_t
         couple = -4.0 * centre if block == 0 else -2.0 * centre
         _add(ab, row, row, factor * (own + couple))
         _add(ab, row, other, factor * -couple)
         if k > 0:
             _add(ab, row, row - 4, factor * inner)
+            slope = factor * d_inner * (x[row - 4] - x[row])
+            _add(ab, row, lr - 4, slope)
+            _add(ab, row, lt - 4, 2.0 * slope)
         if k < n - 1:
             _add(ab, row, row + 4, factor * outer)
-        _add(ab, row, lr, dfactor * grad)
-        _add(ab, row, lt, 2.0 * dfactor * grad)
+            slope = factor * d_outer * (x[row + 4] - x[row])
+            _add(ab, row, lr + 4, slope)
+            _add(ab, row, lt + 4, 2.0 * slope)
+        _add(ab, row, lr, dfactor * rate)
+        _add(ab, row, lt, 2.0 * dfactor * rate)
 
 
 @njit(cache=True, error_model="numpy")
@@ -482,7 +497,8 @@ def _gradient_pass(x, per_cell, par, w, phi):
     chi, log_floor, width, ell_g = par[_CHI], par[_LOG_FLOOR], par[_FLOOR_WIDTH], par[_ELL_G]
     nonfinite = 0.0
     for k in range(n):
-        grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k])
+        grad_r, grad_t, _, _, _, _, _ = _gradient(x, k, n, ell_g, per_cell[3, k], log_floor,
+                                                  width)
         rate_r, rate_t = _growth_rows_gradient(w[k, _LOG_G], w[k, _S], w[k, _SC], w[k, _M_R],
                                                w[k, _M_T], chi, log_floor, width, grad_r, grad_t)
         phi[4 * k], phi[4 * k + 1] = rate_r, rate_t
@@ -492,7 +508,7 @@ def _gradient_pass(x, per_cell, par, w, phi):
 
 @njit(cache=True, error_model="numpy")
 def dae_jacobian(x, per_cell, par, w, ab):
-    """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
+    """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(11, 4n)``); returns whether it is
     finite. Same values as :meth:`~spheroid.discretization.Discretization.dae_jacobian_banded`."""
     n = per_cell.shape[1]
     ex = _cells(x, per_cell, par, w)
@@ -514,9 +530,9 @@ def dae_jacobian(x, per_cell, par, w, ab):
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, _M_R] + penalty, w[k, _M_T] + penalty
         if ell_g > 0.0:  # the regularisation, faded out across the band (_growth_rows_gradient)
-            grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[3, k])
+            grad = _gradient(x, k, n, ell_g, per_cell[3, k], log_floor, width)
             fade, dfade = _fade(log_g, log_floor, width)
-            _gradient_jacobian(ab, k, n, fade, dfade, grad_r, grad_t, inner, outer, centre)
+            _gradient_jacobian(ab, x, k, n, fade, dfade, grad)
         factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
@@ -691,7 +707,9 @@ def band_factor_columns(lut, piv):
             l2 = lut[j, _KV + 2] * inverse
             l3 = lut[j, _KV + 3] * inverse
             l4 = lut[j, _KV + 4] * inverse
-            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3], lut[j, _KV + 4] = l1, l2, l3, l4
+            l5 = lut[j, _KV + 5] * inverse
+            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3] = l1, l2, l3
+            lut[j, _KV + 4], lut[j, _KV + 5] = l4, l5
             for c in range(j + 1, ju + 1):
                 base = _KV + j - c
                 top = lut[c, base]
@@ -700,6 +718,7 @@ def band_factor_columns(lut, piv):
                     lut[c, base + 2] -= l2 * top
                     lut[c, base + 3] -= l3 * top
                     lut[c, base + 4] -= l4 * top
+                    lut[c, base + 5] -= l5 * top
         else:
             for i in range(1, km + 1):
                 lut[j, _KV + i] *= inverse
@@ -724,30 +743,33 @@ def band_solve_columns(lut, piv, b):
         _forward_columns(lut, piv, b, 0)
         _backward_columns(lut, b, n - 1)
         return
-    # forward elimination, w0..w4 = b[j..j+4]
-    w0, w1, w2, w3, w4 = b[0], b[1], b[2], b[3], b[4]
+    # forward elimination, w0..w5 = b[j..j+5]
+    w0, w1, w2, w3, w4, w5 = b[0], b[1], b[2], b[3], b[4], b[5]
     for j in range(n - LOWER - 1):
         jp = piv[j] - j
         t = w1 if jp == 1 else w0
         t = w2 if jp == 2 else t
         t = w3 if jp == 3 else t
         t = w4 if jp == 4 else t
+        t = w5 if jp == 5 else t
         w1 = w0 if jp == 1 else w1
         w2 = w0 if jp == 2 else w2
         w3 = w0 if jp == 3 else w3
         w4 = w0 if jp == 4 else w4
+        w5 = w0 if jp == 5 else w5
         b[j] = t
         w0 = w1 - lut[j, _KV + 1] * t
         w1 = w2 - lut[j, _KV + 2] * t
         w2 = w3 - lut[j, _KV + 3] * t
         w3 = w4 - lut[j, _KV + 4] * t
-        w4 = b[j + LOWER + 1]
+        w4 = w5 - lut[j, _KV + 5] * t
+        w5 = b[j + LOWER + 1]
     j = n - LOWER - 1
-    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4] = w0, w1, w2, w3, w4
+    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4], b[j + 5] = w0, w1, w2, w3, w4, w5
     _forward_columns(lut, piv, b, j)
-    # back substitution, a0..a9 = b[j], b[j-1], .., b[j-9]
+    # back substitution, a0..a10 = b[j], b[j-1], .., b[j-10]
     a0, a1, a2, a3, a4 = b[n - 1], b[n - 2], b[n - 3], b[n - 4], b[n - 5]
-    a5, a6, a7, a8, a9 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10]
+    a5, a6, a7, a8, a9, a10 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10], b[n - 11]
     for j in range(n - 1, _KV, -1):
         x = a0 * lut[j, _KV]
         b[j] = x
@@ -760,9 +782,11 @@ def band_solve_columns(lut, piv, b):
         a6 = a7 - lut[j, _KV - 7] * x
         a7 = a8 - lut[j, _KV - 8] * x
         a8 = a9 - lut[j, _KV - 9] * x
-        a9 = b[j - _KV - 1]
+        a9 = a10 - lut[j, _KV - 10] * x
+        a10 = b[j - _KV - 1]
     b[_KV], b[_KV - 1], b[_KV - 2], b[_KV - 3], b[_KV - 4] = a0, a1, a2, a3, a4
     b[_KV - 5], b[_KV - 6], b[_KV - 7], b[_KV - 8], b[_KV - 9] = a5, a6, a7, a8, a9
+    b[_KV - 10] = a10
     _backward_columns(lut, b, _KV)
 
 

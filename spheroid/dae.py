@@ -9,7 +9,7 @@ nested formulation of :mod:`spheroid.solver` solves ``E = 0`` by Newton's method
 evaluation of ``F``; here growth and equilibrium are solved *together*: each BDF step solves
 ``M (x - x_pred + psi) = c Phi(x)`` (``M = diag(1, 0)`` per growth/elastic pair) for the combined
 state ``x = (y, z)`` by one Newton iteration whose matrix ``M - c dPhi/dx`` is banded
-(``(l, u) = (4, 5)`` in the per-cell ordering), factorised once (LAPACK ``gbtrf``) and reused
+(``(l, u) = (5, 5)`` in the per-cell ordering), factorised once (LAPACK ``gbtrf``) and reused
 until the step size, the order or poor convergence call for a new one. There is no inner Newton
 loop, and the work per step is ``O(N)``.
 
@@ -144,7 +144,7 @@ class SpheroidDAE(DAEProblem):
     The combined state interleaves growth and elastic unknowns per cell,
     ``x = (lR_k, lT_k, q_k, rho_k)`` (:meth:`Discretization.combine`); the growth rows are the
     rates ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``, the elastic rows the force
-    balance and the kinematic recurrence; the band is ``(l, u) = (4, 5)``.
+    balance and the kinematic recurrence; the band is ``(l, u) = (5, 5)``.
 
     Parameters
     ----------

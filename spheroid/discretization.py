@@ -125,13 +125,16 @@ symmetric, dissipative, second-order finite-volume operator with no flux through
 ``R = 1`` (the natural boundary condition of the gradient energy). It is added to the damped
 rates of "Resorbed cells" times a fade factor of the cell's place in the floor's band alone
 (:meth:`Discretization.gradient_fade`: the smoothstep of ``x``, 0 at the floor, 1 at the band's
-top), whether the cell shrinks or grows: dead tissue takes no part in the gradient energy, a
-cell at the floor is inert, and the rates stay continuous where the damping switches with the
-sign of a cell's volumetric rate. (A regularisation damped by that switching factor jumped
-there by ``(1 - f)`` times its deviatoric share; a crushed body whose dead cells sat at the
-switch took steps of 1e-8 until the step limit: sigma* = -0.4, chi = 6, N = 200.) It couples each
-cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``) only: offsets ``+-4`` in the per-cell
-ordering, inside the DAE band ``(4, 5)``. The compiled kernels (:mod:`spheroid.compiled`)
+top), whether the cell shrinks or grows, and each face conducts the fade of the cell on its
+other side too: the energy lives on the living tissue, with no flux through the boundary of the
+dead tissue (a living cell does not read a dead neighbour's ``log G``; the weights are taken at
+the current state). A cell at the floor is inert, and the rates stay continuous where the
+damping switches with the sign of a cell's volumetric rate. (A regularisation damped by that
+switching factor jumped there by ``(1 - f)`` times its deviatoric share; a crushed body whose
+dead cells sat at the switch took steps of 1e-8 until the step limit: sigma* = -0.4, chi = 6,
+N = 200.) It couples each cell's ``lR`` (``lT``) to its neighbours' ``lR`` (``lT``), and through
+the neighbours' fades to their ``log|G|``: offsets ``-5 ... 5`` in the per-cell ordering, the
+DAE band ``(5, 5)``. The compiled kernels (:mod:`spheroid.compiled`)
 evaluate the same terms.
 """
 
@@ -436,12 +439,15 @@ class Discretization:
         face *= d_coef / volumes
         return face, d_coef * h / volumes
 
-    def gradient_rates(self, lin: Linearization) -> np.ndarray:
-        """The regularisation's share of ``dy/dt`` (``(d lR/dt, d lT/dt)`` per cell, length
-        ``2n``; zeros without it)."""
+    def gradient_rates(self, lin: Linearization, live: np.ndarray | None = None) -> np.ndarray:
+        """The regularisation's share of ``dy/dt`` before the cell's own fade (``(d lR/dt,
+        d lT/dt)`` per cell, length ``2n``; zeros without it). ``live`` is the fade of every
+        cell (:meth:`gradient_fade`; all ones if ``None``): a face between cells ``j`` and ``k``
+        conducts ``live_j live_k`` of its coefficient, so a living cell does not read a dead
+        neighbour's ``log G`` (no flux into dead tissue, "Gradient regularisation" above)."""
         if self._gradient is None:
             return np.zeros(2 * self.n)
-        (inner, outer), centre = self._gradient
+        inner, outer, centre = self._live_faces(live)
 
         def lap(f):
             out = np.zeros_like(f)
@@ -451,6 +457,17 @@ class Discretization:
 
         d = lin.l_r - lin.l_t
         return np.concatenate((lap(lin.l_r) - 4.0 * centre * d, lap(lin.l_t) + 2.0 * centre * d))
+
+    def _live_faces(self, live: np.ndarray | None):
+        """The face coefficients ``(inner, outer)`` of every cell times the fade of the cell on
+        the other side of the face, and ``centre``."""
+        (inner, outer), centre = self._gradient
+        if live is None:
+            return inner, outer, centre
+        inner, outer = inner.copy(), outer.copy()
+        inner[1:] *= live[:-1]
+        outer[:-1] *= live[1:]
+        return inner, outer, centre
 
     def _gradient_entries(self):
         """``(row, col, value)`` of ``d gradient_rates / d y`` in the ``y`` ordering
@@ -467,19 +484,35 @@ class Discretization:
         return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
     def _damped_gradient_entries(self, lin: Linearization):
-        """``(row, col, value)`` of ``d (f g)/d y``, ``g`` the regularisation's rates and ``f``
-        the volumetric damping factor of the row's cell (1 where it does not act)."""
-        r, c, v = self._gradient_entries()
-        factor, dfactor = self.gradient_fade(lin.log_g)
+        """``(row, col, value)`` of ``d (f_k g_k)/d y``, ``g`` the regularisation's rates with
+        the living faces (:meth:`gradient_rates`) and ``f_k`` the fade of the row's cell
+        (:meth:`gradient_fade`): the linear operator with its faces weighted, the derivative of
+        the row's own fade, and that of the neighbour's fade on the face between them."""
+        fade, dfade = self.gradient_fade(lin.log_g)
+        inner, outer, centre = self._live_faces(fade)
         n = self.n
-        grad = self.gradient_rates(lin)
         k = np.arange(n)
-        own = np.concatenate((k, k))  # the cell of each rate row
-        rows = np.arange(2 * n)
-        return (np.concatenate((r, rows, rows)),
-                np.concatenate((c, own, n + own)),
-                np.concatenate((factor[r % n] * v, dfactor[own] * grad,
-                                2.0 * dfactor[own] * grad)))
+        grad = self.gradient_rates(lin, fade)
+        rows, cols, vals = [], [], []
+        for block, own in ((0, -4.0), (1, -2.0)):  # lR: -4 d, lT: +2 d = -2 (lT - lR)
+            base = block * n
+            field = lin.l_r if block == 0 else lin.l_t
+            rows += [base + k, base + k[1:], base + k[:-1], base + k]
+            cols += [base + k, base + k[:-1], base + k[1:], (1 - block) * n + k]
+            vals += [fade * (-(inner + outer) + own * centre), (fade * inner)[1:],
+                     (fade * outer)[:-1], -own * centre * fade]
+            # the fades: the row's own cell, then the inner and the outer neighbour
+            own_slope = dfade * grad[base + k]
+            in_slope = (fade[1:] * self._gradient[0][0, 1:] * dfade[:-1]
+                        * (field[:-1] - field[1:]))
+            out_slope = (fade[:-1] * self._gradient[0][1, :-1] * dfade[1:]
+                         * (field[1:] - field[:-1]))
+            for weight in (1.0, 2.0):  # log|G| = lR + 2 lT
+                shift = 0 if weight == 1.0 else n
+                rows += [base + k, base + k[1:], base + k[:-1]]
+                cols += [shift + k, shift + k[:-1], shift + k[1:]]
+                vals += [weight * own_slope, weight * in_slope, weight * out_slope]
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
     def gradient_fade(self, log_g: np.ndarray):
         """The factor on the regularisation's rates of a cell and its derivative with respect to
@@ -561,8 +594,12 @@ class Discretization:
         with the resorption damping of resorbed, shrinking cells."""
         penalty = self.penalty(lin.log_g)
         out = np.concatenate((lin.m_r + penalty, lin.m_theta + penalty))
-        grad = None if self._gradient is None else self.gradient_rates(lin)
-        if np.min(lin.log_g) < self.log_floor + self.floor_width:  # damping may act
+        in_band = np.min(lin.log_g) < self.log_floor + self.floor_width
+        grad = None
+        if self._gradient is not None:
+            fade = self.gradient_fade(lin.log_g)[0] if in_band else None
+            grad = self.gradient_rates(lin, fade)
+        if in_band:  # damping may act
             n = self.n
             active, f, _ = self._floor(lin.log_g, out[:n], out[n:])
             band = np.flatnonzero(lin.log_g < self.log_floor + self.floor_width)
@@ -574,7 +611,6 @@ class Discretization:
             out[band] = factor[band] * mean + dev * (raw_r - mean)
             out[n + band] = factor[band] * mean + dev * (raw_t - mean)
             if grad is not None:  # faded out across the band, whatever the sign
-                fade, _ = self.gradient_fade(lin.log_g)
                 grad[:n] *= fade
                 grad[n:] *= fade
         if grad is not None:
@@ -620,7 +656,7 @@ class Discretization:
 
     # ------------------------------------------------------------------ combined system
     #: bandwidths of the combined Jacobian in the per-cell ordering (lR, lT, q, rho)
-    DAE_LOWER, DAE_UPPER = 4, 5
+    DAE_LOWER, DAE_UPPER = 5, 5
 
     def combine(self, y: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Interleave growth ``y`` and elastic ``z`` per cell: ``(lR_k, lT_k, q_k, rho_k)``."""
@@ -652,7 +688,7 @@ class Discretization:
         return phi, sc
 
     def dae_jacobian_banded(self, lin: Linearization) -> np.ndarray:
-        """``d Phi / d x`` in band storage ``(l, u) = (4, 5)``, from the cell partials."""
+        """``d Phi / d x`` in band storage ``(l, u) = (5, 5)``, from the cell partials."""
         n = self.n
         k = np.arange(n)
         d, th, r_sq = lin.hoop_minus_radial, lin.theta, lin.r_sq

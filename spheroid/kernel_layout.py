@@ -14,7 +14,7 @@ import numpy as np
 __all__ = ["LOWER", "UPPER", "model_arrays", "RUNNING", "FINISHED", "STEP_TOO_SMALL",
            "JACOBIAN_OVERFLOW", "SINGULAR"]
 
-LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
+LOWER, UPPER = 5, 5  # bandwidths of d Phi / d x in the per-cell ordering
 
 #: float state of a BDF step: time, step, end time, tolerances, Newton tolerance
 _T, _H, _T_BOUND, _RTOL, _ATOL, _NEWTON_TOL = range(6)

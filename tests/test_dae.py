@@ -251,7 +251,7 @@ def test_a_discretization_is_wrapped_as_spheroid_dae():
     y = initial_growth(disc.grid, 1.0, 0.0, None)
     z = GrowthSystem(disc).equilibrium(y).z
     problem = SpheroidDAE(disc)
-    assert problem.size == 32 and (problem.lower, problem.upper) == (4, 5)
+    assert problem.size == 32 and (problem.lower, problem.upper) == (5, 5)
     np.testing.assert_array_equal(np.flatnonzero(problem.differential) % 4 < 2,
                                   np.ones(16, dtype=bool))
     for part, expected in zip(problem.split(problem.combine(y, z)), (y, z)):

@@ -101,7 +101,7 @@ def test_jacobians_match_central_differences(rng, anisotropy):
     # the compiled Jacobian against central differences of the compiled residual
     compiled = pytest.importorskip("spheroid.compiled")
     per_cell, par = compiled.model_arrays(disc)
-    w, scale, band = np.empty((n, 12)), np.empty(4 * n), np.empty((10, 4 * n))
+    w, scale, band = np.empty((n, 12)), np.empty(4 * n), np.empty((11, 4 * n))
 
     def phi_compiled(v):
         out = np.empty(4 * n)

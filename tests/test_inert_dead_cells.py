@@ -149,7 +149,7 @@ def test_compiled_damping_agrees_with_numpy(floor):
     per_cell, par = compiled.model_arrays(disc)
     n = disc.n
     work, phi_c, scale_c = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-    ab_c = np.empty((10, 4 * n))
+    ab_c = np.empty((11, 4 * n))
     assert compiled.dae_residual(x, per_cell, par, work, phi_c, scale_c)
     assert compiled.dae_jacobian(x, per_cell, par, work, ab_c)
     assert np.all(np.abs(phi_c - phi) <= 1e-12 * (np.abs(phi) + scale))

@@ -31,7 +31,7 @@ def _compiled_system(x, per_cell, par):
     reporting finite values)."""
     n = per_cell.shape[1]
     w, phi, scale = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-    ab = np.empty((10, 4 * n))
+    ab = np.empty((11, 4 * n))
     assert compiled.dae_residual(x, per_cell, par, w, phi, scale)
     assert compiled.dae_jacobian(x, per_cell, par, w, ab)
     return phi, scale, ab

@@ -55,7 +55,7 @@ run = simulate(SpheroidParameters(), n=400, t_end=50.0, kernels="numba")
 disc = Discretization(Grid(400), SpheroidParameters())
 per_cell, par = compiled.model_arrays(disc)
 x = disc.combine(run.y[-1], run.z[-1])
-w, phi, scale, ab = np.empty((400, 12)), np.empty(1600), np.empty(1600), np.empty((10, 1600))
+w, phi, scale, ab = np.empty((400, 12)), np.empty(1600), np.empty(1600), np.empty((11, 1600))
 residual, jacobian = [], []
 for _ in range(7):
     start = time.perf_counter()

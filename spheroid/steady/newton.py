@@ -1,6 +1,6 @@
 """Newton's method on the steady-state system (S1): :func:`solve_steady` and its result.
 
-On (S1) with the banded ``dPhi/dx`` (``(l, u) = (4, 5)``, LAPACK ``dgbtrf``/``dgbtrs``), steps
+On (S1) with the banded ``dPhi/dx`` (``(l, u) = (5, 5)``, LAPACK ``dgbtrf``/``dgbtrs``), steps
 limited to ``max_step`` in the (all logarithmic) unknowns and an Armijo backtracking on the
 residual scaled by the size of the terms of each row, as in :mod:`spheroid.elastic`.
 Resorbed cells make (S1) singular: the option ``freeze_resorbed`` replaces their rate rows by the

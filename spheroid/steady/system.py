@@ -129,7 +129,7 @@ class SteadySystem:
         return Evaluation(x, float(mu), lin, phi, scale)
 
     def jacobian(self, ev: Evaluation) -> np.ndarray:
-        """``dPhi/dx`` in band storage ``(l, u) = (4, 5)``, frozen rows made identity rows."""
+        """``dPhi/dx`` in band storage ``(l, u) = (5, 5)``, frozen rows made identity rows."""
         self.njev += 1
         with np.errstate(over="ignore", invalid="ignore"):
             ab = self.at(ev.mu).dae_jacobian_banded(ev.lin)
