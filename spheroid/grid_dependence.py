@@ -70,9 +70,9 @@ _RESORBED = ("resorbed_core_radius", "resorbed_fraction")
 
 _UNRESOLVED = ("the gradient length growth_gradient is resolved by fewer than "
                f"{RESOLVED_CELLS:g} cells (N growth_gradient < {RESOLVED_CELLS:g}); refine N")
-_REGULAR_CENTRE = ("the centre is regular with growth_gradient > 0, but the innermost cell's "
-                   "value converges slowly (observed order 1.1 to 1.4 at N = 50 ... 400, "
-                   "docs/numerics.md); check with `sizecontrol convergence`")
+_REGULAR_CENTRE = ("the centre is regular with growth_gradient > 0, but this is the innermost "
+                   "cell's value, not the centre's: it converges more slowly than second order "
+                   "(docs/numerics.md); check with `sizecontrol convergence` at this point")
 _FRONT_LINE = ("for sigma* != 0 this line follows a resorption front that the grid places "
                "(docs/numerics.md, Phase boundaries with sigma* != 0); use growth_gradient > 0 "
                "for a grid-converged line")

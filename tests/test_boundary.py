@@ -73,7 +73,7 @@ def test_warm_started_sweep_agrees_with_cold_starts():
     in fewer runs, and the analytic sigma* = 0 values lie in every bracket."""
     problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
     chi = [1.0, 2.0, 3.0, 4.0]
-    warm = boundary_sweep(problem, chi, tol=1e-3, chain=4)
+    warm = boundary_sweep(problem, chi, tol=1e-3, chain=4, strategy="secant")
     cold = boundary_sweep(problem, chi, tol=1e-3, chain=1, strategy="bisection")
     for key, point in warm.points.items():
         assert point.status == "converged", point.reason
@@ -121,21 +121,59 @@ def test_cache_hits_misses_and_rejects(tmp_path, monkeypatch):
 
 def test_executors_give_identical_results(tmp_path):
     problem = BoundaryProblem(chi=3.0, sigma=0.0, n=8)
-    serial = boundary_sweep(problem, [3.0], tol=2e-2).rows()
+    serial = boundary_sweep(problem, [3.0], tol=2e-2, strategy="secant").rows()
     with ThreadPoolExecutor(2) as pool:
-        threads = boundary_sweep(problem, [3.0], tol=2e-2, executor=pool).rows()
+        threads = boundary_sweep(problem, [3.0], tol=2e-2, executor=pool,
+                                 strategy="secant").rows()
     with ProcessPoolExecutor(2) as pool:
-        processes = boundary_sweep(problem, [3.0], tol=2e-2, executor=pool).rows()
+        processes = boundary_sweep(problem, [3.0], tol=2e-2, executor=pool,
+                                   strategy="secant").rows()
     strip = lambda rows: [{k: v for k, v in r.items() if k != "seconds"} for r in rows]  # noqa
     assert strip(serial) == strip(threads) == strip(processes)
 
 
 def test_empty_interval_at_chi_zero():
-    """chi = 0: no size control; both transitions coincide within tol."""
+    """chi = 0: no size control. The spheroid's two searches close on the same transition
+    (within tol), and the row says the band is closed from the runs at the brackets' ends; the
+    exact reduced model (the default at sigma* = 0) says it too."""
     problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
-    sweep = boundary_sweep(problem, [0.0], tol=1e-2)
+    sweep = boundary_sweep(problem, [0.0], tol=1e-2, strategy="secant")
     row = sweep.rows()[0]
     assert abs(row["mu_unbounded"] - row["mu_collapse"]) <= 2e-2
+    assert row["band"] == "closed" and row["note"].startswith("no size-control band")
+    assert all(r["band"] == "closed" for r in sweep.to_records())
+    exact = boundary_sweep(problem, [0.0]).rows()[0]
+    assert exact["band"] == "closed" and exact["runs"] == 0
+    assert exact["mu_collapse"] == exact["mu_unbounded"] == problem.analytic()[0]
+
+
+def test_an_open_band_is_not_called_closed():
+    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    row = boundary_sweep(problem, [2.0], tol=1e-2, strategy="secant").rows()[0]
+    assert row["band"] == "open" and "note" not in row
+
+
+def test_sigma_zero_sweeps_answer_from_the_reduced_model():
+    """sigma* = 0 and a uniform start: the exact lines, no run, the model named; the spheroid
+    only on request, and it agrees within its bracket."""
+    from analysis.phase.sweep import PDE_MODEL, REDUCED_MODEL
+
+    problem = BoundaryProblem(chi=3.3, sigma=0.0, n=16)
+    exact = boundary_sweep(problem, [3.3], survival=True)
+    assert exact.model == REDUCED_MODEL
+    collapse, unbounded = problem.analytic()
+    row = exact.rows()[0]
+    assert (row["mu_collapse"], row["mu_survival"], row["mu_unbounded"], row["runs"]) == (
+        collapse, collapse, unbounded, 0)
+    pde = boundary_sweep(problem, [3.3], tol=1e-3, strategy="secant")
+    assert pde.model == PDE_MODEL
+    for side, mu in (("collapse", collapse), ("unbounded", unbounded)):
+        lo, hi = pde.points[(3.3, side)].bracket
+        assert lo - 1e-6 <= mu <= hi + 1e-6
+    assert boundary_sweep(BoundaryProblem(chi=3.3, sigma=0.1, n=8), [3.3], tol=0.5,
+                          strategy="auto").model == PDE_MODEL
+    with pytest.raises(ValueError, match="`strategy`"):
+        boundary_sweep(BoundaryProblem(chi=3.3, sigma=0.1, n=8), [3.3], strategy="reduced")
 
 
 def _interval(problem, tol, lower_side):

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from analysis.cli import main
-from analysis.studies.convergence import convergence, verdict
+from analysis.studies.convergence import VERDICTS, convergence, judge, verdict
 from spheroid.parameters import SpheroidParameters
 
 
@@ -16,8 +16,21 @@ def test_verdict_rule_on_synthetic_sequences():
     assert not verdict(n, [1 + 1 / k for k in n])  # first order: ratio 2 < 3
     assert not verdict(n, [0.03, 0.07, 0.17, 0.34])  # growing differences
     assert not verdict(n[:3], [1.0, 1.1, 1.05])  # sign change
-    assert verdict(n[:2], [2.0, 2.0 + 1e-12])  # below the absolute floor
+    assert not verdict(n[:2], [2.0, 2.0 + 1e-12])  # below the absolute floor: unresolved
     assert not verdict(n[:2], [2.0, 2.1])  # one difference, not small: no evidence
+
+
+def test_verdicts_on_synthetic_sequences():
+    n = (25, 50, 100, 200)
+    assert judge(n, [1 + 1 / k**2 for k in n]) == "converged"
+    assert judge(n, [1 + 1 / k for k in n]) == "not_converged"
+    assert judge(n, [0.0, 0.0, 0.0, 0.0]) == "converged"  # the same value on every grid
+    assert judge(n, [2.0, 2.0, 2.0, 2.0 + 1e-12]) == "unresolved"  # below the absolute floor
+    assert judge(n, [0.5, 0.5, 0.5, 0.5], resolution=1e-3) == "unresolved"  # identical brackets
+    # differences shrinking at second order but below the brackets' width: unresolved
+    assert judge(n, [1 + 1e-3 / k**2 for k in n], resolution=1e-4) == "unresolved"
+    assert judge(n, [1.0, float("nan"), 1.1, 1.2]) == "not_converged"
+    assert judge(n, [1.0, 2.0, 3.0, 4.0], applicable=False) == "not_applicable"
 
 
 def test_paper_model_resorbed_fraction_does_not_converge(capsys):
@@ -31,8 +44,11 @@ def test_paper_model_resorbed_fraction_does_not_converge(capsys):
                       "resorbed_fraction", "front_radius", "unloaded_hoop_stress_edge",
                       "unloaded_hoop_stress_centre"}
     assert q["resorbed_fraction"]["converged"] is False
+    assert q["resorbed_fraction"]["verdict"] == "not_converged"
     assert q["resorbed_fraction"]["observed_order"] is None
     assert q["hoop_stress_edge"]["converged"] is True
+    assert q["hoop_stress_edge"]["verdict"] == "converged"
+    assert all(v["verdict"] in VERDICTS for v in q.values())
     assert q["hoop_stress_edge"]["observed_order"] == pytest.approx(2.0, abs=0.2)
 
 
@@ -69,7 +85,8 @@ def test_long_time_lines_at_sigma_zero_match_the_homogeneous_sphere():
     collapse, unbounded = BoundaryProblem(chi=6.5, sigma=0.0).analytic()
     q = result.quantities
     for name, exact in (("mu_collapse", collapse), ("mu_unbounded", unbounded)):
-        assert q[name].converged
+        # the lines do not move with N beyond their brackets: unresolved, not "converged"
+        assert q[name].verdict == "unresolved" and not q[name].converged
         assert all(abs(v - exact) < 1e-3 for v in q[name].values)
     sides = [(b["side"], b["n"], b["status"]) for b in result.boundaries]
     assert sides == [("collapse", 16, "converged"), ("collapse", 32, "converged"),
@@ -145,3 +162,37 @@ def test_fig8a_window_state_converges_in_the_well_posed_model():
                         observe_at=8.5).as_dict()["quantities"]
     assert paper["radius"]["converged"]
     assert not paper["necrotic_radius"]["converged"] and not paper["front_radius"]["converged"]
+
+
+def test_quantities_of_a_collapsed_body_are_not_applicable(capsys):
+    """A body that collapses completely on every grid: its stresses and volume belong to tissue
+    at the resorption floor (not_applicable, also in the table); the resorbed fraction is 1 on
+    every grid (converged)."""
+    code = main(["convergence", "--mu", "-1", "--sigma", "0.15", "--chi", "6.5", "--n", "16",
+                 "32", "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["outcomes"] == ["collapse", "collapse"]
+    q = out["quantities"]
+    assert q["resorbed_fraction"]["values"] == [1.0, 1.0]
+    assert q["resorbed_fraction"]["verdict"] == "converged"
+    for name in ("volume_ratio", "hoop_stress_edge", "radial_stress_centre",
+                 "unloaded_hoop_stress_edge"):
+        assert q[name]["verdict"] == "not_applicable" and q[name]["converged"] is False, name
+    assert main(["convergence", "--mu", "-1", "--sigma", "0.15", "--chi", "6.5", "--n", "16",
+                 "32"]) == 0
+    assert "hoop_stress_edge: " in (text := capsys.readouterr().out) and "not_applicable" in text
+
+
+def test_ell_trend_reports_the_law_and_its_residuals(capsys):
+    """``convergence --lengths``: the collapse line on N = max(50, 10/ell) per length, both laws
+    and their residuals; the line rises as ell falls (sigma* > 0)."""
+    code = main(["convergence", "--sigma", "0.15", "--chi", "6.5", "--lengths", "0.4", "0.2",
+                 "0.1", "--line-tol", "2e-3", "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    mus = [r["mu"] for r in out["lines"]]
+    assert [r["ell"] for r in out["lines"]] == [0.4, 0.2, 0.1]
+    assert [r["n"] for r in out["lines"]] == [50, 50, 100]
+    assert mus[0] < mus[1] < mus[2]
+    assert out["law"] == {}  # one line with ell <= 0.1: nothing to fit

@@ -185,8 +185,9 @@ def test_boundary_sweep_on_a_local_cluster_equals_the_serial_run(dask_client):
     from analysis.phase.sweep import boundary_sweep
 
     problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
-    serial = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1)
-    remote = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1, executor=dask_client)
+    serial = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1, strategy="secant")
+    remote = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1, executor=dask_client,
+                            strategy="secant")
 
     def strip(rows):  # wall times differ; everything else is identical
         return [{k: v for k, v in row.items() if k != "seconds"} for row in rows]

@@ -25,6 +25,8 @@ def _convergence(args) -> None:
 
     params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
                                 load=args.load, **model_kwargs(args))
+    if args.lengths:
+        return _ell_trend(args, params)
     if args.observe_at is None:
         extra = [flag for flag, given in (("--boundary", args.boundary),
                                           ("--tol", args.tol is not None),
@@ -76,7 +78,7 @@ def _convergence(args) -> None:
             order = "-" if q["observed_order"] is None else f"{q['observed_order']:.3g}"
             rich = "-" if q["richardson"] is None else f"{q['richardson']:.8g}"
             values = " / ".join("undecided" if v is None else f"{v:.8g}" for v in q["values"])
-            verdict = "converged" if q["converged"] else "not_converged"
+            verdict = q["verdict"]
             lines.append(f"{name}: {values}; order {order}; Richardson {rich}; {verdict}")
         for point in p.get("boundaries", []):
             lo, hi = point["bracket"]
@@ -91,6 +93,38 @@ def _convergence(args) -> None:
             lines.append(f"boundary n={point['n']}: resorbed share {point['share']:g} at "
                          f"T = {point['observe_at']:g}: mu* = {where}, {point['runs']} runs; "
                          f"{point['reason']}")
+        return "\n".join(lines)
+
+    emit(payload, args.json, table)
+
+
+def _ell_trend(args, params) -> None:
+    """``convergence --lengths``: the collapse line over the lengths of the well-posed model
+    and its law in ``ln(1/ell)`` (:func:`analysis.studies.ell_law.ell_trend`)."""
+    from analysis.runtime.cache import ResultCache
+    from analysis.studies.ell_law import ell_trend
+
+    if args.observe_at is not None or args.boundary:
+        raise CommandLineError("sizecontrol convergence: argument --lengths: the long-time "
+                               "collapse line only (not with --observe-at or --boundary)")
+    payload = ell_trend(params, args.lengths, tol=args.line_tol,
+                        cache=ResultCache(args.cache_dir, enabled=not args.no_cache))
+
+    def table(p):
+        lines = [f"collapse line over growth_gradient: chi={p['chi']:g} sigma={p['sigma']:g} "
+                 f"kappa={p['kappa']:g} p_ext={p['load']:g}, N = max(50, 10/ell), tol "
+                 f"{p['tol']:g}", f"{'ell':>9} {'N':>6} {'mu_collapse':>14}"]
+        for r in p["lines"]:
+            mu = "undecided" if r["mu"] is None else f"{r['mu']:.8g}"
+            lines.append(f"{r['ell']:>9g} {r['n']:>6} {mu:>14}")
+        for name, law in p["law"].items():
+            lines.append(f"law ({name.replace('_', ' ')} B): mu_c = {law['A']:.5g} + "
+                         f"{law['B']:.5g} ln(1/ell); largest residual {law['max_residual']:.3g}"
+                         f" on ell <= {p['fit_ell_max']:g}"
+                         + (" (as many lines as constants: no test)"
+                            if law["lines_fitted"] <= law["constants_fitted"] else ""))
+        if not p["law"]:
+            lines.append(f"law: fewer than two decided lines with ell <= {p['fit_ell_max']:g}")
         return "\n".join(lines)
 
     emit(payload, args.json, table)
@@ -137,6 +171,10 @@ def register(sub) -> None:
     p.add_argument("--line-tol", type=positive, default=1e-3,
                    help="bracket width of --lines in mu* (default 1e-3; choose it well below "
                    "the differences between grids)")
+    p.add_argument("--lengths", type=positive, nargs="+", default=None, metavar="ELL",
+                   help="instead: the collapse line of the well-posed model at each of these "
+                   "growth_gradient lengths (N = max(50, 10/ell)), with its law A + B ln(1/ell) "
+                   "(closed-form and fitted B) and the residuals")
     p.add_argument("--steady-rate", type=positive, default=None,
                    help="steady-state threshold of the outcome test (default 1e-6; a converging "
                    "model's V/V0 at N = 400 needs about 1e-10)")

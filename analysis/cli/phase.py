@@ -32,7 +32,7 @@ __all__ = ["register"]
 
 def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
-    from analysis.phase.sweep import boundary_sweep
+    from analysis.phase.sweep import PDE_MODEL, REDUCED_MODEL, boundary_sweep
     from analysis.runtime.cache import ResultCache
     from spheroid.discretization import resorbed_size_for
     from spheroid.outcome import OutcomeOptions
@@ -48,6 +48,12 @@ def _boundary(args) -> None:
         if ignored:
             raise CommandLineError(f"sizecontrol boundary: argument {ignored[0]}: not used with "
                                    "--observe-at (the finite-horizon boundary)")
+    if args.method is None:  # the exact reduced model where it answers, else the PDE
+        exact = args.sigma == 0.0 and args.observe_at is None
+        args.method = "reduced" if exact else STRATEGIES[0]
+    if args.method == "reduced" and (args.sigma != 0.0 or args.observe_at is not None):
+        raise CommandLineError("sizecontrol boundary: argument --method reduced: the reduced "
+                               "model answers only at --sigma 0 without --observe-at")
     if args.method == "continuation":
         ignored = [flag for flag, value in (("--survival", args.survival), ("--plot", args.plot),
                                             ("--tol", args.tol)) if value]
@@ -73,31 +79,39 @@ def _boundary(args) -> None:
 
             rows = continuation_rows(problem, args.chi, cache=cache, jobs=jobs,
                                      executor=executor, progress=not args.json)
+            model_name = PDE_MODEL
         else:
             sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=jobs,
                                    executor=executor, progress=not args.json,
                                    survival=args.survival, strategy=args.method)
             rows = sweep.rows()
+            model_name = sweep.model
         if args.plot:
             save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
     sides = ("collapse",) if args.method == "continuation" else (
         ("collapse", "survival", "unbounded") if args.survival else ("collapse", "unbounded"))
-    payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
-               "tol": args.tol, "method": args.method, "rows": rows,
-               "not_grid_converged": _line_flags(problem, sides)}
+    exact = model_name == REDUCED_MODEL
+    payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load,
+               "n": None if exact else args.n, "tol": 0.0 if exact else args.tol,
+               "method": args.method, "model": model_name, "rows": rows,
+               "not_grid_converged": {} if exact else _line_flags(problem, sides)}
 
     def cell(value):  # None: not determined (undecided, or not offered by the method)
         return "n/a" if value is None else fmt(value)
 
     def table(p):
-        lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']} "
-                 f"({p['method']}, tol {p['tol']:g})",
+        grid = "" if p["n"] is None else f" n={p['n']}"
+        how = "exact" if p["n"] is None else f"{p['method']}, tol {p['tol']:g}"
+        lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g}{grid} "
+                 f"({how}); model: {p['model']}",
                  f"{'chi':>8} {'mu_collapse':>14} {'mu_unbounded':>14} {'runs':>6} {'seconds':>9}"]
         for r in p["rows"]:
             lines.append(f"{r['chi']:>8g} {cell(r['mu_collapse']):>14} "
                          f"{cell(r['mu_unbounded']):>14} {r['runs']:>6} {r['seconds']:>9.3g}")
             if "mu_survival" in r:
                 lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
+            if r.get("band") == "closed":
+                lines.append(f"{'':>8} {r['note']}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")
         return "\n".join(lines + flag_lines(p["not_grid_converged"]))
@@ -200,10 +214,13 @@ def register(sub) -> None:
                    + ")")
     add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
     add_workers(p)
-    p.add_argument("--method", choices=STRATEGIES + ("continuation",), default=STRATEGIES[0],
-                   help=f"a verified bracket of long-time outcomes, searched by {STRATEGIES[0]} "
-                   "steps on a per-run indicator with warm starts along chi (default) or by "
-                   "bisection; or steady-state continuation to the collapse fold")
+    p.add_argument("--method", choices=("reduced",) + STRATEGIES + ("continuation",),
+                   default=None,
+                   help="reduced: the exact reduced model of the homogeneous sphere (the "
+                   "default at --sigma 0); a verified bracket of long-time outcomes of the "
+                   f"spheroid, searched by {STRATEGIES[0]} steps on a per-run indicator (the "
+                   "default otherwise) or by bisection; or steady-state continuation to the "
+                   "collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",

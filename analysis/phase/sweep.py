@@ -21,6 +21,7 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
+    ParameterError,
     check_choice,
     check_instance,
     check_int,
@@ -29,7 +30,8 @@ from symbolic.errors import (
 
 from .boundary import ALL_SIDES, SIDES, STRATEGIES, BoundaryPoint, BoundaryProblem, find_boundary
 
-__all__ = ["BoundarySweep", "boundary_sweep", "interval_width"]
+__all__ = ["BoundarySweep", "boundary_sweep", "interval_width", "band_closed", "band_note",
+           "answers_exactly", "SWEEP_STRATEGIES", "REDUCED_MODEL", "PDE_MODEL"]
 
 
 def _warm_start(problem: BoundaryProblem, side: str, tol: float,
@@ -88,11 +90,13 @@ class BoundarySweep:
     chi: tuple[float, ...]
     points: dict[tuple[float, str], BoundaryPoint]
     seconds: float
+    #: which model answered (:data:`REDUCED_MODEL` or :data:`PDE_MODEL`)
+    model: str = "spheroid: the radial PDE on N cells"
 
     #: the columns of :meth:`to_records` and :meth:`table`
     COLUMNS = ("chi", "side", "mu", "bracket_lo", "bracket_hi", "status", "reason", "runs",
                "cached_runs", "seconds", "tol", "upper_resorbed_fraction",
-               "upper_resorbed_region", "sigma", "kappa", "load", "n")
+               "upper_resorbed_region", "sigma", "kappa", "load", "n", "band")
 
     def to_records(self) -> list[dict]:
         """One flat dict per boundary point (``chi`` in the order given, then the sides
@@ -117,7 +121,8 @@ class BoundarySweep:
                             "upper_resorbed_fraction": point.upper_resorbed_fraction,
                             "upper_resorbed_region": point.upper_resorbed_region,
                             "sigma": problem.sigma, "kappa": problem.kappa,
-                            "load": problem.load, "n": problem.n})
+                            "load": problem.load, "n": problem.n,
+                            "band": "closed" if self.band_closed(chi) else "open"})
         return out
 
     def table(self) -> dict[str, list]:
@@ -125,11 +130,19 @@ class BoundarySweep:
         records = self.to_records()
         return {name: [r[name] for r in records] for name in self.COLUMNS}
 
+    def band_closed(self, chi: float) -> bool:
+        """Whether the size-control band at ``chi`` is closed (:func:`band_closed`)."""
+        return band_closed(self.points[(chi, "collapse")], self.points[(chi, "unbounded")])
+
     def rows(self) -> list[dict]:
+        """One row per ``chi``: the lines, their brackets and runs, and ``band`` (``"open"`` or
+        ``"closed"``, with ``note`` where closed: :func:`band_closed`)."""
         out = []
         for chi in self.chi:
             lower, upper = self.points[(chi, "collapse")], self.points[(chi, "unbounded")]
+            closed = band_closed(lower, upper)
             row = {"chi": chi, "mu_collapse": lower.mu, "mu_unbounded": upper.mu,
+                   "band": "closed" if closed else "open",
                    "runs": lower.runs + upper.runs, "seconds": lower.seconds + upper.seconds,
                    "status": [lower.status, upper.status],
                    "brackets": [list(lower.bracket), list(upper.bracket)],
@@ -142,6 +155,8 @@ class BoundarySweep:
                 row["seconds"] += middle.seconds
                 row["status"].insert(1, middle.status)
                 row["brackets"].insert(1, list(middle.bracket))
+            if closed:
+                row["note"] = band_note(lower, upper)
             out.append(row)
         return out
 
@@ -176,6 +191,10 @@ class BoundarySweep:
                          label="unbounded growth")
         ax.plot(lw, c, "k.-", lw=0.8, ms=3)
         ax.plot(up, c, "k.-", lw=0.8, ms=3)
+        shut = [k for k, value in enumerate(c) if self.band_closed(float(value))]
+        if shut:
+            ax.plot(lw[shut], c[shut], "x", color="k", ms=6, mew=1.2,
+                    label="no size-control band")
         ax.plot(analytic.mu_collapse, analytic.chi, "--", color="0.35", lw=0.9,
                 label=r"$\hat\sigma^*=0$")
         ax.plot(analytic.mu_unbounded, analytic.chi, "--", color="0.35", lw=0.9)
@@ -193,7 +212,7 @@ class BoundarySweep:
 def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
                    cache: ResultCache | None = None, jobs: int = 1, executor=None,
                    progress: bool = False, survival: bool = False,
-                   strategy: str = "secant", chain: int = 1) -> BoundarySweep:
+                   strategy: str = "auto", chain: int = 1) -> BoundarySweep:
     """The boundaries for every ``chi`` (``problem.chi`` is replaced), in parallel: collapse and
     unbounded, and survival too if ``survival``.
 
@@ -217,16 +236,28 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
 
     Parameters
     ----------
-    strategy : passed to :func:`find_boundary`.
+    strategy : ``"auto"`` (default): the exact reduced model where it is the answer
+        (:func:`answers_exactly`: ``sigma* = 0`` and a uniform start in the basin), else
+        ``"secant"``; ``"reduced"`` insists on the reduced model (a ``ParameterError`` where it
+        does not answer); ``"secant"`` or ``"bisection"`` run the spheroid
+        (:func:`find_boundary`).
     chain : points per chain, an integer >= 1.
     """
     check_instance("problem", problem, BoundaryProblem)
-    check_choice("strategy", strategy, STRATEGIES)
+    check_choice("strategy", strategy, SWEEP_STRATEGIES)
     chain = check_int("chain", chain, lower=1)
     chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
     tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
     check_instance("cache", cache, ResultCache, allow_none=True)
     jobs, executor = resolve_workers(jobs, executor)
+    if strategy == "auto":
+        strategy = "reduced" if answers_exactly(problem) else STRATEGIES[0]
+    if strategy == "reduced":
+        if not answers_exactly(problem):
+            raise ParameterError("`strategy` = 'reduced': the reduced model answers only for "
+                                 "sigma* = 0 and a uniform start g0 >= 1/2 (got sigma* = "
+                                 f"{problem.sigma:g}, g0 = {problem.g0:g})")
+        return _reduced_sweep(problem, chi, survival)
     cache = ResultCache(enabled=False) if cache is None else cache
     sides = ALL_SIDES if survival else SIDES
     tasks = [(problem, chis[i:i + chain], side, float(tol), strategy, str(cache.root),
@@ -236,7 +267,76 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
                            progress=progress, label=f"boundaries sigma*={problem.sigma:g}")
     points = {(chi, task[2]): BoundaryPoint.from_dict(r)
               for task, values in zip(tasks, results) for chi, r in zip(task[1], values)}
-    return BoundarySweep(problem, chis, points, time.perf_counter() - start)
+    return BoundarySweep(problem, chis, points, time.perf_counter() - start, PDE_MODEL)
+
+
+#: the strategies of :func:`boundary_sweep`: the bracket searches of :func:`find_boundary`, the
+#: exact reduced model, or the choice between them
+SWEEP_STRATEGIES = ("auto", "reduced") + STRATEGIES
+#: what :attr:`BoundarySweep.model` says for each kind of answer
+REDUCED_MODEL = "reduced: the homogeneous sphere (exact, eq:homogeneous-dynamics-short)"
+PDE_MODEL = "spheroid: the radial PDE on N cells"
+
+
+def answers_exactly(problem: BoundaryProblem) -> bool:
+    """True where the reduced model of the homogeneous sphere is the exact answer: with
+    ``sigma* = 0`` a uniform start stays uniform in every variant of the model (the core
+    ramp, the current-configuration anisotropy and the gradient energy all vanish on it), and
+    from ``g0 >= 1/2`` (above the unstable root, which lies below ``1/2``) its outcome is that of
+    the scalar ODE: collapse below ``mu*_c = -5 chi/54 - c_hat``, unbounded above
+    ``chi/2 - c_hat``."""
+    return problem.sigma == 0.0 and problem.g0 >= 0.5
+
+
+def _reduced_sweep(problem: BoundaryProblem, chi, survival: bool) -> BoundarySweep:
+    """The lines of the reduced model as exact points (bracket of width 0, no runs)."""
+    start = time.perf_counter()
+    chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
+    points = {}
+    for value in chis:
+        collapse, unbounded = replace(problem, chi=value).analytic()
+        for side, mu in (("collapse", collapse), ("survival", collapse),
+                         ("unbounded", unbounded)):
+            if side == "survival" and not survival:
+                continue
+            points[(value, side)] = BoundaryPoint(
+                value, side, mu, (mu, mu), "converged", "exact: the reduced model of the "
+                "homogeneous sphere (sigma* = 0, uniform start)", 0, 0, 0.0, 0.0, ())
+    return BoundarySweep(problem, chis, points, time.perf_counter() - start, REDUCED_MODEL)
+
+
+def band_closed(collapse: BoundaryPoint, unbounded: BoundaryPoint) -> bool:
+    """True if the two lines leave no size-control band (at the resolution of their brackets):
+    exact lines that meet; or verified runs that show it, the upper end of the collapse bracket
+    grown without bound or the lower end of the unbounded bracket collapsed; or brackets that
+    touch or overlap (a band, if any, narrower than them)."""
+    if collapse.mu is None or unbounded.mu is None:
+        return False
+    if unbounded.mu <= collapse.mu:
+        return True
+    if _outcome_at(collapse, collapse.bracket[1]) == "unbounded":
+        return True
+    if _outcome_at(unbounded, unbounded.bracket[0]) == "collapse":
+        return True
+    return collapse.bracket[1] >= unbounded.bracket[0]
+
+
+def _outcome_at(point: BoundaryPoint, mu: float) -> str | None:
+    return next((o for m, o in reversed(point.history) if m == mu), None)
+
+
+def band_note(collapse: BoundaryPoint, unbounded: BoundaryPoint) -> str:
+    """The text of a closed band (:func:`band_closed`) for tables, JSON and plots."""
+    if not collapse.history and not unbounded.history:  # exact lines
+        return (f"no size-control band: the lines meet (collapse at mu* = {collapse.mu:.6g}, "
+                f"unbounded growth at mu* = {unbounded.mu:.6g}, exact)")
+    lo, hi = collapse.bracket[0], unbounded.bracket[1]
+    runs = (_outcome_at(collapse, collapse.bracket[1]) == "unbounded"
+            or _outcome_at(unbounded, unbounded.bracket[0]) == "collapse")
+    why = ("a verified run at the end of one bracket has the other line's outcome" if runs
+           else "the two brackets touch, so any band is narrower than them")
+    return (f"no size-control band: mu* = {lo:.6g} collapses and mu* = {hi:.6g} grows without "
+            f"bound, and {why}")
 
 
 def interval_width(sweep: BoundarySweep, chi: float) -> float | None:

@@ -8,16 +8,27 @@ differences ``d_i = v_{i+1} - v_i``, the observed order ``p`` through the last t
 
 Verdict rule
 ------------
-A quantity is ``converged`` if
+Each quantity gets one of :data:`VERDICTS`, by these rules in order:
 
-* its last difference is below the absolute floor, ``|d_last| <= atol + rtol |v_last|``
-  (defaults ``atol = 1e-9``, ``rtol = 1e-7``: below the resolution of the steady-state test), or
-* it has at least two differences, they have one sign, and each of the last two ratios of
-  successive differences (the only one with three grids) is at least ``RATIO = 3`` for a
-  doubling of ``N`` (second order gives 4, first order 2), with the ratio's threshold scaled as
-  ``3^(log2(n_{i+1}/n_i))`` for other refinement factors;
+* ``not_applicable``: a quantity of a living body (every quantity but the resorbed fraction) when
+  the run collapsed completely on some grid: the value belongs to tissue at the resorption
+  floor, not to the model's state.
+* ``not_converged``: the value is not finite on some grid (an undecided line), or fewer than two
+  grids.
+* ``converged`` (exactly): a run quantity with the same value on every grid, bit for bit (nothing
+  resorbed, every cell resorbed).
+* ``unresolved``: the last difference is at or below the resolution of the values, so the grids
+  agree to within it and no order can be measured: for a phase line the width of its widest
+  verified bracket (identical brackets included), for a run quantity the absolute floor
+  ``atol + rtol |v_last|`` (defaults ``atol = 1e-9``, ``rtol = 1e-7``: below the resolution of
+  the steady-state test). Quote the value with that resolution, not as converged.
+* ``converged``: at least two differences, of one sign, each of the last two ratios of
+  successive differences (the only one with three grids) at least ``RATIO = 3`` for a doubling
+  of ``N`` (second order gives 4, first order 2; the threshold scales as
+  ``3^(log2(n_{i+1}/n_i))`` for other refinement factors);
+* else ``not_converged``.
 
-else ``not_converged``. A quantity that is not finite on some grid is ``not_converged``.
+The JSON ``"converged"`` is true only for ``converged``.
 
 Quantities
 ----------
@@ -48,8 +59,13 @@ import numpy as np
 
 from .tradeoff.numerics import observed_order, richardson
 
-__all__ = ["QUANTITIES", "HORIZON_QUANTITIES", "RATIO", "ConvergenceResult",
-           "QuantityConvergence", "convergence", "verdict"]
+__all__ = ["QUANTITIES", "HORIZON_QUANTITIES", "RATIO", "VERDICTS", "ConvergenceResult",
+           "QuantityConvergence", "convergence", "verdict", "judge"]
+
+#: the verdicts of the rule (module docstring)
+VERDICTS = ("converged", "not_converged", "unresolved", "not_applicable")
+#: the quantities that keep a meaning for a completely collapsed body
+_COLLAPSE_QUANTITIES = ("resorbed_fraction", "resorbed_fraction_cells")
 
 #: the reported quantities and how each is read from a run
 QUANTITIES = {
@@ -85,21 +101,39 @@ def _necrotic_radius(profiles) -> float:
 RATIO = 3.0
 
 
-def verdict(n, values, *, atol: float = 1e-9, rtol: float = 1e-7) -> bool:
-    """The rule of the module docstring: True for ``converged``."""
+def judge(n, values, *, atol: float = 1e-9, rtol: float = 1e-7,
+          resolution: float | None = None, applicable: bool = True) -> str:
+    """The verdict of the module docstring's rule, one of :data:`VERDICTS`.
+
+    ``resolution`` is the resolution of a phase line's values (its widest bracket; None for a
+    run quantity, whose resolution is ``atol + rtol |v_last|``); ``applicable`` is False for a
+    quantity of a living body when a run collapsed."""
+    if not applicable:
+        return "not_applicable"
     v = np.asarray(values, dtype=float)
     if v.size < 2 or not np.all(np.isfinite(v)):
-        return False
+        return "not_converged"
     d = np.diff(v)
-    if abs(d[-1]) <= atol + rtol * abs(v[-1]):
-        return True
+    if resolution is None and np.all(d == 0.0):
+        return "converged"
+    floor = atol + rtol * abs(v[-1])
+    if resolution is not None:
+        floor = max(floor, float(resolution))
+    if abs(d[-1]) <= floor:
+        return "unresolved"
     if d.size < 2 or np.any(d == 0.0) or np.any(np.sign(d) != np.sign(d[-1])):
-        return False
+        return "not_converged"
     for i in range(max(0, d.size - 3), d.size - 1):
         needed = RATIO ** math.log2(float(n[i + 2]) / float(n[i + 1]))
         if abs(d[i]) / abs(d[i + 1]) < needed:
-            return False
-    return True
+            return "not_converged"
+    return "converged"
+
+
+def verdict(n, values, *, atol: float = 1e-9, rtol: float = 1e-7,
+            resolution: float | None = None) -> bool:
+    """True if :func:`judge` says ``converged``."""
+    return judge(n, values, atol=atol, rtol=rtol, resolution=resolution) == "converged"
 
 
 @dataclass(frozen=True)
@@ -112,7 +146,12 @@ class QuantityConvergence:
     differences: tuple
     observed_order: float | None
     richardson: float | None
-    converged: bool
+    verdict: str
+
+    @property
+    def converged(self) -> bool:
+        """True only for the verdict ``converged``."""
+        return self.verdict == "converged"
 
     def as_dict(self) -> dict:
         """JSON form; a value that is not finite (an undecided line) is None."""
@@ -121,7 +160,7 @@ class QuantityConvergence:
 
         return {"values": plain(self.values), "differences": plain(self.differences),
                 "observed_order": self.observed_order, "richardson": self.richardson,
-                "converged": self.converged}
+                "converged": self.converged, "verdict": self.verdict}
 
 
 @dataclass(frozen=True)
@@ -150,16 +189,26 @@ class ConvergenceResult:
         return data
 
 
-def _study(name, n, values, atol, rtol) -> QuantityConvergence:
+def _study(name, n, values, atol, rtol, *, resolution=None,
+           applicable=True) -> QuantityConvergence:
     finite = all(math.isfinite(v) for v in values)
-    order = observed_order(n[-3:], values[-3:]) if len(n) >= 3 and finite else None
-    estimate = None
+    judged = judge(n, values, atol=atol, rtol=rtol, resolution=resolution,
+                   applicable=applicable)
+    order = estimate = None
+    if len(n) >= 3 and finite and judged != "not_applicable":
+        order = observed_order(n[-3:], values[-3:])
     if order is not None:
         estimate = float(richardson(n, values, order=order).value)
     return QuantityConvergence(name=name, values=tuple(values),
                                differences=tuple(float(d) for d in np.diff(values)),
-                               observed_order=order, richardson=estimate,
-                               converged=verdict(n, values, atol=atol, rtol=rtol))
+                               observed_order=order, richardson=estimate, verdict=judged)
+
+
+def _widest(points) -> float:
+    """The widest bracket of a line's points (0 where one is undecided: the values say it)."""
+    widths = [point.bracket[1] - point.bracket[0] for point in points
+              if point.bracket[0] is not None]
+    return max(widths, default=0.0)
 
 
 def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | None = None, *,
@@ -256,7 +305,9 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         outcomes.append(run.outcome)
         for q in names:
             values[q].append(float(table[q](run, read)))
-    studies = {q: _study(q, grids, values[q], atol, rtol) for q in names}
+    collapsed = "collapse" in outcomes
+    studies = {q: _study(q, grids, values[q], atol, rtol,
+                         applicable=not collapsed or q in _COLLAPSE_QUANTITIES) for q in names}
     points = ()
     if boundary is not None:
         from analysis.phase.horizon import find_horizon_boundary
@@ -270,7 +321,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         if all(point.mu is not None for point in found):
             studies["mu_resorbed"] = _study("mu_resorbed", grids,
                                             [point.mu_interpolated for point in found], atol,
-                                            rtol)
+                                            rtol, resolution=_widest(found))
     if lines:
         from analysis.phase.boundary import find_boundary
 
@@ -282,7 +333,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         for side, side_points in found.items():
             name = f"mu_{side}"
             mus = [math.nan if point.mu is None else float(point.mu) for point in side_points]
-            studies[name] = _study(name, grids, mus, atol, rtol)
+            studies[name] = _study(name, grids, mus, atol, rtol,
+                                   resolution=_widest(side_points))
         points = points + tuple({"side": side, "n": k, **_point_summary(point)}
                                 for side, side_points in found.items()
                                 for k, point in zip(grids, side_points))

@@ -1,0 +1,186 @@
+"""The collapse line of the well-posed model as a law of its length ``ell = growth_gradient``.
+
+    python -m analysis.studies.ell_law [--out docs/numerics.md] [--tol 5e-4] [--jobs 2]
+
+computes the collapse line at the points :data:`POINTS` for the lengths :data:`ELLS` on the
+grid ``N = max(50, 10/ell)`` (at least ten cells per length), holds it against the law of
+:mod:`symbolic.ell_law` (slope ``B`` derived in closed form, offset ``A`` fitted per point on
+``ell <= 0.1``) and prints the markdown table, or, with ``--out``, writes it into that file
+between the markers :data:`BEGIN` and :data:`END`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from analysis.phase.boundary import BoundaryProblem, find_boundary
+from symbolic.ell_law import law_slope
+
+__all__ = ["POINTS", "ELLS", "grid_for", "LawFit", "fit_law", "collapse_lines", "table",
+           "ell_trend", "main"]
+
+#: ``(sigma*, chi)`` at kappa = 1, p_ext = -1: two with the front from the centre, one from the edge
+POINTS = ((0.15, 6.5), (0.1, 6.5), (-0.4, 4.0))
+#: the lengths, halving from 0.4
+ELLS = (0.4, 0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625)
+#: cells per length at least, and the largest length the law is fitted and held against
+CELLS_PER_LENGTH, FIT_ELL_MAX = 10, 0.1
+BEGIN, END = "<!-- ell-law table: begin -->", "<!-- ell-law table: end -->"
+
+
+def grid_for(ell: float) -> int:
+    """``N = max(50, ceil(10 / ell))``: at least ten cells per length."""
+    return max(50, math.ceil(CELLS_PER_LENGTH / ell - 1e-9))
+
+
+@dataclass(frozen=True)
+class LawFit:
+    """``mu*_c(ell) = A + B ln(1/ell)`` at one point: ``B`` the closed form of
+    :func:`symbolic.ell_law.law_slope` (``fitted = False``, only ``A`` by least squares) or
+    fitted too, on the lines with ``ell <= FIT_ELL_MAX``; ``residuals`` there."""
+
+    sigma: float
+    chi: float
+    slope: float
+    offset: float
+    fitted: bool
+    residuals: tuple[float, ...]
+
+    def __call__(self, ell):
+        return self.offset + self.slope * np.log(1.0 / np.asarray(ell, dtype=float))
+
+    @property
+    def max_residual(self) -> float:
+        return float(np.max(np.abs(self.residuals))) if self.residuals else math.nan
+
+
+def fit_law(sigma: float, chi: float, ells, lines, *, fitted: bool = False) -> LawFit:
+    """The law at ``(sigma*, chi)`` against the computed ``lines`` at ``ells`` (module
+    docstring): ``A`` (and ``B`` if ``fitted``) by least squares on ``ell <= FIT_ELL_MAX``."""
+    ells, lines = np.asarray(ells, float), np.asarray(lines, float)
+    use = ells <= FIT_ELL_MAX + 1e-12
+    x = np.log(1.0 / ells[use])
+    if fitted:
+        slope, offset = (float(c) for c in np.polyfit(x, lines[use], 1))
+    else:
+        slope = float(law_slope(sigma))
+        offset = float(np.mean(lines[use] - slope * x))
+    fit = LawFit(sigma, chi, slope, offset, fitted, ())
+    return LawFit(sigma, chi, slope, offset, fitted,
+                  tuple(float(v) for v in lines[use] - fit(ells[use])))
+
+
+def collapse_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4) -> list[dict]:
+    """The collapse line at each length (a verified bracket of width ``tol``)."""
+    rows = []
+    for ell in ells:
+        n = grid_for(ell)
+        point = find_boundary(BoundaryProblem(chi=chi, sigma=sigma, n=n, growth_gradient=ell),
+                              "collapse", tol=tol)
+        rows.append({"sigma": sigma, "chi": chi, "ell": ell, "n": n, "status": point.status,
+                     "mu": point.mu, "bracket": list(point.bracket), "runs": point.runs,
+                     "seconds": point.seconds})
+    return rows
+
+
+def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
+    """The collapse line of ``params`` (all but ``mu*`` and ``growth_gradient``) at each length
+    of ``lengths`` on ``grid_for(ell)`` cells, with both laws (:func:`fit_law`) fitted to the
+    lines with ``ell <= FIT_ELL_MAX``: the JSON of ``sizecontrol convergence --lengths``."""
+    from symbolic.errors import ParameterError, check_real
+
+    ells = sorted({check_real("lengths", e, lower=0.0, lower_open=True, upper=1.0)
+                   for e in lengths}, reverse=True)
+    if len(ells) < 2:
+        raise ParameterError(f"`lengths` must hold at least two lengths, got {list(lengths)}")
+    rows = []
+    for ell in ells:
+        n = grid_for(ell)
+        problem = BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+                                  load=params.load, n=n, necrotic_floor=params.necrotic_floor,
+                                  growth_gradient=ell)
+        point = find_boundary(problem, "collapse", tol=tol, cache=cache)
+        rows.append({"ell": ell, "n": n, "status": point.status, "mu": point.mu,
+                     "bracket": list(point.bracket), "runs": point.runs})
+    done = [r for r in rows if r["mu"] is not None]
+    laws = {}
+    if sum(r["ell"] <= FIT_ELL_MAX + 1e-12 for r in done) >= 2:
+        for name, fitted in (("closed_form", False), ("fitted", True)):
+            fit = fit_law(params.sigma, params.chi, [r["ell"] for r in done],
+                          [r["mu"] for r in done], fitted=fitted)
+            laws[name] = {"B": fit.slope, "A": fit.offset, "residuals": list(fit.residuals),
+                          "max_residual": fit.max_residual, "lines_fitted": len(fit.residuals),
+                          "constants_fitted": 2 if fitted else 1}
+    return {"sigma": params.sigma, "chi": params.chi, "kappa": params.kappa,
+            "load": params.load, "tol": tol, "fit_ell_max": FIT_ELL_MAX, "lines": rows,
+            "law": laws}
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: per point and length the computed line and both laws with their residuals,
+    then per point the laws' constants and largest residuals on ``ell <= FIT_ELL_MAX``."""
+    out = ["| sigma*, chi | ell | N | collapse line (bracket) | law, closed-form B | residual "
+           "| law, fitted B | residual |", "|---|---|---|---|---|---|---|---|"]
+    summary = ["| sigma*, chi | closed-form B = 3 sigma*/(1 - sigma*) (0 for sigma* < 0) "
+               "| its A | largest residual | fitted B | its A | largest residual |",
+               "|---|---|---|---|---|---|---|"]
+    for sigma, chi in POINTS:
+        mine = [r for r in rows if (r["sigma"], r["chi"]) == (sigma, chi)]
+        done = [r for r in mine if r["mu"] is not None]
+        if not done:
+            continue
+        ells, mus = [r["ell"] for r in done], [r["mu"] for r in done]
+        closed = fit_law(sigma, chi, ells, mus)
+        free = fit_law(sigma, chi, ells, mus, fitted=True)
+        for row in mine:
+            if row["mu"] is None:
+                out.append(f"| {sigma:g}, {chi:g} | {row['ell']:g} | {row['n']} | undecided "
+                           "| | | | |")
+                continue
+            lo, hi = row["bracket"]
+            inside = row["ell"] <= FIT_ELL_MAX + 1e-12
+            cells = []
+            for fit in (closed, free):
+                law = float(fit(row["ell"]))
+                mark = "" if inside else " (not fitted)"
+                cells.append(f"{law:.4f} | {row['mu'] - law:+.4f}{mark}")
+            out.append(f"| {sigma:g}, {chi:g} | {row['ell']:g} | {row['n']} | {row['mu']:.5f} "
+                       f"({lo:.5f} .. {hi:.5f}) | " + " | ".join(cells) + " |")
+        summary.append(f"| {sigma:g}, {chi:g} | {closed.slope:.4f} | {closed.offset:.4f} | "
+                       f"{closed.max_residual:.4f} | {free.slope:.4f} | {free.offset:.4f} | "
+                       f"{free.max_residual:.4f} |")
+    return "\n".join(out + [""] + summary)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m analysis.studies.ell_law",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--out", help="write the table into this file between the markers")
+    parser.add_argument("--tol", type=float, default=5e-4, help="bracket width (default 5e-4)")
+    args = parser.parse_args(argv)
+    rows = []
+    for sigma, chi in POINTS:
+        rows += collapse_lines(sigma, chi, tol=args.tol)
+        print(f"sigma* = {sigma:g}, chi = {chi:g} done", file=sys.stderr)
+    text = table(rows)
+    if args.out is None:
+        print(text)
+        return 0
+    with open(args.out) as handle:
+        page = handle.read()
+    if BEGIN not in page or END not in page:
+        raise SystemExit(f"{args.out}: no markers {BEGIN!r} ... {END!r}")
+    head, rest = page.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    with open(args.out, "w") as handle:
+        handle.write(head + BEGIN + "\n" + text + "\n" + END + tail)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
