@@ -91,3 +91,21 @@ def test_continuation_rows_refuse_bad_input(kwargs, name):
         continuation_rows(problem, **{"chi": [1.0], **kwargs})
     with pytest.raises(ParameterError, match="`problem`"):
         continuation_rows(None, [1.0])
+
+
+def test_well_posed_fold_with_its_witness_is_the_collapse_line():
+    """growth_gradient = 0.1: the first fold is local by its mode, but the run from g0 just
+    below it collapses completely (the witness), so the row reports it as the collapse line; it
+    agrees with the secant search's verified bracket within that bracket's width."""
+    from analysis.phase.boundary import find_boundary
+    from analysis.phase.continuation import WITNESS_OFFSET, continuation_point
+
+    problem = BoundaryProblem(chi=6.5, sigma=0.15, n=50, growth_gradient=0.1)
+    row = continuation_point(problem)
+    assert row["status"] == "fold_collapse", row["message"]
+    assert row["witness"]["outcome"] == "collapse"
+    assert row["witness"]["mu"] == row["mu_collapse"] - WITNESS_OFFSET
+    point = find_boundary(problem, "collapse", tol=1e-3)
+    lo, hi = point.bracket
+    assert lo - 1e-3 <= row["mu_collapse"] <= hi + 1e-3
+    assert problem.simulate(row["mu_collapse"] + 2e-3, t_end=2000.0).outcome == "size_control"

@@ -19,7 +19,7 @@ from ._common import (
 __all__ = ["register"]
 
 #: the benchmarks of ``sizecontrol bench``, by name: the function of :mod:`analysis.studies.bench`
-BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "speed",
+BENCHMARKS = ("reduced", "simulate", "boundary", "presets", "continuation", "fold", "speed",
               "end-to-end")
 
 
@@ -157,8 +157,9 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks (medians of repeated runs)")
     p.add_argument("which", choices=BENCHMARKS,
                    help="what to benchmark (boundary: the full Fig. 7B sweep, the longest; "
-                   "presets and continuation: minutes; speed: before/after the compiled "
-                   "kernels, minutes; end-to-end: the Fig. 7B sweep and the figure builds "
+                   "presets and continuation: minutes; fold: the well-posed model's collapse "
+                   "line by fold continuation against the secant, a minute; speed: "
+                   "before/after the compiled kernels, minutes; end-to-end: the Fig. 7B sweep and the figure builds "
                    "against --baseline)")
     p.add_argument("--repeat", type=count(1), default=None, help="repetitions (default: 7 reduced, 3 "
                    "simulate, presets and speed, 1 boundary and continuation)")

@@ -22,6 +22,7 @@ docs/numerics.md, from ``sizecontrol bench continuation``):
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 from analysis.phase.boundary import BoundaryProblem
@@ -32,19 +33,50 @@ from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map
 from symbolic.errors import check_instance
 
-__all__ = ["ContinuationRows", "continuation_point", "continuation_rows"]
+__all__ = ["ContinuationRows", "continuation_point", "continuation_rows", "WITNESS_OFFSET"]
 
 
-def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False) -> dict:
-    """The continuation estimate of ``mu_collapse`` for one problem, as plain data."""
+#: how far below a local fold the witness run is made (:func:`continuation_point`)
+WITNESS_OFFSET = 2e-4
+
+
+def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
+                       witness_offset: float = WITNESS_OFFSET) -> dict:
+    """The continuation estimate of ``mu_collapse`` for one problem, as plain data.
+
+    A local first fold (``status = "local_fold"``) is the collapse line when the body, started
+    as the bracket searches start it (``g0``, the problem's outcome test), collapses completely
+    just below it: one *witness* run at ``mu_fold - witness_offset``. If it collapses, the row
+    reports ``mu_collapse = mu_fold`` with ``status = "fold_collapse"`` and the witness; if not,
+    the fold stays a ``local_fold`` (the paper's model: a resorbed core and the body goes on).
+    """
     lower, upper = problem.analytic()
     mu_start = lower + 0.5 * (upper - lower) if upper > lower else lower
+    # the well-posed model's fold is decided by the witness run, not by eigenvalues
+    witnessed = problem.growth_gradient > 0 and not follow_front
     result = collapse_fold(problem.params(mu_start), problem.n, g0=problem.g0,
-                           mu_start=mu_start, follow_front=follow_front)
-    return {"chi": problem.chi, "mu_collapse": result.mu_collapse if result.found else None,
-            "mu_unbounded": None, "status": result.status, "kind": result.kind,
-            "mu_first_fold": result.mu_fold, "message": result.message,
-            "runs": 1 + len(result.stages), "seconds": result.seconds}
+                           mu_start=mu_start, follow_front=follow_front,
+                           stability=not witnessed)
+    row = {"chi": problem.chi, "mu_collapse": result.mu_collapse if result.found else None,
+           "mu_unbounded": None, "status": result.status, "kind": result.kind,
+           "mu_first_fold": result.mu_fold, "message": result.message,
+           "runs": 1 + len(result.stages), "seconds": result.seconds}
+    if result.status == "local_fold":
+        clock = time.perf_counter()
+        mu = result.mu_fold - witness_offset
+        run = problem.simulate(mu, t_end=problem.max_t_end)
+        row["witness"] = {"mu": mu, "outcome": run.outcome, "reason": run.reason}
+        row["runs"] += 1
+        row["seconds"] += time.perf_counter() - clock
+        if run.outcome == "collapse":
+            branch = result.branch
+            row.update(mu_collapse=result.mu_fold, status="fold_collapse",
+                       message=f"fold at mu = {result.mu_fold:.10g} (local: mode radius "
+                       f"{branch.fold_mode_radius:.3g}, participation "
+                       f"{branch.fold_participation:.3g}); witness: the run from g0 = "
+                       f"{problem.g0:g} at mu = {mu:.8g} ({witness_offset:g} below) collapses "
+                       "completely, so the fold is the collapse line")
+    return row
 
 
 def _task(args) -> dict:

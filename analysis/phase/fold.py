@@ -145,7 +145,8 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
                   mu_stop: float | None = None, tol_mu: float = 1e-9,
                   freeze_resorbed: bool = False, follow_front: bool = False,
                   front_offset: float = 1e-3, max_stages: int | None = None,
-                  max_points: int = 200, raise_on_failure: bool = False) -> FoldResult:
+                  max_points: int = 200, stability: bool = True,
+                  raise_on_failure: bool = False) -> FoldResult:
     """``mu_collapse`` as the fold of the stable steady-state branch (beyond the paper).
 
     Simulates from the uniform ``|G| = g0`` at ``mu_start`` (default ``params.mu``, which must lie
@@ -182,6 +183,10 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
     front_offset : how far below a local fold the run that finds the next branch is made.
     max_stages : local folds followed at most (default ``2 n``).
     max_points : branch points per branch before giving up.
+    stability : check the start's linear stability and that of the branch past the fold (dense
+        eigenvalues, most of the cost); off, the start is taken as stable because the run
+        settled onto it, and a caller decides what the fold means by a run (the witness of
+        :func:`analysis.phase.continuation.continuation_point`).
     raise_on_failure : raise :class:`SolverError` instead of returning ``found = False``.
 
     Returns
@@ -222,17 +227,17 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
                       f"({run.reason}); start inside the size-control region")
     disc = search.disc
     start = solve_steady(disc, disc.combine(run.y[-1], run.z[-1]), mu_start,
-                         freeze_resorbed=freeze)
+                         freeze_resorbed=freeze, stability=stability)
     state["start"] = start
     if not start.converged:
         status = "singular" if start.status == "singular" else "start_failed"
         return finish(status, f"steady state at mu = {mu_start:g}: {start.message}")
-    if start.stable is None:
+    if stability and start.stable is None:
         return finish("singular", f"the steady state at mu = {mu_start:g} has a neutral "
                       f"direction (max Re lambda = {start.max_real:.3g}, round-off of 0): "
                       f"{int(np.sum(start.resorbed))} resorbed cells at the singular centre "
                       "(docs/design.md, point 5); freeze_resorbed=True or follow_front=True treats them")
-    if not start.stable:
+    if stability and not start.stable:
         return finish("start_unstable", f"the steady state at mu = {mu_start:g} is unstable "
                       f"(max Re lambda = {start.max_real:.3g})")
     x, mu = start.x, mu_start
@@ -242,7 +247,7 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
         if not branch.fold_found:
             return finish(branch.status, f"no fold located below mu = {mu:.8g} with "
                           f"{int(np.sum(branch.frozen))} resorbed cells: {branch.message}")
-        if len(branches) == 1:
+        if len(branches) == 1 and stability:
             state["after"] = _point_stability(disc, branch.frozen, branch.points[-1])
         if _fold_kind(branch) == "global" and not stages:
             return finish("fold", f"global fold: {branch.message}", branch.mu_fold)

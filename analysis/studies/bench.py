@@ -17,7 +17,8 @@ import numpy as np
 from symbolic.errors import ParameterError
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
-           "bench_continuation", "bench_speed", "bench_end_to_end", "console_command"]
+           "bench_continuation", "bench_fold", "bench_speed", "bench_end_to_end",
+           "console_command"]
 
 
 def console_command() -> list[str]:
@@ -245,6 +246,45 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
                          "speedup": t_bis / max(t_cont, 1e-9)})
     return {"benchmark": "continuation", "repeat": repeat, "sigma": 0.0, "n": n, "rows": rows,
             "goals": {"speedup": 20.0}}
+
+
+def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: int = 100,
+               growth_gradient: float = 0.1, tol: float = 1e-3) -> dict:
+    """The well-posed model's collapse line by fold continuation with its witness run
+    (:func:`analysis.phase.continuation.continuation_point`) against the secant search at
+    ``tol`` (:func:`analysis.phase.boundary.find_boundary`), per point: wall and CPU seconds
+    (medians), runs, and the difference of the two lines (the goals: at least 10x faster, within
+    ``tol``). No cache: every point is computed."""
+    from analysis.phase.boundary import BoundaryProblem, find_boundary
+    from analysis.phase.continuation import continuation_point
+
+    def timed(fn):
+        wall, cpu, out = [], [], []
+        for _ in range(repeat):
+            w, c = time.perf_counter(), time.process_time()
+            out.append(fn())
+            wall.append(time.perf_counter() - w)
+            cpu.append(time.process_time() - c)
+        return out[-1], statistics.median(wall), statistics.median(cpu)
+
+    rows = []
+    for c in chi:
+        problem = BoundaryProblem(chi=float(c), sigma=sigma, n=n,
+                                  growth_gradient=growth_gradient)
+        fold, fold_wall, fold_cpu = timed(lambda: continuation_point(problem))
+        point, sec_wall, sec_cpu = timed(lambda: find_boundary(problem, "collapse", tol=tol))
+        difference = (None if fold["mu_collapse"] is None or point.mu is None
+                      else fold["mu_collapse"] - point.mu)
+        rows.append({"chi": float(c), "fold_status": fold["status"],
+                     "fold_mu": fold["mu_collapse"], "fold_runs": fold["runs"],
+                     "fold_seconds": fold_wall, "fold_cpu_seconds": fold_cpu,
+                     "secant_mu": point.mu, "secant_runs": point.runs,
+                     "secant_seconds": sec_wall, "secant_cpu_seconds": sec_cpu,
+                     "difference": difference, "speedup_cpu": sec_cpu / max(fold_cpu, 1e-9),
+                     "speedup_wall": sec_wall / max(fold_wall, 1e-9)})
+    return {"benchmark": "fold", "repeat": repeat, "sigma": sigma, "n": n,
+            "growth_gradient": growth_gradient, "tol": tol, "rows": rows,
+            "goals": {"speedup": 10.0, "difference": tol}}
 
 
 def _write_document(out: str | None, text: str) -> None:
