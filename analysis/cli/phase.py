@@ -110,7 +110,7 @@ def _boundary(args) -> None:
                          f"{cell(r['mu_unbounded']):>14} {r['runs']:>6} {r['seconds']:>9.3g}")
             if "mu_survival" in r:
                 lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
-            if r.get("band") == "closed":
+            if "note" in r:
                 lines.append(f"{'':>8} {r['note']}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")

@@ -31,7 +31,8 @@ from symbolic.errors import (
 from .boundary import ALL_SIDES, SIDES, STRATEGIES, BoundaryPoint, BoundaryProblem, find_boundary
 
 __all__ = ["BoundarySweep", "boundary_sweep", "interval_width", "band_closed", "band_note",
-           "answers_exactly", "SWEEP_STRATEGIES", "REDUCED_MODEL", "PDE_MODEL"]
+           "answers_exactly", "second_collapse", "SWEEP_STRATEGIES", "REDUCED_MODEL",
+           "PDE_MODEL"]
 
 
 def _warm_start(problem: BoundaryProblem, side: str, tol: float,
@@ -155,8 +156,14 @@ class BoundarySweep:
                 row["seconds"] += middle.seconds
                 row["status"].insert(1, middle.status)
                 row["brackets"].insert(1, list(middle.bracket))
+            again = None if closed else second_collapse(lower, upper)
             if closed:
                 row["note"] = band_note(lower, upper)
+            elif again is not None:
+                row["collapse_below_unbounded"] = again
+                row["note"] = (f"not monotone in mu*: the body collapses again at mu* = "
+                               f"{again:.6g}, below the unbounded line; the size-control band "
+                               "ends below it")
             out.append(row)
         return out
 
@@ -307,18 +314,33 @@ def _reduced_sweep(problem: BoundaryProblem, chi, survival: bool) -> BoundarySwe
 
 def band_closed(collapse: BoundaryPoint, unbounded: BoundaryPoint) -> bool:
     """True if the two lines leave no size-control band (at the resolution of their brackets):
-    exact lines that meet; or verified runs that show it, the upper end of the collapse bracket
-    grown without bound or the lower end of the unbounded bracket collapsed; or brackets that
-    touch or overlap (a band, if any, narrower than them)."""
+    exact lines that meet; brackets that touch or overlap (a band, if any, narrower than them);
+    or a run at the upper end of the collapse bracket that grew without bound, with no run of
+    either search between the two brackets' outer ends in size control. A collapse at the lower end of the unbounded bracket alone does not
+    close the band: the outcome need not be monotone in ``mu*`` (:func:`second_collapse`)."""
     if collapse.mu is None or unbounded.mu is None:
         return False
-    if unbounded.mu <= collapse.mu:
+    if not collapse.history and not unbounded.history:
+        return unbounded.mu <= collapse.mu
+    if collapse.bracket[1] >= unbounded.bracket[0]:
         return True
-    if _outcome_at(collapse, collapse.bracket[1]) == "unbounded":
-        return True
-    if _outcome_at(unbounded, unbounded.bracket[0]) == "collapse":
-        return True
-    return collapse.bracket[1] >= unbounded.bracket[0]
+    lo, hi = collapse.bracket[0], unbounded.bracket[1]
+    if any(lo <= m <= hi and o == "size_control"
+           for m, o in collapse.history + unbounded.history):
+        return False
+    return _outcome_at(collapse, collapse.bracket[1]) == "unbounded"
+
+
+def second_collapse(collapse: BoundaryPoint, unbounded: BoundaryPoint) -> float | None:
+    """The ``mu*`` of a run that collapsed completely above a size-controlled run, below the
+    unbounded line (the largest such), or None: the outcome is then not monotone in ``mu*``
+    and the size-control band ends below the unbounded line."""
+    runs = collapse.history + unbounded.history
+    controlled = [m for m, o in runs if o == "size_control"]
+    if not controlled or unbounded.mu is None:
+        return None
+    again = [m for m, o in runs if o == "collapse" and min(controlled) < m < unbounded.mu]
+    return max(again) if again else None
 
 
 def _outcome_at(point: BoundaryPoint, mu: float) -> str | None:
@@ -331,9 +353,8 @@ def band_note(collapse: BoundaryPoint, unbounded: BoundaryPoint) -> str:
         return (f"no size-control band: the lines meet (collapse at mu* = {collapse.mu:.6g}, "
                 f"unbounded growth at mu* = {unbounded.mu:.6g}, exact)")
     lo, hi = collapse.bracket[0], unbounded.bracket[1]
-    runs = (_outcome_at(collapse, collapse.bracket[1]) == "unbounded"
-            or _outcome_at(unbounded, unbounded.bracket[0]) == "collapse")
-    why = ("a verified run at the end of one bracket has the other line's outcome" if runs
+    runs = _outcome_at(collapse, collapse.bracket[1]) == "unbounded"
+    why = ("the run at the upper end of the collapse bracket grew without bound" if runs
            else "the two brackets touch, so any band is narrower than them")
     return (f"no size-control band: mu* = {lo:.6g} collapses and mu* = {hi:.6g} grows without "
             f"bound, and {why}")

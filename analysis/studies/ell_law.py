@@ -22,7 +22,7 @@ from analysis.phase.boundary import BoundaryProblem, find_boundary
 from symbolic.ell_law import law_slope
 
 __all__ = ["POINTS", "ELLS", "grid_for", "LawFit", "fit_law", "collapse_lines", "table",
-           "ell_trend", "main"]
+           "ell_trend", "closure_length", "main"]
 
 #: ``(sigma*, chi)`` at kappa = 1, p_ext = -1: two with the front from the centre, one from the edge
 POINTS = ((0.15, 6.5), (0.1, 6.5), (-0.4, 4.0))
@@ -119,6 +119,42 @@ def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
     return {"sigma": params.sigma, "chi": params.chi, "kappa": params.kappa,
             "load": params.load, "tol": tol, "fit_ell_max": FIT_ELL_MAX, "lines": rows,
             "law": laws}
+
+
+def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02,
+                   tol: float = 1e-3) -> dict:
+    """The length ``ell`` at which the size-control band of ``params`` (all but ``mu*`` and
+    ``growth_gradient``) closes, by bisection in ``log ell`` between a length where it is
+    ``closed`` and one where it is open (``open_``), on ``grid_for(ell)`` cells, each step both
+    lines and :func:`analysis.phase.sweep.band_closed`; stops when the two lengths differ by a
+    factor ``1 + rel_tol``. Returns the bracket and every step."""
+    from analysis.phase.sweep import boundary_sweep
+
+    steps = []
+
+    def is_closed(ell):
+        problem = BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+                                  load=params.load, n=grid_for(ell), growth_gradient=ell)
+        sweep = boundary_sweep(problem, [params.chi], tol=tol, strategy="secant")
+        row = sweep.rows()[0]
+        steps.append({"ell": ell, "n": problem.n, "band": row["band"],
+                      "mu_collapse": row["mu_collapse"], "mu_unbounded": row["mu_unbounded"]})
+        return row["band"] == "closed"
+
+    lo, hi = sorted((closed, open_))
+    if is_closed(lo) == is_closed(hi):
+        return {"closed_below": None, "open_above": None, "steps": steps,
+                "reason": "the band is the same at both ends"}
+    shut_low = steps[0]["band"] == "closed"
+    while hi / lo > 1.0 + rel_tol:
+        mid = math.sqrt(lo * hi)
+        if is_closed(mid) == shut_low:
+            lo = mid
+        else:
+            hi = mid
+    return {"closed_below" if shut_low else "closed_above": lo if shut_low else hi,
+            "open_above" if shut_low else "open_below": hi if shut_low else lo,
+            "steps": steps}
 
 
 def table(rows: list[dict]) -> str:
