@@ -10,6 +10,8 @@
   (``python -m analysis.studies.boundary_runs``, the table of docs/boundaries.md);
 * :mod:`analysis.studies.convergence` -- one parameter point on several grids, with observed
   orders and a verdict (``sizecontrol convergence``, docs/numerics.md);
+* :mod:`analysis.studies.ell_law` -- the well-posed model's collapse line as a law of its length
+  (``python -m analysis.studies.ell_law``, ``sizecontrol convergence --lengths``, docs/numerics.md);
 * :mod:`analysis.studies.wellposed` -- models of the resorbed centre compared on grids
   (``python -m analysis.studies.wellposed``, docs/wellposed_study.md);
 * :mod:`analysis.studies.gradient_speed` -- the cost of the gradient regularisation in the

@@ -1,6 +1,8 @@
 """The collapse line of the well-posed model as a law of its length ``ell = growth_gradient``.
 
-    python -m analysis.studies.ell_law [--out docs/numerics.md] [--tol 5e-4] [--jobs 2]
+    python -m analysis.studies.ell_law [--out docs/numerics.md] [--tol 5e-4] [--save FILE]
+    python -m analysis.studies.ell_law --rows FILE [--out docs/numerics.md]
+    python -m analysis.studies.ell_law --closure SIGMA CHI CLOSED_ELL OPEN_ELL
 
 computes the collapse line at the points :data:`POINTS` for the lengths :data:`ELLS` on the
 grid ``N = max(50, 10/ell)`` (at least ten cells per length), holds it against the law of
@@ -12,6 +14,7 @@ between the markers :data:`BEGIN` and :data:`END`.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from dataclasses import dataclass
@@ -198,11 +201,32 @@ def main(argv=None) -> int:
                                      description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="write the table into this file between the markers")
     parser.add_argument("--tol", type=float, default=5e-4, help="bracket width (default 5e-4)")
+    parser.add_argument("--save", help="also write the computed lines here (JSON lines)")
+    parser.add_argument("--rows", help="make the table from lines saved by --save instead of "
+                        "computing them")
+    parser.add_argument("--closure", nargs=4, type=float, default=None,
+                        metavar=("SIGMA", "CHI", "CLOSED", "OPEN"),
+                        help="instead: the length at which the band closes at (SIGMA, CHI), by "
+                        "bisection between a closed and an open length (JSON)")
     args = parser.parse_args(argv)
-    rows = []
-    for sigma, chi in POINTS:
-        rows += collapse_lines(sigma, chi, tol=args.tol)
-        print(f"sigma* = {sigma:g}, chi = {chi:g} done", file=sys.stderr)
+    if args.closure:
+        from spheroid.parameters import SpheroidParameters
+
+        sigma, chi, closed, open_ = args.closure
+        print(json.dumps(closure_length(SpheroidParameters(sigma=sigma, chi=chi), closed,
+                                        open_)))
+        return 0
+    if args.rows:
+        with open(args.rows) as handle:
+            rows = [json.loads(line) for line in handle if line.strip()]
+    else:
+        rows = []
+        for sigma, chi in POINTS:
+            rows += collapse_lines(sigma, chi, tol=args.tol)
+            print(f"sigma* = {sigma:g}, chi = {chi:g} done", file=sys.stderr)
+        if args.save:
+            with open(args.save, "w") as handle:
+                handle.writelines(json.dumps(row) + "\n" for row in rows)
     text = table(rows)
     if args.out is None:
         print(text)
