@@ -431,7 +431,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         at ``rtol = 1e-6`` for ``sigma* = -0.4``), above the steady-state threshold.
     kernels : ``"auto"`` (the default: the compiled kernels, ahead-of-time from the cache of
         :mod:`spheroid.kernels.aot` (built on first use; the process then loads neither numba nor
-        scipy), else numba's just-in-time ones of :mod:`spheroid.kernels.compiled`, else numpy),
+        scipy), else numba's just-in-time ones of :mod:`spheroid.kernels.assembly`, else the same code uncompiled),
         ``"aot"`` or ``"numba"`` (either of these required) or ``"numpy"`` (the reference
         implementation of :mod:`spheroid.model.discretization`). Only BDF-DAE and IDA use them; IDA
         with ``"auto"`` takes numba's. All compiled kernels give the same run.

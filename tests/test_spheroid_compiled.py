@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from spheroid.model.discretization import Discretization, Grid
-from spheroid.model.layout import TABLE_COLUMNS, WORK_COLUMNS
+from spheroid.model.layout import LOWER, UPPER, TABLE_COLUMNS, WORK_COLUMNS
 from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
@@ -47,7 +47,7 @@ def _evaluate(x, per_cell, par):
     """Residual, row scales, banded Jacobian and per-cell table at ``x`` (each finite)."""
     n = per_cell.shape[1]
     w, phi, scale = np.empty((n, WORK_COLUMNS)), np.empty(4 * n), np.empty(4 * n)
-    ab, table = np.empty((10, 4 * n)), np.empty((n, TABLE_COLUMNS))
+    ab, table = np.empty((LOWER + UPPER + 1, 4 * n)), np.empty((n, TABLE_COLUMNS))
     assert assembly.dae_residual(x, per_cell, par, w, phi, scale)
     assert assembly.dae_jacobian(x, per_cell, par, w, ab)
     assert assembly.cell_table(x, per_cell, par, table)
@@ -58,13 +58,14 @@ _UNCOMPILED = """
 import json, sys
 import numpy as np
 from spheroid.kernels import assembly
+from spheroid.model.layout import LOWER, TABLE_COLUMNS, UPPER, WORK_COLUMNS
 cases = json.load(sys.stdin)
 out = []
 for x, per_cell, par in cases:
     x, per_cell, par = np.array(x), np.array(per_cell), np.array(par)
     n = per_cell.shape[1]
-    w, phi, scale = np.empty((n, 12)), np.empty(4 * n), np.empty(4 * n)
-    ab, table = np.empty((10, 4 * n)), np.empty((n, 21))
+    w, phi, scale = np.empty((n, WORK_COLUMNS)), np.empty(4 * n), np.empty(4 * n)
+    ab, table = np.empty((LOWER + UPPER + 1, 4 * n)), np.empty((n, TABLE_COLUMNS))
     assembly.dae_residual(x, per_cell, par, w, phi, scale)
     assembly.dae_jacobian(x, per_cell, par, w, ab)
     assembly.cell_table(x, per_cell, par, table)

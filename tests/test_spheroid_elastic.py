@@ -124,3 +124,15 @@ def test_grid_rejects_too_few_cells():
         SpheroidParameters(kappa=-1.0)
     with pytest.raises(ParameterError, match="`mu`"):
         SpheroidParameters(mu=float("nan"))
+
+
+def test_equilibrium_band_holds_the_whole_elastic_block(rng):
+    """The (2, 3) band of d residual / d z, cut from the combined Jacobian, loses no nonzero
+    entry of the block (with the gradient regularisation, whose band is the widest)."""
+    from jacobian_checks import dense_from_band
+
+    disc = Discretization(Grid(12), SpheroidParameters(sigma=0.3, growth_gradient=0.2))
+    y = 0.2 * rng.standard_normal(24)
+    lin = disc.linearize(y, disc.uniform_guess(y, 0.9) + 0.05 * rng.standard_normal(24))
+    banded = dense_from_band(disc.jacobian_banded(lin), disc.UPPER, 24)
+    np.testing.assert_array_equal(banded, disc.jacobian_dense(lin))

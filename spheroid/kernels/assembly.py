@@ -6,7 +6,7 @@ gradient regularisation of the growth law; the force balance of
 ``eq:full-sphere-stress-balance``; the kinematic recurrence) is evaluated here cell by cell:
 
 * :func:`dae_residual` -- ``Phi(x)`` and the scale of every row;
-* :func:`dae_jacobian` -- ``d Phi / d x`` in LAPACK band storage ``(l, u) = (4, 5)``;
+* :func:`dae_jacobian` -- ``d Phi / d x`` in LAPACK band storage ``(l, u) = (5, 5)``;
 * :func:`cell_table` -- every per-cell quantity (stresses, rates, damping factors), which the
   numpy-facing :class:`~spheroid.model.discretization.Linearization` and the results read.
 
@@ -266,33 +266,40 @@ def _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor, width):
 
 
 @kernel()
-def _gradient(x, k, n, ell_g, v0):
+def _gradient(x, k, n, ell_g, v0, log_floor, width):
     """The gradient regularisation of the growth law in the rates of cell ``k``
-    (:meth:`~spheroid.model.discretization.Discretization.gradient_rates`, the tensor Laplacian
+    (docs/numerics.md, "Gradient regularisation of the growth law", the tensor Laplacian
     ``ell_g^2 (Delta lR - 4 (lR - lT)/R^2, Delta lT + 2 (lR - lT)/R^2)`` of the growth laws
     ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` in finite volumes) from the
     ``lR, lT`` of the cell and its neighbours in ``x``: ``(g_R, g_theta, inner, outer,
-    centre)``, the coefficients those rates are linear in (``inner``, ``outer`` of the cell's
-    faces at ``R = k/n`` and ``(k+1)/n``, ``k`` counted from 0, and 0 at ``R = 0`` and
-    ``R = 1``; ``v0 = V0`` of the cell)."""
+    centre, d_inner, d_outer)``, the coefficients those rates are linear in (``inner``,
+    ``outer`` of the cell's faces at ``R = k/n`` and ``(k+1)/n``, ``k`` counted from 0, each
+    times the fade of the neighbour across it (:func:`_fade`: no flux into dead tissue), and 0
+    at ``R = 0`` and ``R = 1``; ``v0 = V0`` of the cell) and the derivatives of ``inner``,
+    ``outer`` with respect to the neighbour's ``log|G|``."""
     d_coef = ell_g * ell_g
     h = 1.0 / n
     per_volume = d_coef / v0
     l_r, l_t = x[SLOTS * k + LR], x[SLOTS * k + LT]
-    lap_r = lap_t = inner = outer = 0.0
+    lap_r = lap_t = inner = outer = d_inner = d_outer = 0.0
     if k > 0:
         node = k / n
-        inner = node * node / h * per_volume
+        face = node * node / h * per_volume
+        live, dlive = _fade(x[SLOTS * (k - 1) + LR] + 2.0 * x[SLOTS * (k - 1) + LT], log_floor, width)
+        inner, d_inner = face * live, face * dlive
         lap_r += inner * (x[SLOTS * (k - 1) + LR] - l_r)
         lap_t += inner * (x[SLOTS * (k - 1) + LT] - l_t)
     if k < n - 1:
         node = (k + 1) / n
-        outer = node * node / h * per_volume
+        face = node * node / h * per_volume
+        live, dlive = _fade(x[SLOTS * (k + 1) + LR] + 2.0 * x[SLOTS * (k + 1) + LT], log_floor, width)
+        outer, d_outer = face * live, face * dlive
         lap_r += outer * (x[SLOTS * (k + 1) + LR] - l_r)
         lap_t += outer * (x[SLOTS * (k + 1) + LT] - l_t)
     centre = d_coef * h / v0
     d = l_r - l_t
-    return lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre
+    return (lap_r - 4.0 * centre * d, lap_t + 2.0 * centre * d, inner, outer, centre, d_inner,
+            d_outer)
 
 
 @kernel(inline="always")
@@ -318,8 +325,9 @@ def _growth_rows(log_g, s, sc, m_r, m_t, chi, log_floor, width):
 
 @kernel()
 def _fade(log_g, log_floor, width):
-    """The factor on the gradient regularisation's rates of a cell and its derivative
-    (:meth:`~spheroid.model.discretization.Discretization.gradient_fade`)."""
+    """The factor on the gradient regularisation's rates of a cell and its derivative with
+    respect to ``log|G|``: the smoothstep of the cell's place in the floor's band (0 at the
+    floor, 1 at the band's top and above), whether the cell shrinks or grows."""
     x = min(max((log_g - log_floor) / width, 0.0), 1.0)
     if x >= 1.0:
         return 1.0, 0.0
@@ -342,24 +350,32 @@ def _add(ab, r, c, v):
 
 
 @kernel()
-def _gradient_jacobian(ab, k, n, factor, dfactor, grad_r, grad_t, inner, outer, centre):
+def _gradient_jacobian(ab, x, k, n, factor, dfactor, grad):
     """The gradient regularisation's entries in the rows of cell ``k`` of ``d Phi / d x``
-    (``ab``): its linear operator (:func:`_gradient`) times the fade factor (:func:`_fade`), and
-    the factor's derivative with respect to ``log|G|`` times its rates."""
+    (``ab``): its linear operator (:func:`_gradient`, ``grad`` its values) times the fade factor
+    (:func:`_fade`), the factor's derivative with respect to ``log|G|`` times its rates, and the
+    derivatives of the neighbours' fades on the faces."""
+    g_r, g_t, inner, outer, centre, d_inner, d_outer = grad
     own = -(inner + outer)
     lr, lt = SLOTS * k + LR, SLOTS * k + LT
     for block in range(2):
         row, other = SLOTS * k + block, SLOTS * k + LT - block
-        grad = grad_r if block == 0 else grad_t
+        rate = g_r if block == 0 else g_t
         couple = -4.0 * centre if block == 0 else -2.0 * centre
         _add(ab, row, row, factor * (own + couple))
         _add(ab, row, other, factor * -couple)
         if k > 0:
             _add(ab, row, row - SLOTS, factor * inner)
+            slope = factor * d_inner * (x[row - SLOTS] - x[row])
+            _add(ab, row, lr - SLOTS, slope)
+            _add(ab, row, lt - SLOTS, 2.0 * slope)
         if k < n - 1:
             _add(ab, row, row + SLOTS, factor * outer)
-        _add(ab, row, lr, dfactor * grad)
-        _add(ab, row, lt, 2.0 * dfactor * grad)
+            slope = factor * d_outer * (x[row + SLOTS] - x[row])
+            _add(ab, row, lr + SLOTS, slope)
+            _add(ab, row, lt + SLOTS, 2.0 * slope)
+        _add(ab, row, lr, dfactor * rate)
+        _add(ab, row, lt, 2.0 * dfactor * rate)
 
 
 @kernel()
@@ -423,7 +439,8 @@ def _gradient_pass(x, per_cell, par, w, phi):
     chi, log_floor, width, ell_g = par[P_CHI], par[P_LOG_FLOOR], par[P_FLOOR_WIDTH], par[P_ELL_G]
     nonfinite = 0.0
     for k in range(n):
-        grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
+        grad_r, grad_t, _, _, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k], log_floor,
+                                                  width)
         rate_r, rate_t = _growth_rows_gradient(w[k, C_LOG_G], w[k, _S], w[k, _SC], w[k, C_M_R],
                                                w[k, C_M_T], chi, log_floor, width, grad_r, grad_t)
         phi[SLOTS * k + LR], phi[SLOTS * k + LT] = rate_r, rate_t
@@ -433,7 +450,7 @@ def _gradient_pass(x, per_cell, par, w, phi):
 
 @kernel()
 def dae_jacobian(x, per_cell, par, w, ab):
-    """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(10, 4n)``); returns whether it is
+    """``d Phi / d x`` at ``x`` into ``ab`` (band storage, ``(LOWER + UPPER + 1, 4n)``); returns whether it is
     finite. Same values as :meth:`~spheroid.model.discretization.Discretization.dae_jacobian_banded`."""
     n = per_cell.shape[1]
     ex = _cells(x, per_cell, par, w)
@@ -455,9 +472,9 @@ def dae_jacobian(x, per_cell, par, w, ab):
         penalty, dpen = chi * _h(s, sc), chi * _log_slope(s, sc)
         raw_r, raw_t = w[k, C_M_R] + penalty, w[k, C_M_T] + penalty
         if ell_g > 0.0:  # the regularisation, faded out across the band (_growth_rows_gradient)
-            grad_r, grad_t, inner, outer, centre = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
+            grad = _gradient(x, k, n, ell_g, per_cell[PC_V0, k], log_floor, width)
             fade, dfade = _fade(log_g, log_floor, width)
-            _gradient_jacobian(ab, k, n, fade, dfade, grad_r, grad_t, inner, outer, centre)
+            _gradient_jacobian(ab, x, k, n, fade, dfade, grad)
         factor, dfactor = _damping(log_g, raw_r, raw_t, log_floor, width)
         p_rr, p_rt, p_tr, p_tt, g_r, g_t = _mix(log_g, factor, dfactor, raw_r, raw_t, log_floor,
                                                 width)
@@ -547,7 +564,8 @@ def cell_table(x, per_cell, par, table):
         dev, _ = _deviatoric(log_g, factor, log_floor, width)
         grad_r = grad_t = 0.0
         if ell_g > 0.0:
-            grad_r, grad_t, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k])
+            grad_r, grad_t, _, _, _, _, _ = _gradient(x, k, n, ell_g, per_cell[PC_V0, k],
+                                                      log_floor, width)
         fade, _ = _fade(log_g, log_floor, width)
         table[k, C_SIGMA], table[k, C_RAW_R], table[k, C_RAW_T] = sigma, raw_r, raw_t
         table[k, C_FACTOR], table[k, C_DFACTOR], table[k, C_DEV] = factor, dfactor, dev

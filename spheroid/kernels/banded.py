@@ -123,7 +123,9 @@ def band_factor_columns(lut, piv):
             l2 = lut[j, _KV + 2] * inverse
             l3 = lut[j, _KV + 3] * inverse
             l4 = lut[j, _KV + 4] * inverse
-            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3], lut[j, _KV + 4] = l1, l2, l3, l4
+            l5 = lut[j, _KV + 5] * inverse
+            lut[j, _KV + 1], lut[j, _KV + 2], lut[j, _KV + 3] = l1, l2, l3
+            lut[j, _KV + 4], lut[j, _KV + 5] = l4, l5
             for c in range(j + 1, ju + 1):
                 base = _KV + j - c
                 top = lut[c, base]
@@ -132,6 +134,7 @@ def band_factor_columns(lut, piv):
                     lut[c, base + 2] -= l2 * top
                     lut[c, base + 3] -= l3 * top
                     lut[c, base + 4] -= l4 * top
+                    lut[c, base + 5] -= l5 * top
         else:
             for i in range(1, km + 1):
                 lut[j, _KV + i] *= inverse
@@ -156,30 +159,33 @@ def band_solve_columns(lut, piv, b):
         _forward_columns(lut, piv, b, 0)
         _backward_columns(lut, b, n - 1)
         return
-    # forward elimination, w0..w4 = b[j..j+4]
-    w0, w1, w2, w3, w4 = b[0], b[1], b[2], b[3], b[4]
+    # forward elimination, w0..w5 = b[j..j+5]
+    w0, w1, w2, w3, w4, w5 = b[0], b[1], b[2], b[3], b[4], b[5]
     for j in range(n - LOWER - 1):
         jp = piv[j] - j
         t = w1 if jp == 1 else w0
         t = w2 if jp == 2 else t
         t = w3 if jp == 3 else t
         t = w4 if jp == 4 else t
+        t = w5 if jp == 5 else t
         w1 = w0 if jp == 1 else w1
         w2 = w0 if jp == 2 else w2
         w3 = w0 if jp == 3 else w3
         w4 = w0 if jp == 4 else w4
+        w5 = w0 if jp == 5 else w5
         b[j] = t
         w0 = w1 - lut[j, _KV + 1] * t
         w1 = w2 - lut[j, _KV + 2] * t
         w2 = w3 - lut[j, _KV + 3] * t
         w3 = w4 - lut[j, _KV + 4] * t
-        w4 = b[j + LOWER + 1]
+        w4 = w5 - lut[j, _KV + 5] * t
+        w5 = b[j + LOWER + 1]
     j = n - LOWER - 1
-    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4] = w0, w1, w2, w3, w4
+    b[j], b[j + 1], b[j + 2], b[j + 3], b[j + 4], b[j + 5] = w0, w1, w2, w3, w4, w5
     _forward_columns(lut, piv, b, j)
-    # back substitution, a0..a9 = b[j], b[j-1], .., b[j-9]
+    # back substitution, a0..a10 = b[j], b[j-1], .., b[j-10]
     a0, a1, a2, a3, a4 = b[n - 1], b[n - 2], b[n - 3], b[n - 4], b[n - 5]
-    a5, a6, a7, a8, a9 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10]
+    a5, a6, a7, a8, a9, a10 = b[n - 6], b[n - 7], b[n - 8], b[n - 9], b[n - 10], b[n - 11]
     for j in range(n - 1, _KV, -1):
         x = a0 * lut[j, _KV]
         b[j] = x
@@ -192,9 +198,11 @@ def band_solve_columns(lut, piv, b):
         a6 = a7 - lut[j, _KV - 7] * x
         a7 = a8 - lut[j, _KV - 8] * x
         a8 = a9 - lut[j, _KV - 9] * x
-        a9 = b[j - _KV - 1]
+        a9 = a10 - lut[j, _KV - 10] * x
+        a10 = b[j - _KV - 1]
     b[_KV], b[_KV - 1], b[_KV - 2], b[_KV - 3], b[_KV - 4] = a0, a1, a2, a3, a4
     b[_KV - 5], b[_KV - 6], b[_KV - 7], b[_KV - 8], b[_KV - 9] = a5, a6, a7, a8, a9
+    b[_KV - 10] = a10
     _backward_columns(lut, b, _KV)
 
 

@@ -274,8 +274,9 @@ class Discretization:
     def jacobian_banded(self, lin: Linearization) -> np.ndarray:
         """d residual / d z in ``scipy.linalg.solve_banded`` storage, ``(l, u) = (2, 3)``."""
         r, c, v = self._block(lin, False, False)
+        inside = (r - c <= self.LOWER) & (c - r <= self.UPPER)  # the rest is structurally 0
         ab = np.zeros((self.LOWER + self.UPPER + 1, 2 * self.n))
-        ab[self.UPPER + r - c, c] = v
+        ab[self.UPPER + r[inside] - c[inside], c[inside]] = v[inside]
         return ab
 
     def jacobian_dense(self, lin: Linearization) -> np.ndarray:

@@ -25,7 +25,7 @@ __all__ = ["SLOTS", "LR", "LT", "Q", "RHO", "LOWER", "UPPER", "combine", "split"
 #: slots per cell of the combined state, and their places
 SLOTS = 4
 LR, LT, Q, RHO = range(SLOTS)
-LOWER, UPPER = 4, 5  # bandwidths of d Phi / d x in the per-cell ordering
+LOWER, UPPER = 5, 5  # bandwidths of d Phi / d x in the per-cell ordering
 
 #: rows of the per-cell constants of model_arrays
 PC_LOG_V0, PC_LOG_MEAN, PC_SIGMA, PC_V0 = range(4)
