@@ -19,23 +19,8 @@ coefficients, no NDF modification). The local error is estimated and controlled 
 variables only (for an index-1 system the elastic state follows from them); the elastic state
 enters the Newton convergence test with the same tolerances.
 
-Where the steps go (Fig. 6 scenario, N = 50): about two thirds of them resolve the two
-resorption events at the centre, where a crushed cell's ``log|G|`` runs super-exponentially to
-the resorption floor. Taking such cells out of the error control does not pay: the elastic
-equilibrium folds on the way (at ``|G| ~ 3e-6``), and without the small steps the error control
-forces there, Newton cannot follow ``z(y)`` through the fold (measured: the step size collapses and
-the run falls back to the slower nested formulation).
-
-A fold of the elastic equilibrium (the crushed central cell of a spheroid with ``sigma* != 0``
-snapping to a stretched state, docs/design.md point 5) is a discontinuity of ``z(y)`` that no DAE
-integrator can step over: the step size collapses and :class:`~symbolic.errors.SolverError` is
-raised; :func:`spheroid.solver.simulate` then continues with the nested formulation, which
-re-solves the equilibrium from its previous branch.
-
-The integrator knows the spheroid only through :class:`DAEProblem`, the contract of a
-semi-explicit index-1 system ``y' = f(y, z), 0 = g(y, z)`` with a banded Jacobian;
-:class:`SpheroidDAE` states the discrete spheroid in its terms. Any other such system (the
-problems with known solutions of ``tests/test_dae.py``, for instance) runs through the same code.
+Where the steps go, and what a fold of the elastic equilibrium does to the integrator:
+docs/numerics.md, "Time integration: where the steps go, folds".
 """
 
 from __future__ import annotations

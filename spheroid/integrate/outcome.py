@@ -1,41 +1,15 @@
 """Long-time outcome of a spheroid run, decided by terminal conditions checked after every step.
 
-* ``collapse``: every cell is resorbed (``|G| < resorbed_size`` and not growing), or the state
-  passes the steady test of ``size_control`` below with every cell below ``resorbed_size``
-  (cells whose volume still creeps up slower than the steady test can see count as living for
-  the first rule: in the gradient-regularised model a crushed body balanced such dead cells for
-  ever, and its "steady state" had a volume of about 1e-10 V0, docs/wellposed_study.md), or, if
-  ``collapse_volume > 0``, the volume fell below ``collapse_volume`` times the initial volume.
-  A volume threshold is off by default because it cannot separate collapse from a *partial*
-  collapse: with ``sigma* = -0.4`` a front runs inwards from the edge and a living core of a few
-  cells survives; at ``N = 25`` a threshold of ``1e-3 V0`` put the "boundary" where that core's
-  volume crossed the threshold (measured), and one surviving cell at ``N = 400`` holds a volume
-  fraction of ``1e-8``.
-* ``unbounded``: the volume rose above ``unbounded_volume`` times the initial volume, or growth is
-  *certain* to continue: every living cell has ``|G| >= certain_growth_size`` and a positive
-  growth rate even with the growth penalty replaced by its infimum, i.e.
-  ``min_i (d log gamma_i/dt - chi (h(|G|) - h(inf))) > 0`` in every living cell. For
-  ``sigma* = 0`` the mechanical part of the rate is constant and this test is exact; otherwise it
-  is a sufficient condition as long as the stress state keeps its sign (see the measurements in
-  the documentation of :mod:`analysis.phase.boundary`).
-* ``size_control``: every living cell grows or shrinks slower than ``steady_rate``
-  (``max |d log gamma_i/dt|``). Cells whose ``|G|`` fell below ``resorbed_size`` and whose
-  volume does not grow (``d log|G|/dt < steady_rate``, whatever the rates of their shape) are
-  *resorbed*: they no longer carry volume and are excluded from the steady test and from the
-  certain-growth test. (A test on both rates instead of ``d log|G|/dt`` counted the crushed
-  shell around a growing living core as living, since the core stretches it tangentially at a
-  constant volume: the certain-growth test never fired, and the core grew until the shell's
-  thickness was below round-off of the radii, where the integrators' step size collapsed;
-  docs/numerics.md, "Why the survival rows stayed undecided".)
-  The result reports how much of the body was resorbed and where (a core, a shell, or both), so
-  a size-controlled body with a resorbed region is told apart from an intact one.
-* ``undecided``: none of the above by the end time, or the solver failed; ``reason`` says which.
+* ``collapse``: every cell resorbed (``|G| < resorbed_size`` and not growing), or steady with
+  every cell below ``resorbed_size``, or (if ``collapse_volume > 0``) ``V < collapse_volume V0``;
+* ``unbounded``: ``V > unbounded_volume V0``, or growth certain to go on in every living cell
+  (its rates positive even with the growth penalty at its infimum);
+* ``size_control``: every living cell's rates below ``steady_rate``; resorbed cells are left out
+  of the test and reported (how much, and where);
+* ``undecided``: none of these by the end time, or the solver failed; ``reason`` says which.
 
-Defaults: ``steady_rate = 1e-6`` resolves the final volume to about ``1e-6 / lambda`` relative,
-where ``lambda`` is the slowest relaxation rate; continuing runs declared steady until every rate
-is below ``1e-12`` changed neither the volume (8 digits) nor the resorbed cells (measured, Fig. 6
-parameters, N = 50 and 100). The BDF integrators leave rates far below it near a steady state;
-explicit methods do not (see :func:`spheroid.solver.simulate`).
+The rules in full, the defaults and their measurements: docs/numerics.md, "Outcome rules and
+their measurements".
 """
 
 from __future__ import annotations

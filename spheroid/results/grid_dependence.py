@@ -4,48 +4,10 @@ For ``sigma* != 0`` the paper's model has a singular centre (``symbolic/centre.p
 steady centre ``J ~ r^(3 sigma*)`` and the radial stress diverges like ``-r^(-3 sigma*)``), and a
 resorbed core's long-time extent depends on ``N`` without limit (docs/numerics.md, "The centre"
 and "A well-posed anisotropy"). A number that a user may quote must be grid-converged or say
-that it is not; :func:`grid_dependence` is that statement for one run, by the measured rules
-below (each one backed by a table of docs/numerics.md, re-runnable with
-``sizecontrol convergence``):
-
-* ``sigma* = 0``: nothing (uniform growth is an exact discrete equilibrium; the far field and
-  the centre converge at second order).
-* ``sigma* != 0``, paper anisotropy without ``core_radius``: the centre stresses (radial stress
-  of the innermost living cell, unloaded hoop stress at the centre) follow the singularity and
-  grow with ``N``.
-* ``sigma* != 0`` and a resorbed region at the end of a long-time run (an outcome was decided):
-  ``V/V0`` and every measure of the resorbed region, and the centre stresses (the innermost living
-  cell sits at the grid's front). At a finite horizon (``undecided`` at ``t_end``, or
-  ``simulate(observe_at=T)``) the whole-cell measures are quantised to the cell width, and
-  ``V/V0`` and the interpolated front of :meth:`spheroid.results.run.SpheroidRun.horizon` converge in
-  some cases and not in others (sigma* = -0.4, chi = 4, T = 200: the front settles to 2.4e-5 at
-  N = 800, V/V0 at order 1.2; sigma* = 0.15, chi = 6.5, T = 50 and T = 200: neither, the
-  T = 200 values moving back at N = 800): they are flagged with that reason.
-* A complete collapse is a converged statement; an unbounded run reports only the centre flags.
-* The growth law with a gradient regularisation (``growth_gradient = ell_g > 0``,
-  docs/wellposed_study.md) has a regular centre and converges at second order where it was
-  measured (ell_g = 0.1 and 0.05, N = 50 ... 400, i.e. ``N ell_g >= 2.5``) except the centre
-  stress of the innermost cell (observed order 1.1 to 1.4): only that is flagged once
-  ``N ell_g >= RESOLVED_CELLS``; below that the gradient length is not resolved and every
-  value is flagged as such.
-
-:func:`line_grid_dependence` does the same for a phase line of
-:func:`analysis.phase.boundary.find_boundary` (docs/numerics.md, "Phase boundaries with
-sigma* != 0", and docs/wellposed_study.md):
-
-* ``unbounded``: converged in every model measured (to 4 digits).
-* ``collapse`` and ``survival`` for ``sigma* != 0`` without a resolved gradient
-  regularisation: they follow a resorption front, which the grid places (for the paper's model
-  at sigma* = 0.15 the survival line drifts by +0.11 per doubling of N and the collapse line
-  converges at first order to about the bracket width; at sigma* = -0.4 the collapse line jumps
-  with N; with the current-configuration ramp the collapse line's differences grow).
-* The finite-horizon line (resorbed share at ``T``) for ``sigma* != 0``: converged at
-  sigma* = -0.4, chi = 4 (T = 200, order ~2), not at sigma* = 0.15, chi = 6.5.
-
-What converges in every case measured: the edge hoop stress (second order), the unloaded edge
-hoop stress, the largest radius of the necrotic core (differences 3.3e-4, 8.2e-5, 1.4e-5 at
-N = 25 ... 200, Fig. 6). The rules are conservative statements of measurements, not proofs: a
-run can be checked directly with ``sizecontrol convergence`` at its parameters.
+that it is not; :func:`grid_dependence` is that statement for one run and
+:func:`line_grid_dependence` for a phase line, by measured rules (each backed by a table of
+docs/numerics.md, re-runnable with ``sizecontrol convergence``; the rules and their
+measurements: docs/numerics.md, "Grid-dependence rules").
 """
 
 from __future__ import annotations
