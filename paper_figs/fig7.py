@@ -196,13 +196,13 @@ def _wellposed_task(args) -> tuple[dict, dict]:
 
     coarse = point(problem, None, None)
     start = coarse["mu"] if coarse["status"] == "converged" else None
-    fine = point(replace(problem, n=fine_n), start, None if start is None else 2.0 * tol)
+    fine = point(problem.varied(n=fine_n), start, None if start is None else 2.0 * tol)
     return coarse, fine
 
 
 def _wellposed_tasks(sigma: float, settings: dict, cache: ResultCache) -> list[tuple]:
     coarse_n, fine_n = settings["wellposed_n"]
-    return [(BoundaryProblem(chi=chi, sigma=sigma, kappa=KAPPA, load=LOAD, n=coarse_n,
+    return [(BoundaryProblem.of(chi=chi, sigma=sigma, kappa=KAPPA, load=LOAD, n=coarse_n,
                              growth_gradient=GROWTH_GRADIENT), fine_n, side,
              float(settings["wellposed_tol"]), str(cache.root), cache.enabled)
             for chi in settings["wellposed_chi"] for side in ("collapse", "unbounded")]
@@ -223,7 +223,7 @@ def _wellposed(tasks: list[tuple], results: list[tuple[dict, dict]],
                 values[side][g, k] = point["mu"]
             else:
                 ok[k] = False
-    flags = {side: line_grid_dependence(tasks[0][0].params(0.0), side, n=tasks[0][0].n)
+    flags = {side: line_grid_dependence(tasks[0][0].params_at(0.0), side, n=tasks[0][0].n)
              for side in ("collapse", "unbounded")}
     return WellPosedLines(GROWTH_GRADIENT, tuple(settings["wellposed_n"]),
                           settings["wellposed_tol"], chi, values["collapse"],
@@ -232,7 +232,7 @@ def _wellposed(tasks: list[tuple], results: list[tuple[dict, dict]],
 
 def _panel(sigma: float, settings: dict, cache: ResultCache, workers: dict,
            wellposed: WellPosedLines | None) -> SigmaPanel:
-    problem = BoundaryProblem(chi=settings["chi"][0], sigma=sigma, kappa=KAPPA, load=LOAD,
+    problem = BoundaryProblem.of(chi=settings["chi"][0], sigma=sigma, kappa=KAPPA, load=LOAD,
                               n=settings["n"])
     sweep = boundary_sweep(problem, settings["chi"], tol=settings["tol"], cache=cache,
                            survival=True, progress=True, **workers)
@@ -253,7 +253,7 @@ def _panel(sigma: float, settings: dict, cache: ResultCache, workers: dict,
                       unloaded.t_r[keep], unloaded.t_theta[keep], unloaded.hoop_stress_edge,
                       unloaded.hoop_stress_centre, run.outcome,
                       wellposed,
-                      {side: line_grid_dependence(problem.params(0.0), side, n=settings["n"])
+                      {side: line_grid_dependence(problem.params_at(0.0), side, n=settings["n"])
                        for side in ("collapse", "survival", "unbounded")})
 
 

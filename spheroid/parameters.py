@@ -10,16 +10,11 @@ centre over a length ``ell`` of the current configuration (:mod:`spheroid.discre
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
-from symbolic.errors import (
-    KAPPA_MAX_FULL,
-    MAGNITUDE_MAX,
-    ParameterError,
-    check_choice,
-    check_real,
-    short_repr,
-)
+from symbolic.errors import KAPPA_MAX_FULL, MAGNITUDE_MAX, ParameterError, short_repr
+
+from .fields import parameter, validate
 
 __all__ = ["SpheroidParameters", "ANISOTROPY_MODELS", "ELL_DEFAULT", "GROWTH_GRADIENT_WELL_POSED"]
 
@@ -66,39 +61,57 @@ class SpheroidParameters:
         Only the numpy kernels implement it (:func:`spheroid.solver.simulate`).
     """
 
-    mu: float = 2.0
-    chi: float = 6.5
-    sigma: float = 0.15
-    kappa: float = 1.0
-    load: float = -1.0
-    core_radius: float = 0.0
-    necrotic_floor: float = 1e-9
-    anisotropy: str = "paper"
-    ell: float | None = None
-    growth_gradient: float = 0.0
+    mu: float = parameter(2.0, "hydrostatic homeostatic stress (chemical potential) mu*",
+                          lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
+    chi: float = parameter(6.5, "growth penalty chi", lower=0.0, upper=MAGNITUDE_MAX)
+    sigma: float = parameter(0.15, "deviatoric homeostatic stress sigma* (> 0 favours radial "
+                             "growth)", lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
+    kappa: float = parameter(1.0, "bulk over shear modulus", lower=0.0, upper=KAPPA_MAX_FULL)
+    load: float = parameter(-1.0, "external pressure p_ext (T_R = p_ext at the edge; < 0 "
+                            "compresses)", lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
+    core_radius: float = parameter(0.0, "regularisation: sigma* switched off inside this "
+                                   "initial radius (0: the paper's model)", lower=0.0, upper=1.0)
+    necrotic_floor: float = parameter(1e-9, "resorption floor |G|_min: necrotic tissue keeps "
+                                      "this share of its volume", lower=0.0, lower_open=True,
+                                      upper=0.5)
+    anisotropy: str = parameter("paper", "sigma* uniform (paper) or vanishing at the centre "
+                                "over ell in the current configuration (current)",
+                                choices=ANISOTROPY_MODELS)
+    ell: float | None = parameter(None, "length of anisotropy='current' (current radius; "
+                                  f"default {ELL_DEFAULT:g}); not used by the paper's model",
+                                  lower=0.0, lower_open=True, upper=MAGNITUDE_MAX)
+    growth_gradient: float = parameter(0.0, "the well-posed model: gradient regularisation "
+                                       "of the growth law over this length (initial radius "
+                                       "units; 0: the paper's model)", lower=0.0, upper=1.0)
 
     def __post_init__(self):
-        big = MAGNITUDE_MAX  # valid ranges: symbolic.errors.VALID_RANGES
-        object.__setattr__(self, "mu", check_real("mu", self.mu, lower=-big, upper=big))
-        object.__setattr__(self, "chi", check_real("chi", self.chi, lower=0.0, upper=big))
-        object.__setattr__(self, "sigma", check_real("sigma", self.sigma, lower=-big, upper=big))
-        object.__setattr__(self, "kappa", check_real("kappa", self.kappa, lower=0.0,
-                                                     upper=KAPPA_MAX_FULL))
-        object.__setattr__(self, "load", check_real("load", self.load, lower=-big, upper=big))
-        object.__setattr__(self, "core_radius",
-                           check_real("core_radius", self.core_radius, lower=0.0, upper=1.0))
-        object.__setattr__(self, "necrotic_floor",
-                           check_real("necrotic_floor", self.necrotic_floor, lower=0.0,
-                                      lower_open=True, upper=0.5))
-        object.__setattr__(self, "growth_gradient",
-                           check_real("growth_gradient", self.growth_gradient, lower=0.0,
-                                      upper=1.0))
-        check_choice("anisotropy", self.anisotropy, ANISOTROPY_MODELS)
+        validate(self)  # the ranges of the fields' metadata (symbolic.errors.VALID_RANGES)
         if self.anisotropy == "paper":
             if self.ell is not None:
                 raise ParameterError("`ell` is the length of anisotropy='current'; the paper's "
                                      f"model has none (got ell={short_repr(self.ell)})")
-        else:
-            ell = ELL_DEFAULT if self.ell is None else self.ell
-            object.__setattr__(self, "ell", check_real("ell", ell, lower=0.0, lower_open=True,
-                                                       upper=MAGNITUDE_MAX))
+        elif self.ell is None:
+            object.__setattr__(self, "ell", ELL_DEFAULT)
+
+    def model_variants(self) -> dict:
+        """The parameters in which this model differs from the paper's (``{}`` for the
+        paper's model): the provenance that every output of a run carries."""
+        paper = SpheroidParameters(mu=self.mu, chi=self.chi, sigma=self.sigma,
+                                   kappa=self.kappa, load=self.load)
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if f.name in _VARIANT_FIELDS and getattr(self, f.name) != getattr(paper, f.name)}
+
+    def well_posed(self, length: float | None = None) -> "SpheroidParameters":
+        """The same point in the well-posed model: the gradient regularisation of the growth
+        law over ``length`` (default :data:`GROWTH_GRADIENT_WELL_POSED`)."""
+        return replace(self, growth_gradient=GROWTH_GRADIENT_WELL_POSED if length is None
+                       else length)
+
+    @property
+    def is_well_posed(self) -> bool:
+        """True for the well-posed model (a gradient regularisation of the growth law)."""
+        return self.growth_gradient > 0.0
+
+
+#: the fields that choose a model next to the paper's (:meth:`SpheroidParameters.model_variants`)
+_VARIANT_FIELDS = ("core_radius", "necrotic_floor", "anisotropy", "ell", "growth_gradient")

@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from symbolic.errors import (
-    ATOL_MIN,
     ParameterError,
     SolverError,
     check_choice,
@@ -45,18 +45,15 @@ from .kernel_layout import LOWER, UPPER, model_arrays
 from .limits import check_homogeneous_load
 from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
+from .options import KERNELS, RunOptions
 from .outcome import OutcomeOptions, classify_state
 from .parameters import SpheroidParameters
-from .presets import preset
 from .progress import progress_bar
 from .result import RunStatus, SolverStats
 from .stepping import Stepper
 
-__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
+__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate", "simulate_to_outcome"]
 
-#: model kernels: compiled (ahead-of-time, else numba's just-in-time) if possible, or the numpy
-#: reference (:func:`simulate`)
-KERNELS = ("auto", "aot", "numba", "numpy")
 _IMPLICIT = set(IMPLICIT_METHODS)
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
 _DETOUR_STEPS = 20
@@ -404,12 +401,12 @@ def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
     return times
 
 
-def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
-             t_end: float | None = None, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
-             y0: np.ndarray | None = None, z0: np.ndarray | None = None,
-             method: str = "BDF-DAE", kernels: str = "auto", rtol: float | None = None,
-             atol: float | None = None, accuracy: str | None = None,
-             outcome: OutcomeOptions | None = None, max_steps: int = 200_000,
+def simulate(params: SpheroidParameters | None = None, options: RunOptions | None = None, *,
+             n: int | None = None, t_end: float | None = None, g0: float = 1.0,
+             noise: float = 0.0, seed: int | None = None, y0: np.ndarray | None = None,
+             z0: np.ndarray | None = None, method: str | None = None, kernels: str | None = None,
+             rtol: float | None = None, atol: float | None = None, accuracy: str | None = None,
+             outcome: OutcomeOptions | None = None, max_steps: int | None = None,
              max_records: int | None = None, t_eval=None, progress: bool = False,
              raise_on_failure: bool = False, observe_at: float | None = None):
     """Simulate the growing spheroid until a terminal condition or ``t_end``.
@@ -417,8 +414,13 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     Parameters
     ----------
     params : physical parameters (default: the paper's Fig. 6 scenario).
+    options : grid, tolerances, end time, integrator, kernels and step budget
+        (:class:`spheroid.options.RunOptions`, whose defaults are the package's). The keyword
+        arguments ``n``, ``t_end``, ``method``, ``kernels``, ``rtol``, ``atol``, ``accuracy``
+        and ``max_steps`` override its fields when given (not None).
     n : number of grid cells (``>= 8``; default from ``accuracy``).
-    t_end : end time (time of the tensor growth law; default 100, or ``observe_at``).
+    t_end : end time (time of the tensor growth law; default ``RunOptions.t_end``, or
+        ``observe_at``).
     g0, noise, seed : initial growth (see :func:`spheroid.initial.initial_growth`).
     y0 : explicit initial state ``(log gamma_R, log gamma_theta)`` per cell (overrides g0/noise).
     z0 : elastic state of ``y0`` (``SpheroidRun.z[-1]`` of the run that ended there), a warm
@@ -475,10 +477,11 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     if not isinstance(params, SpheroidParameters):
         raise ParameterError("`params` must be a SpheroidParameters")
     check_homogeneous_load(params.kappa, params.load)
-    settings = preset(accuracy)
-    n = settings.n if n is None else n
-    rtol = settings.rtol if rtol is None else rtol
-    atol = settings.atol if atol is None else atol
+    options = RunOptions() if options is None else check_instance("options", options, RunOptions)
+    options = options.updated(n=n, method=method, kernels=kernels, rtol=rtol, atol=atol,
+                              accuracy=accuracy, max_steps=max_steps).resolved()
+    n, rtol, atol, method = options.n, options.rtol, options.atol, options.method
+    kernels, max_steps = options.kernels, options.max_steps
     grid = Grid(n)
     if observe_at is not None:
         observe_at = check_real("observe_at", observe_at, lower=0.0, lower_open=True)
@@ -486,10 +489,8 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
             raise ParameterError(f"`observe_at` = {observe_at:g} is the end time of the run; "
                                  f"`t_end` = {t_end:g} differs (give one of them)")
         t_end = observe_at
-    t_end = check_real("t_end", 100.0 if t_end is None else t_end, lower=0.0, lower_open=True)
-    rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
-    atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
-    max_steps = check_int("max_steps", max_steps, lower=1)
+    t_end = check_real("t_end", options.t_end if t_end is None else t_end, lower=0.0,
+                       lower_open=True)
     t_eval = _check_t_eval(t_eval, t_end)
     if observe_at is not None and t_eval is not None and t_eval[-1] != observe_at:
         raise ParameterError(f"`t_eval` must end at `observe_at` = {observe_at:g} (the state "
@@ -500,10 +501,9 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     max_records = check_int("max_records", 2000 if max_records is None else max_records,
                             lower=2)
     check_seed("seed", seed)
-    check_choice("method", method, METHODS)
     compiled = _use_compiled(kernels, method)
     disc = Discretization(grid, params)
-    outcome = (OutcomeOptions(steady_rate=settings.steady_rate, resorbed_size=disc.resorbed_size)
+    outcome = (OutcomeOptions(steady_rate=options.steady_rate, resorbed_size=disc.resorbed_size)
                if outcome is None else outcome)
     check_instance("outcome", outcome, OutcomeOptions)
     y0 = _initial_state(grid, y0, g0, noise, seed)
@@ -578,6 +578,26 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
                       t_stop=t_stop, observe_at=observe_at, resorbed_at=clock.times.copy())
     notify_run(run, call)
     return run
+
+
+def simulate_to_outcome(params: SpheroidParameters | None = None,
+                        options: RunOptions | None = None, **keywords):
+    """:func:`simulate` until the long-time outcome is decided: a run that ends ``undecided`` at
+    its end time is repeated with 4x the end time, from ``options.t_end`` up to
+    ``options.max_t_end`` (the rule of the phase boundaries and the convergence study). The
+    last run is returned, decided or not; ``keywords`` go to :func:`simulate` (not ``t_end``
+    nor ``observe_at``)."""
+    for name in ("t_end", "observe_at"):
+        if keywords.get(name) is not None:
+            raise ParameterError(f"`{name}`: simulate_to_outcome chooses the end time itself "
+                                 "(from `options.t_end` up to `options.max_t_end`)")
+    options = RunOptions() if options is None else options
+    t_end = options.t_end
+    while True:
+        run = simulate(params, replace(options, t_end=t_end), **keywords)
+        if run.status != RunStatus.END_TIME or 4.0 * t_end > options.max_t_end:
+            return run
+        t_end *= 4.0
 
 
 def _initial_state(grid: Grid, y0, g0, noise, seed) -> np.ndarray:

@@ -370,7 +370,7 @@ def test_boundary_problem(examples):
     @_fuzz(examples * 4)
     @given(boundary_kwargs())
     def prop(kwargs):
-        problem = _call(BoundaryProblem, kwargs)
+        problem = _call(BoundaryProblem.of, kwargs)
         if problem is not None:
             _assert_finite(problem.chi, problem.sigma, problem.kappa, problem.load, problem.n,
                            problem.rtol, problem.atol, problem.t_end, problem.max_t_end)
@@ -405,7 +405,7 @@ SWEEP = {
 def sweep_kwargs(draw):
     kwargs = {name: draw(strategy) for name, strategy in SWEEP.items()
               if name == "chi" or draw(st.integers(0, 2)) == 0}
-    kwargs["problem"] = draw(st.sampled_from([BoundaryProblem(chi=1.0, sigma=0.0, n=8)] * 3
+    kwargs["problem"] = draw(st.sampled_from([BoundaryProblem.of(chi=1.0, sigma=0.0, n=8)] * 3
                                              + [None, "problem"]))
     return kwargs
 

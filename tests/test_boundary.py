@@ -18,7 +18,7 @@ from analysis.runtime.cache import ResultCache
 def test_sigma_zero_boundaries_equal_the_analytic_lines(load, chi):
     """sigma* = 0, uniform start: the spheroid stays homogeneous, so its boundaries are the
     reduced sphere's; the final bracket (width <= tol) contains the analytic value."""
-    problem = BoundaryProblem(chi=chi, sigma=0.0, load=load, n=8)
+    problem = BoundaryProblem.of(chi=chi, sigma=0.0, load=load, n=8)
     analytic = problem.analytic()
     for side, exact in zip(SIDES, analytic):
         point = find_boundary(problem, side, tol=1e-3)
@@ -46,7 +46,7 @@ def _check_invariant(side):
 def test_bracket_invariant(chi, load, sigma, side, strategy, start):
     """At every step the lower end has the lower outcome and the upper end the upper one, for
     both strategies, cold or warm-started (``start`` is an offset from the analytic line)."""
-    problem = BoundaryProblem(chi=chi, sigma=sigma, load=load, n=8)
+    problem = BoundaryProblem.of(chi=chi, sigma=sigma, load=load, n=8)
     if start is not None:
         start += problem.analytic()[side == "unbounded"]
     point = find_boundary(problem, side, tol=2e-2, check=_check_invariant(side),
@@ -61,7 +61,7 @@ def test_secant_matches_bisection_in_fewer_runs(side):
     """The secant strategy brackets the same boundary as bisection (the two brackets overlap,
     both of width <= tol) and, at sigma* = 0 where the indicators follow their laws, in fewer
     runs."""
-    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8)
     points = {s: find_boundary(problem, side, tol=1e-3, strategy=s) for s in STRATEGIES}
     (a, b), (c, d) = points["secant"].bracket, points["bisection"].bracket
     assert max(a, c) <= min(b, d)
@@ -71,21 +71,21 @@ def test_secant_matches_bisection_in_fewer_runs(side):
 def test_warm_started_sweep_agrees_with_cold_starts():
     """Chains of warm starts give the same boundaries within tol as independent cold starts,
     in fewer runs, and the analytic sigma* = 0 values lie in every bracket."""
-    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=0.0, sigma=0.0, n=8)
     chi = [1.0, 2.0, 3.0, 4.0]
     warm = boundary_sweep(problem, chi, tol=1e-3, chain=4)
     cold = boundary_sweep(problem, chi, tol=1e-3, chain=1, strategy="bisection")
     for key, point in warm.points.items():
         assert point.status == "converged", point.reason
         assert abs(point.mu - cold.points[key].mu) <= 1e-3
-        exact = BoundaryProblem(chi=key[0], sigma=0.0, n=8).analytic()[key[1] == "unbounded"]
+        exact = BoundaryProblem.of(chi=key[0], sigma=0.0, n=8).analytic()[key[1] == "unbounded"]
         assert point.bracket[0] <= exact <= point.bracket[1]
     runs = lambda sweep: sum(p.runs for p in sweep.points.values())  # noqa: E731
     assert runs(warm) < runs(cold)
 
 
 def test_bad_strategy_and_chain_are_refused():
-    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8)
     with pytest.raises(ValueError, match="`strategy`"):
         find_boundary(problem, "collapse", strategy="newton")
     with pytest.raises(ValueError, match="`chain`"):
@@ -96,7 +96,7 @@ def test_cache_hits_misses_and_rejects(tmp_path, monkeypatch):
     calls = []
     real = boundary._run_once
     monkeypatch.setattr(boundary, "_run_once", lambda *a: calls.append(a) or real(*a))
-    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8)
     cache = ResultCache(tmp_path)
     first = find_boundary(problem, "collapse", tol=1e-2, cache=cache)
     ran = len(calls)
@@ -104,7 +104,7 @@ def test_cache_hits_misses_and_rejects(tmp_path, monkeypatch):
     assert len(calls) == ran, "a second identical call must run no simulation"
     assert again.mu == first.mu and again.cached_runs == again.runs
     # a changed parameter misses
-    classify(BoundaryProblem(chi=2.0, sigma=0.0, n=8, kappa=1.5), first.mu, cache)
+    classify(BoundaryProblem.of(chi=2.0, sigma=0.0, n=8, kappa=1.5), first.mu, cache)
     assert len(calls) == ran + 1
     # a hand-edited entry is detected and recomputed, never returned
     mu = first.history[-1][0]
@@ -120,7 +120,7 @@ def test_cache_hits_misses_and_rejects(tmp_path, monkeypatch):
 
 
 def test_executors_give_identical_results(tmp_path):
-    problem = BoundaryProblem(chi=3.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=3.0, sigma=0.0, n=8)
     serial = boundary_sweep(problem, [3.0], tol=2e-2).rows()
     with ThreadPoolExecutor(2) as pool:
         threads = boundary_sweep(problem, [3.0], tol=2e-2, executor=pool).rows()
@@ -132,7 +132,7 @@ def test_executors_give_identical_results(tmp_path):
 
 def test_empty_interval_at_chi_zero():
     """chi = 0: no size control; both transitions coincide within tol."""
-    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=0.0, sigma=0.0, n=8)
     sweep = boundary_sweep(problem, [0.0], tol=1e-2)
     row = sweep.rows()[0]
     assert abs(row["mu_unbounded"] - row["mu_collapse"]) <= 2e-2
@@ -151,7 +151,7 @@ def test_anisotropy_narrows_the_surviving_size_control_interval(sigma, n):
     """Paper, Fig. 7B/C: with sigma* = 0.15 or -0.4 (chi = 6.5, p_ext = -1, kappa = 1) the
     size-control interval is narrower than the analytic sigma* = 0 one, when size control means
     that at least half of the body survives (see analysis.phase.boundary). Two grid sizes."""
-    problem = BoundaryProblem(chi=6.5, sigma=sigma, n=n)
+    problem = BoundaryProblem.of(chi=6.5, sigma=sigma, n=n)
     analytic = problem.analytic()
     tol = 0.05
     lower, upper = _interval(problem, tol, "survival")
@@ -163,7 +163,7 @@ def test_anisotropy_narrows_the_surviving_size_control_interval(sigma, n):
 @pytest.mark.parametrize("n", [25, 50])
 @pytest.mark.parametrize("sigma", [0.15, -0.4])
 def test_anisotropy_narrows_the_interval_fine_grids(sigma, n):
-    problem = BoundaryProblem(chi=6.5, sigma=sigma, n=n)
+    problem = BoundaryProblem.of(chi=6.5, sigma=sigma, n=n)
     analytic = problem.analytic()
     lower, upper = _interval(problem, 1e-2, "survival")
     assert upper - lower < analytic[1] - analytic[0] - 2e-2
@@ -179,14 +179,14 @@ def test_a_collapse_tolerance_finer_than_the_steady_threshold_warns():
     def stop(lo, hi):
         raise Stop
 
-    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8)
     with pytest.warns(RuntimeWarning, match="steady_rate"), pytest.raises(Stop):
         find_boundary(problem, "collapse", tol=1e-7, check=stop)
 
 
 def test_a_run_just_below_the_fold_is_taken_for_a_steady_state():
     """The resolution limit itself (module docstring, Resolution): the ghost of the fold."""
-    problem = BoundaryProblem(chi=2.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8)
     exact = problem.analytic()[0]
     assert classify(problem, exact - 5e-7).outcome == "size_control"
     assert classify(problem, exact - 2e-6).outcome == "collapse"

@@ -64,7 +64,8 @@ def test_human_readable_tables(capsys):
 def test_bad_input_is_one_line_naming_the_argument(capsys, argv, name):
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == ""
-    assert err.count("\n") == 1 and name in err and "Traceback" not in err
+    flag = "argument --" + name.strip("`").replace("_", "-") + ":"
+    assert err.count("\n") == 1 and (name in err or flag in err) and "Traceback" not in err
 
 
 def test_console_script_entry_point_runs():
@@ -81,16 +82,17 @@ def test_diagrams_writes_files(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, name", [
-    (["simulate", "--n", "8", "--t-end", "1", "--ell", "0.1"], "--ell"),
+    (["simulate", "--n", "8", "--t-end", "1", "--ell", "0.1"], "`ell`"),
     (["simulate", "--n", "8", "--t-end", "1", "--anisotropy", "material"], "--anisotropy"),
     (["simulate", "--n", "8", "--t-end", "1", "--anisotropy", "current", "--ell", "-1"], "`ell`"),
-    (["boundary", "--sigma", "0.1", "--chi", "1", "--ell", "0.1"], "--ell"),
-    (["convergence", "--n", "8", "16", "--ell", "0.1"], "--ell"),
+    (["boundary", "--sigma", "0.1", "--chi", "1", "--ell", "0.1"], "`ell`"),
+    (["convergence", "--n", "8", "16", "--ell", "0.1"], "`ell`"),
 ])
 def test_anisotropy_options_are_checked(capsys, argv, name):
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == ""
-    assert err.count("\n") == 1 and name in err and "Traceback" not in err
+    flag = "argument --" + name.strip("`").replace("_", "-") + ":"
+    assert err.count("\n") == 1 and (name in err or flag in err) and "Traceback" not in err
 
 
 def test_simulate_with_current_anisotropy(capsys):

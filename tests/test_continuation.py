@@ -11,7 +11,7 @@ from analysis.phase.continuation import continuation_rows
 
 @pytest.mark.parametrize("chi", [2.0, 6.5])
 def test_sigma_zero_fold_is_the_analytic_collapse_line(chi):
-    problem = BoundaryProblem(chi=chi, sigma=0.0, n=16)
+    problem = BoundaryProblem.of(chi=chi, sigma=0.0, n=16)
     (row,) = continuation_rows(problem, [chi])
     assert row["status"] == "fold" and row["kind"] == "global"
     assert row["mu_collapse"] == pytest.approx(problem.analytic()[0], abs=1e-8)
@@ -26,9 +26,9 @@ def test_sigma_zero_fold_is_global_over_the_fig7_chi_range():
     direction (several modes are singular to 1e-10 there) and the fold was called local
     (participation 0.04). The mode now comes from the secant across the fold."""
     chis = [0.5 * k for k in range(1, 21)]
-    rows = continuation_rows(BoundaryProblem(chi=0.0, sigma=0.0, n=50), chis)
+    rows = continuation_rows(BoundaryProblem.of(chi=0.0, sigma=0.0, n=50), chis)
     for chi, row in zip(chis, rows):
-        analytic = BoundaryProblem(chi=chi, sigma=0.0, n=50).analytic()[0]
+        analytic = BoundaryProblem.of(chi=chi, sigma=0.0, n=50).analytic()[0]
         assert row["status"] == "fold" and row["kind"] == "global", (chi, row["message"])
         assert row["mu_collapse"] == pytest.approx(analytic, abs=1e-8)
 
@@ -47,7 +47,7 @@ def test_a_start_with_resorbed_cells_is_reported_singular_not_unstable():
     central cells) was reported ``start_unstable``. With inert dead tissue the rate rows of a
     resorbed cell vanish exactly, so the steady-state system is singular outright; either way the
     row says ``singular`` and names the resorbed cells."""
-    (row,) = continuation_rows(BoundaryProblem(chi=4.0, sigma=0.15, n=50), [4.0])
+    (row,) = continuation_rows(BoundaryProblem.of(chi=4.0, sigma=0.15, n=50), [4.0])
     assert row["status"] == "singular" and row["mu_collapse"] is None
     assert "singular" in row["message"] and "resorbed" in row["message"]
 
@@ -67,7 +67,7 @@ def test_bench_continuation_compares_at_equal_tolerance():
 
 
 def test_continuation_rows_as_a_flat_table():
-    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=16)
+    problem = BoundaryProblem.of(chi=0.0, sigma=0.0, n=16)
     rows = continuation_rows(problem, [2.0, 6.5])
     records = rows.to_records()
     assert [r["chi"] for r in records] == [2.0, 6.5]
@@ -86,7 +86,7 @@ def test_continuation_rows_as_a_flat_table():
 def test_continuation_rows_refuse_bad_input(kwargs, name):
     from symbolic.errors import ParameterError
 
-    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=16)
+    problem = BoundaryProblem.of(chi=0.0, sigma=0.0, n=16)
     with pytest.raises(ParameterError, match=f"`{name}`"):
         continuation_rows(problem, **{"chi": [1.0], **kwargs})
     with pytest.raises(ParameterError, match="`problem`"):

@@ -66,7 +66,7 @@ def test_long_time_lines_at_sigma_zero_match_the_homogeneous_sphere():
 
     result = convergence(SpheroidParameters(sigma=0.0, chi=6.5), n=(16, 32),
                          lines=("collapse", "unbounded"), line_tol=1e-3)
-    collapse, unbounded = BoundaryProblem(chi=6.5, sigma=0.0).analytic()
+    collapse, unbounded = BoundaryProblem.of(chi=6.5, sigma=0.0).analytic()
     q = result.quantities
     for name, exact in (("mu_collapse", collapse), ("mu_unbounded", unbounded)):
         assert q[name].converged
@@ -90,11 +90,11 @@ def test_boundary_problem_outcome_follows_the_floor():
     from spheroid.outcome import OutcomeOptions
     from symbolic.errors import ParameterError
 
-    problem = BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2)
+    problem = BoundaryProblem.of(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2)
     assert problem.outcome.resorbed_size > 1e-6  # the top of the floor's damping band
-    assert BoundaryProblem(chi=6.5, sigma=0.15, n=16).outcome == OutcomeOptions()
+    assert BoundaryProblem.of(chi=6.5, sigma=0.15, n=16).outcome == OutcomeOptions()
     with pytest.raises(ParameterError, match="`outcome.resorbed_size`"):
-        BoundaryProblem(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2,
+        BoundaryProblem.of(chi=6.5, sigma=0.15, n=16, necrotic_floor=1e-2,
                         outcome=OutcomeOptions())
 
 

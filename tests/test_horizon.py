@@ -163,7 +163,7 @@ def _bracket_check(share):
 
 def test_boundary_at_two_grids_agrees_within_its_tolerance():
     share, tol = 0.5, 1e-3
-    points = [find_horizon_boundary(BoundaryProblem(chi=4.0, sigma=-0.4, n=n), 50.0,
+    points = [find_horizon_boundary(BoundaryProblem.of(chi=4.0, sigma=-0.4, n=n), 50.0,
                                     share=share, tol=tol, check=_bracket_check(share))
               for n in (32, 64)]
     for p in points:
@@ -177,7 +177,7 @@ def test_boundary_at_two_grids_agrees_within_its_tolerance():
 
 
 def test_boundary_input_is_checked():
-    problem = BoundaryProblem(chi=4.0, sigma=-0.4, n=16)
+    problem = BoundaryProblem.of(chi=4.0, sigma=-0.4, n=16)
     with pytest.raises(ParameterError, match="`observe_at`"):
         find_horizon_boundary(problem, 0.0)
     with pytest.raises(ParameterError, match="`share`"):

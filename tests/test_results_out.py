@@ -98,7 +98,7 @@ def test_boundary_sweep_table_is_flat_and_dataframe_ready():
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import BoundarySweep, boundary_sweep
 
-    sweep = boundary_sweep(BoundaryProblem(chi=0.0, sigma=0.0, n=8), [0.5, 2.0], tol=1e-2)
+    sweep = boundary_sweep(BoundaryProblem.of(chi=0.0, sigma=0.0, n=8), [0.5, 2.0], tol=1e-2)
     records = sweep.to_records()
     assert [(r["chi"], r["side"]) for r in records] == [
         (0.5, "collapse"), (0.5, "unbounded"), (2.0, "collapse"), (2.0, "unbounded")]

@@ -39,11 +39,14 @@ def run_cli(capsys, *argv):
 
 
 def refused(capsys, *argv, name, seconds=2.0):
-    """Assert exit 2, one stderr line naming ``name``, no stdout, within ``seconds``."""
+    """Assert exit 2, one stderr line naming ``name``, no stdout, within ``seconds``. A name in
+    backticks is the argument: the line names it so, or by its flag (``argument --name:``, as
+    the flags made from the parameters' fields are checked while parsing)."""
     status, out, err, took = run_cli(capsys, *argv)
     assert status == 2, (argv, status, err)
     assert err.count("\n") == 1 and err.startswith("error: "), err
-    assert name in err, (name, err)
+    flag = "argument --" + name.strip("`").replace("_", "-") + ":"
+    assert name in err or (name.startswith("`") and flag in err), (name, err)
     assert "internal error" not in err and "Traceback" not in err
     assert out == ""
     assert took < seconds, (argv, took)
@@ -65,7 +68,7 @@ def test_grid_size_is_bounded_on_the_command_line(capsys, argv):
 
 def test_grid_size_is_bounded_in_the_api():
     assert VALID_RANGES["n"] == (8, N_MAX)
-    for make in (lambda: Grid(N_MAX + 1), lambda: BoundaryProblem(chi=1.0, sigma=0.0, n=10**12),
+    for make in (lambda: Grid(N_MAX + 1), lambda: BoundaryProblem.of(chi=1.0, sigma=0.0, n=10**12),
                  lambda: simulate(n=10**11)):
         with pytest.raises(ParameterError, match="`n` must be <= 20000"):
             make()
@@ -116,7 +119,7 @@ def test_bisection_stops_when_the_midpoint_is_an_end(monkeypatch, strategy):
     import analysis.phase.boundary as boundary
     from analysis.phase.boundary import RunRecord
 
-    problem = BoundaryProblem(chi=1e6, sigma=0.0, n=12)
+    problem = BoundaryProblem.of(chi=1e6, sigma=0.0, n=12)
     edge = problem.analytic()[1] + 0.123  # a fake outcome, no simulation: unbounded above edge
     calls = []
 
@@ -366,7 +369,7 @@ def test_kappa_zero_is_accepted_by_the_reduced_and_the_full_model(capsys):
 
 # -- 10. Python API errors are ParameterError naming the argument ---------------------------------
 
-_PROBLEM = BoundaryProblem(chi=1.0, sigma=0.0, n=8)
+_PROBLEM = BoundaryProblem.of(chi=1.0, sigma=0.0, n=8)
 
 
 @pytest.mark.parametrize("name, call", [
@@ -385,9 +388,9 @@ _PROBLEM = BoundaryProblem(chi=1.0, sigma=0.0, n=8)
     ("chi", lambda: boundary_sweep(_PROBLEM, chi=None)),
     ("chi", lambda: boundary_sweep(_PROBLEM, chi=[])),
     ("max_bracket_steps", lambda: find_boundary(_PROBLEM, "collapse", max_bracket_steps=-1)),
-    ("rtol", lambda: BoundaryProblem(chi=1.0, sigma=0.0, rtol=2)),
-    ("core_radius", lambda: BoundaryProblem(chi=1.0, sigma=0.0, core_radius=2)),
-    ("outcome", lambda: BoundaryProblem(chi=1.0, sigma=0.0, outcome="x")),
+    ("rtol", lambda: BoundaryProblem.of(chi=1.0, sigma=0.0, rtol=2)),
+    ("core_radius", lambda: BoundaryProblem.of(chi=1.0, sigma=0.0, core_radius=2)),
+    ("outcome", lambda: BoundaryProblem.of(chi=1.0, sigma=0.0, outcome="x")),
 ])
 def test_api_errors_name_the_argument(name, call):
     with pytest.raises(ParameterError, match=f"`{name}`") as caught:

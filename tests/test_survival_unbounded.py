@@ -25,7 +25,7 @@ def test_survival_line_is_the_unbounded_line_small_grid():
     but the central cell resorbed, so the survival line is the unbounded line; the search says
     so (converged) and its bracket is a verified survival bracket that meets the unbounded
     line's."""
-    problem = BoundaryProblem(chi=0.5, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=0.5, sigma=-0.4, n=8)
     tol = 1e-2
     survival = find_boundary(problem, "survival", tol=tol, check=_survival_check)
     unbounded = find_boundary(problem, "unbounded", tol=tol)
@@ -67,7 +67,7 @@ def test_no_bounded_survivor_gives_the_unbounded_line(monkeypatch, strategy):
     above mu_u = 1.3; the survival search ends on the unbounded line, never runs the
     undecidable line itself twice, and reports why."""
     monkeypatch.setattr(boundary, "classify", _fake_classify(1.3, (9.0, 9.0)))
-    problem = BoundaryProblem(chi=1.0, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=1.0, sigma=-0.4, n=8)
     point = find_boundary(problem, "survival", tol=1e-3, strategy=strategy,
                           check=_survival_check)
     assert point.status == "converged", point.reason
@@ -82,7 +82,7 @@ def test_a_bounded_survivor_below_the_unbounded_line_is_found(monkeypatch, strat
     to the unbounded line 1.3; the survival search goes on below the unbounded line and finds
     0.7."""
     monkeypatch.setattr(boundary, "classify", _fake_classify(1.3, (0.7, 1.3)))
-    problem = BoundaryProblem(chi=1.0, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=1.0, sigma=-0.4, n=8)
     point = find_boundary(problem, "survival", tol=1e-3, strategy=strategy,
                           check=_survival_check)
     assert point.status == "converged", point.reason

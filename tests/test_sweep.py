@@ -184,7 +184,7 @@ def test_boundary_sweep_on_a_local_cluster_equals_the_serial_run(dask_client):
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
 
-    problem = BoundaryProblem(chi=0.0, sigma=0.0, n=8)
+    problem = BoundaryProblem.of(chi=0.0, sigma=0.0, n=8)
     serial = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1)
     remote = boundary_sweep(problem, [0.5, 2.0], tol=1e-2, chain=1, executor=dask_client)
 
@@ -199,7 +199,7 @@ def test_executor_without_submit_is_refused():
     from analysis.phase.sweep import boundary_sweep
 
     with pytest.raises(ParameterError, match="`executor` must be"):
-        boundary_sweep(BoundaryProblem(chi=1.0, sigma=0.0, n=8), [1.0], executor="x")
+        boundary_sweep(BoundaryProblem.of(chi=1.0, sigma=0.0, n=8), [1.0], executor="x")
 
 
 def test_an_unguarded_script_gets_one_clear_error(tmp_path):

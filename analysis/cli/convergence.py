@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-from spheroid.scenarios import FIG6
+import dataclasses
+
+from spheroid.options import RunOptions
 from symbolic.errors import N_MAX
 
-from ._common import (
-    CommandLineError,
-    add_cache,
-    add_json,
-    add_model_variants,
-    count,
-    emit,
-    model_kwargs,
-    positive,
-)
+from ._common import CommandLineError, add_cache, add_json, count, emit, positive
+from .fields import add_fields, field_values
 
 __all__ = ["register"]
 
@@ -23,8 +17,7 @@ def _convergence(args) -> None:
     from analysis.studies.convergence import convergence
     from spheroid.parameters import SpheroidParameters
 
-    params = SpheroidParameters(mu=args.mu, chi=args.chi, sigma=args.sigma, kappa=args.kappa,
-                                load=args.load, **model_kwargs(args))
+    params = SpheroidParameters(**field_values(SpheroidParameters, args))
     if args.observe_at is None:
         extra = [flag for flag, given in (("--boundary", args.boundary),
                                           ("--tol", args.tol is not None),
@@ -60,8 +53,13 @@ def _convergence(args) -> None:
                          steady_rate=args.steady_rate, unbounded_volume=args.unbounded_volume,
                          solver_rtol=args.rtol, cache=cache, noise=args.noise, seed=args.seed)
     payload = result.as_dict()
-    horizon = (f"observe_at = {args.observe_at:g}" if args.observe_at is not None
-               else f"t_end = {result.t_end:g}")
+    if args.observe_at is not None:
+        horizon = f"observe_at = {args.observe_at:g}"
+    elif result.t_end is not None:
+        horizon = f"t_end = {result.t_end:g}"
+    else:
+        horizon = "long-time (t_end {:g}, x4 up to {:g} while undecided)".format(
+            RunOptions.t_end, RunOptions.max_t_end)
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
@@ -98,23 +96,18 @@ def _convergence(args) -> None:
 
 def register(sub) -> None:
     """Add ``convergence`` to the ``sizecontrol`` subparsers ``sub`` (defaults: Fig. 6)."""
-    fig6 = FIG6.params
+    from spheroid.parameters import SpheroidParameters
+
     p = sub.add_parser("convergence", help="grid convergence of a run's outcomes (V/V0, stresses, "
                        "resorbed fraction, front) with observed order, Richardson estimate and "
                        "a verdict")
-    p.add_argument("--mu", type=float, default=fig6.mu, help=f"mu* (default {fig6.mu:g})")
-    p.add_argument("--chi", type=float, default=fig6.chi, help=f"chi (default {fig6.chi:g})")
-    p.add_argument("--sigma", type=float, default=fig6.sigma,
-                   help=f"sigma* (default {fig6.sigma:g})")
-    p.add_argument("--kappa", type=float, default=fig6.kappa,
-                   help=f"kappa (default {fig6.kappa:g})")
-    p.add_argument("--load", type=float, default=fig6.load,
-                   help=f"p_ext (default {fig6.load:g})")
-    add_model_variants(p)
+    add_fields(p, SpheroidParameters, [f.name for f in dataclasses.fields(SpheroidParameters)])
     p.add_argument("--n", type=count(8, N_MAX), nargs="+", default=[25, 50, 100],
                    help="grid sizes, increasing (default 25 50 100)")
-    p.add_argument("--t-end", type=float, default=None, help="end time of every run "
-                   "(default 2000); the long-time quantities are read at the end")
+    p.add_argument("--t-end", type=float, default=None, help="end time of every run (default: "
+                   f"{RunOptions.t_end:g}, repeated with 4x the end time up to "
+                   f"{RunOptions.max_t_end:g} while undecided); the long-time quantities are "
+                   "read at the end")
     p.add_argument("--noise", type=float, default=0.0, help="amplitude of smooth initial noise "
                    "in log gamma, the same continuous field on every grid (default 0: uniform "
                    "start)")

@@ -4,9 +4,8 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 from __future__ import annotations
 
 from analysis.phase import STRATEGIES
+from spheroid.options import RunOptions
 from spheroid.presets import PRESETS
-from spheroid.scenarios import FIG6
-from symbolic.errors import N_MAX
 
 from ._common import (
     FIGURE_EXTENSIONS,
@@ -14,28 +13,31 @@ from ._common import (
     add_accuracy,
     add_cache,
     add_json,
-    add_model_variants,
     add_workers,
-    count,
     emit,
     flag_lines,
     fmt,
-    model_kwargs,
     output_file,
     positive,
     save_figure,
     workers,
 )
+from .fields import add_fields, field_values
 
 __all__ = ["register"]
+
+#: the physical parameters that ``boundary`` takes as flags (``chi`` is a list, ``mu`` varies)
+PHYSICS_FLAGS = ("sigma", "kappa", "load", "core_radius", "necrotic_floor", "anisotropy", "ell",
+                 "growth_gradient")
+#: its run options (``--method`` is the boundary search's; the integrator is the default one)
+RUN_FLAGS = ("n", "accuracy", "rtol", "atol", "t_end", "max_t_end")
 
 
 def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.discretization import resorbed_size_for
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.parameters import SpheroidParameters
     from spheroid.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
@@ -54,16 +56,12 @@ def _boundary(args) -> None:
         if ignored:
             raise CommandLineError(f"sizecontrol boundary: argument {ignored[0]}: not used by --method "
                                    "continuation (only by the bracket searches on outcomes)")
-    settings = preset(args.accuracy)
-    args.n = settings.n if args.n is None else args.n
-    args.tol = settings.boundary_tol if args.tol is None else args.tol
-    model = model_kwargs(args)
-    resorbed = resorbed_size_for(model["necrotic_floor"])
-    problem = BoundaryProblem(chi=args.chi[0], sigma=args.sigma, kappa=args.kappa,
-                              load=args.load, n=args.n, **model,
-                              rtol=settings.rtol, atol=settings.atol,
-                              outcome=OutcomeOptions(steady_rate=settings.steady_rate,
-                                                     resorbed_size=resorbed))
+    physics = field_values(SpheroidParameters, args, PHYSICS_FLAGS)
+    physics["chi"] = args.chi[0]
+    options = RunOptions(**field_values(RunOptions, args, RUN_FLAGS)).resolved()
+    args.n = options.n
+    args.tol = preset(options.accuracy).boundary_tol if args.tol is None else args.tol
+    problem = BoundaryProblem(SpheroidParameters(**physics), options)
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
     if args.observe_at is not None:
         return _horizon_boundary(args, problem, cache)
@@ -143,7 +141,7 @@ def _line_flags(problem, sides) -> dict:
     (:func:`spheroid.grid_dependence.line_grid_dependence`)."""
     from spheroid.grid_dependence import line_grid_dependence
 
-    params = problem.params(0.0)
+    params = problem.params_at(0.0)
     flags = {}
     for side in sides:
         reason = line_grid_dependence(params, side, n=problem.n)
@@ -185,20 +183,16 @@ def _stability_map(args) -> None:
 
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
-    fig6 = FIG6.params
+    from spheroid.parameters import SpheroidParameters
+
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
-    p.add_argument("--sigma", type=float, required=True, help="deviatoric homeostatic stress")
-    p.add_argument("--chi", type=float, nargs="+", required=True, help="growth penalties")
-    p.add_argument("--kappa", type=float, default=fig6.kappa,
-                   help=f"bulk/shear modulus (default {fig6.kappa:g})")
-    p.add_argument("--load", type=float, default=fig6.load,
-                   help=f"external pressure p_ext (default {fig6.load:g})")
-    p.add_argument("--n", type=count(8, N_MAX), default=None,
-                   help=f"grid cells (8 to {N_MAX}; default from --accuracy)")
+    add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),
+               many=("chi",), help={"chi": "growth penalties chi (one line point each)"})
+    add_fields(p, RunOptions, RUN_FLAGS, help={"accuracy": "preset of grid, tolerances and "
+                                               "bracket width"})
     p.add_argument("--tol", type=float, default=None, help="bracket width in mu* (default from "
                    "--accuracy: " + " / ".join(f"{s.boundary_tol:g}" for s in PRESETS.values())
                    + ")")
-    add_accuracy(p, "preset of grid, tolerances and bracket width (default: default)")
     add_workers(p)
     p.add_argument("--method", choices=STRATEGIES + ("continuation",), default=STRATEGIES[0],
                    help=f"a verified bracket of long-time outcomes, searched by {STRATEGIES[0]} "
@@ -212,7 +206,6 @@ def register(sub) -> None:
     p.add_argument("--resorbed-share", type=float, default=None,
                    help="with --observe-at: the resorbed share of the initial volume "
                    "(default 0.5)")
-    add_model_variants(p)
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from spheroid.parameters import SpheroidParameters
+
 from ._common import add_json, emit, fmt, output_folder
 
 __all__ = ["register"]
@@ -66,9 +68,12 @@ def _diagrams(args) -> None:
 def _add_model_flags(p, *, many_chi: bool) -> None:
     p.add_argument("--model", choices=("none", "bar", "sphere"), default="sphere",
                    help="reduced model (default: sphere)")
-    p.add_argument("--kappa", type=float, default=None, help="bulk/shear modulus (default 1)")
+    defaults = SpheroidParameters()
+    p.add_argument("--kappa", type=float, default=None,
+                   help=f"bulk/shear modulus (default {defaults.kappa:g}, as in the full model)")
     p.add_argument("--load", type=float, default=None,
-                   help="F_ext for the bar, p_ext for the sphere; < 0 compresses (default 0)")
+                   help="F_ext for the bar, p_ext for the sphere; < 0 compresses (default "
+                   f"{defaults.load:g}, as in the full model)")
     if many_chi:
         p.add_argument("--chi", type=float, nargs="+", required=True, help="growth penalties")
     else:

@@ -32,6 +32,11 @@ def _bench(args) -> None:
     speed = {"baseline": args.baseline, "out": args.out, "ida": args.ida or None}
     if args.which == "speed":
         kwargs.update({k: v for k, v in speed.items() if v is not None})
+    elif args.which == "presets":
+        if args.baseline is not None or args.ida or args.paper:
+            raise ParameterError("`bench presets` takes only --repeat and --out")
+        if args.out is not None:
+            kwargs["out"] = args.out
     elif args.which == "end-to-end":
         if args.ida:
             raise ParameterError("`ida` applies to `bench speed` only")
@@ -48,7 +53,7 @@ def _bench(args) -> None:
     result = runner(**kwargs)
 
     def table(p):
-        if p.get("benchmark") in ("speed", "end-to-end"):
+        if p.get("benchmark") in ("speed", "end-to-end", "presets"):
             return p["markdown"]
         lines = []
         for key, value in p.items():

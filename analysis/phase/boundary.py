@@ -1,107 +1,26 @@
 """Phase boundaries of the full spheroid from verified brackets of long-time outcomes.
 
-For given ``(chi, sigma*, kappa, p_ext)``, a grid and an initial condition, the boundaries are
-transitions of the long-time outcome of :func:`spheroid.solver.simulate` as ``mu*`` grows:
+For a :class:`BoundaryProblem` (the physical point but ``mu*``, its run options and start), the
+boundaries are the transitions of the long-time outcome of :func:`spheroid.solver.simulate` as
+``mu*`` grows: ``mu_collapse`` (below it every cell is resorbed), ``mu_survival`` (below it more
+than half of the body by initial volume is resorbed) and ``mu_unbounded`` (above it growth is
+unbounded). Each is found on a bracket ``[lo, hi]`` whose ends are *verified* to have the lower
+and the upper outcome at every step, and reported once ``hi - lo <= tol``; the search starts at
+the analytic ``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.reduced.regions`).
+Strategies: ``"secant"`` (default; a per-run indicator extrapolated to zero, straddled) and
+``"bisection"``, with the same guarantee. Undecided runs are repeated with 4x the end time up to
+``RunOptions.max_t_end``. Every run and point is cached (:mod:`analysis.runtime.cache`), keyed
+by the problem and the code's fingerprint.
 
-* ``mu_collapse``: below it the body collapses completely (every cell is resorbed), above it
-  some living tissue remains;
-* ``mu_survival``: below it more than half of the body (by initial volume) is resorbed or the body
-  collapses, above it at least half survives or growth is unbounded (so ``mu_survival <=
-  mu_unbounded``: where no bounded state keeps half of the body the two lines coincide);
-* ``mu_unbounded``: below it growth is bounded, above it it is unbounded.
-
-With ``sigma* = 0`` the body stays homogeneous and ``mu_collapse = mu_survival``. With
-``sigma* != 0`` collapse fronts run from the centre (``sigma* > 0``) or from the edge
-(``sigma* < 0``) and may stop, leaving a *partially collapsed* body: a living shell around a
-resorbed core, or a living core inside a resorbed shell. Between ``mu_collapse`` and
-``mu_survival`` lies a band of such states (measured at ``chi = 6.5, p_ext = -1, N = 25``: for
-``sigma* = -0.4``, just above ``mu_collapse = -0.18`` a single central cell survives, 99.99 % of
-the body is resorbed). Which of the two lines is "the" collapse boundary of the paper's Fig. 7 is a
-definition; this module reports both. Where the size-control interval is empty (``chi = 0``) the
-transitions coincide. Each boundary is found on a bracket ``[lo, hi]`` whose ends are
-*verified* to have the lower and the upper outcome at every step (the invariant is tested),
-and is reported once ``hi - lo <= tol``. The bracket search starts at the analytic
-``sigma* = 0`` line of the homogeneous sphere (:mod:`analysis.reduced.regions`), or at a value
-predicted from the neighbouring ``chi`` in a sweep, and grows its step until the outcome changes.
-
-Strategies
-----------
-Every run costs the same, so the measure of a strategy is runs per boundary point; both give
-the same guarantee, a verified bracket of width ``<= tol`` (``docs/boundaries.md`` has the
-measured comparison and the command that repeats it).
-
-* ``"bisection"``: the midpoint of the bracket, every step.
-* ``"secant"`` (default): each run also yields an *indicator*, a positive number that
-  vanishes linearly at the boundary when it is approached from the run's side
-  (:func:`_indicator`): near a fold, ``1 / t_final^2`` (the passage past the fold's ghost, or
-  the creep onto the steady state, takes a time ``~ |mu - mu_c|^(-1/2)``); below
-  ``mu_unbounded``, ``1 / (V/V0)^2`` (the final size diverges like ``|mu - mu_u|^(-1/2)``). The
-  two runs nearest the bracket on one side extrapolate it linearly to zero (accepted only if
-  it decreases towards the bracket, lands inside it, and reaches at most twice the two runs'
-  spacing). The estimate is straddled: the next run goes ``0.45 tol`` below or above it, so a
-  right estimate closes the bracket in two runs. When no estimate is accepted, or two steps
-  did not halve the bracket, the step is a bisection. The same extrapolation, overshot by
-  ``0.45 tol``, replaces a step of the bracket search.
-* *Warm starts* (:func:`boundary_sweep`, ``chain``): along a chain of consecutive ``chi`` the
-  search starts at the offset from the analytic line extrapolated from the previous points,
-  with a first step equal to the error that prediction made at the previous point. Where the
-  offset varies smoothly (the unbounded line at ``sigma* = 0.15``, both lines at
-  ``sigma* = 0``) two runs make a point.
-
-The indicator laws hold at folds; a transition that is discontinuous in the final state (at
-``sigma* = 0.15`` the collapse line is where the last living shell of a partially collapsed
-body is resorbed, and ``1 / t_final^2`` does not vanish there; the final size below
-``mu_unbounded`` jumps where a core is resorbed) makes extrapolations fail their checks or the
-safeguard bisect. The guarantee never rests on the indicator, only the number of runs does.
-
-Undecided runs
---------------
-A run that ends ``undecided`` at ``t_end`` is repeated with ``t_end`` multiplied by 4, up to
-``max_t_end``; if it is still undecided the boundary point is reported as ``undecided`` with its
-bracket so far, rather than guessed. Near a boundary the dynamics slows down (the passage past the
-fold near ``mu_collapse``, the huge final size ``~ sqrt(8 chi / (mu_unbounded - mu))`` near
-``mu_unbounded``); docs/numerics.md has the measurements (``sizecontrol bench boundary``).
-
-Survival and unbounded growth
------------------------------
-Unbounded growth counts as the upper side of the survival line, whatever was resorbed: the
-resorbed fraction of an unbounded run is not final when the volume threshold stops it (measured,
-``sigma* = -0.4``, ``chi = 0.5``, ``N = 25``: the runs at ``mu* = 1.104 ... 1.106`` stop at
-``1e4 V0`` with a crushing front still running and 94 % ... 41 % resorbed). Where the bracket
-of the survival search has a bounded lower end and an unbounded upper end it contains the
-unbounded line, whose runs are undecidable (growth like ``t^(1/2)``, a final size
-``~ |mu - mu_u|^(-1/2)``); the search first narrows it on the unbounded outcome to ``tol``
-(:func:`_across_unbounded`). If the bounded end of that bracket has more than half of the body
-resorbed, the survival line *is* the unbounded line: a decided answer, reported converged with
-that reason (measured at ``sigma* = -0.4``, ``chi <= 1``, ``N = 25``: below the line all cells
-but the central one are resorbed, ``docs/numerics.md``, "Why the survival rows
-stayed undecided"). Otherwise the search goes on below it, towards ``lo``.
-
-Resolution
-----------
-A run a distance ``delta`` below a fold passes the fold's ghost with rates of about ``delta``
-per growth component; where that is below the steady-state threshold ``steady_rate`` of
-:class:`spheroid.outcome.OutcomeOptions` (1e-6 by default) it is taken for a steady state. So
-a collapse boundary is resolved to about ``steady_rate`` in ``mu*``, whatever ``tol`` (measured:
-``chi = 2, sigma* = 0, N = 50``: ``mu_collapse - 5e-7`` ends ``size_control`` at V/V0 = 0.50,
-``mu_collapse - 2e-6`` collapses; the bisections with ``tol = 1e-6`` end 0.8e-6 to 1.4e-6
-below the exact fold). :func:`find_boundary` warns when ``tol`` asks for more; lower
-``steady_rate`` (``--accuracy accurate`` uses 1e-8) to go further.
-
-Cache
------
-Every classified run and every boundary point is stored in a :class:`analysis.runtime.cache.ResultCache`
-(plain JSON with a checksum), keyed by every parameter, every solver option, the package version
-and the fingerprint of the source code it depends on
-(:mod:`analysis.runtime.fingerprint`), so that an interrupted sweep resumes and a repeated
-figure is instant, and a changed solver never returns stale results.
+The method in full (indicator laws, partially collapsed bodies, survival across the unbounded
+line, the resolution set by ``steady_rate``, with their measurements): docs/boundary_search.md.
 """
 
 from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, fields, replace
 
 import numpy as np
 
@@ -112,11 +31,11 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from spheroid.discretization import resorbed_size_for
 from spheroid.outcome import OutcomeOptions
+from spheroid.options import RunOptions
 from spheroid.parameters import SpheroidParameters
-from spheroid.solver import METHODS, simulate
+from spheroid.presets import preset
+from spheroid.solver import simulate
 from symbolic.errors import (
-    ATOL_MIN,
-    N_MAX,
     TOL_RELATIVE_FLOOR,
     ParameterError,
     check_choice,
@@ -133,6 +52,8 @@ SIDES = ("collapse", "unbounded")
 ALL_SIDES = ("collapse", "survival", "unbounded")
 #: largest resorbed fraction (of the initial volume) of a body that "survives"
 SURVIVAL_RESORBED_FRACTION = 0.5
+_PARAM_NAMES = frozenset(f.name for f in fields(SpheroidParameters)) - {"mu"}
+_OPTION_NAMES = frozenset(f.name for f in fields(RunOptions))
 
 
 @dataclass(frozen=True)
@@ -141,49 +62,37 @@ class BoundaryProblem:
 
     Parameters
     ----------
-    chi, sigma, kappa, load : physical parameters (``load`` is ``p_ext``).
-    n : grid cells.
+    params : the physical point (:class:`~spheroid.parameters.SpheroidParameters`); its ``mu``
+        is the one varied (stored as 0).
+    options : grid, tolerances, end time and integrator of every run
+        (:class:`~spheroid.options.RunOptions`, resolved against its accuracy preset).
+        ``t_end`` is the first end time of a run, ``max_t_end`` the largest after
+        extensions (x4 each).
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
-    core_radius : regularisation of the centre (0: the paper's model).
-    anisotropy, ell : the model of the deviatoric homeostatic stress
-        (:class:`~spheroid.parameters.SpheroidParameters`).
-    necrotic_floor, growth_gradient : the resorption floor ``|G|_min`` and the length of the
-        growth law's gradient regularisation (0: the paper's model), as in
-        :class:`~spheroid.parameters.SpheroidParameters`.
-    method, rtol, atol : integrator and tolerances.
-    t_end : first end time of a run; ``max_t_end`` the largest after extensions (x4 each).
-    outcome : terminal conditions of the runs. Its ``resorbed_size`` must reach the top of the
-        resorption floor's damping band (:attr:`spheroid.discretization.Discretization.
-        resorbed_size`; above ``1e-6`` only for a high ``necrotic_floor``): the default is raised
-        to it, an explicit ``outcome`` below it is refused.
+    outcome : terminal conditions of the runs (default: the steady-state threshold of
+        ``options``). Its ``resorbed_size`` must reach the top of the resorption floor's damping
+        band (:func:`spheroid.discretization.resorbed_size_for`; above ``1e-6`` only for a high
+        ``necrotic_floor``): the default is raised to it, an explicit ``outcome`` below it is
+        refused.
+
+    :meth:`of` builds a problem from the fields of both objects as keywords; :meth:`varied`
+    changes any of them (``dataclasses.replace`` on the object that holds it). The fields of
+    ``params`` and ``options`` read as attributes (``problem.chi``, ``problem.n``).
     """
 
-    chi: float
-    sigma: float
-    kappa: float = 1.0
-    load: float = -1.0
-    n: int = 50
+    params: SpheroidParameters = field(default_factory=SpheroidParameters)
+    options: RunOptions = field(default_factory=RunOptions)
     g0: float = 1.0
-    core_radius: float = 0.0
-    anisotropy: str = "paper"
-    ell: float | None = None
-    necrotic_floor: float = 1e-9
-    growth_gradient: float = 0.0
-    method: str = "BDF-DAE"
-    rtol: float = 1e-6
-    atol: float = 1e-9
-    t_end: float = 500.0
-    max_t_end: float = 32000.0
     outcome: OutcomeOptions | None = None
 
     def __post_init__(self):
-        self.params(0.0)  # the model's parameters in their valid ranges
-        check_int("n", self.n, lower=8, upper=N_MAX)
-        check_real("rtol", self.rtol, lower=1e-13, upper=0.1)
-        check_real("atol", self.atol, lower=ATOL_MIN, upper=1.0)
-        resorbed = resorbed_size_for(self.necrotic_floor)
+        check_instance("params", self.params, SpheroidParameters)
+        check_instance("options", self.options, RunOptions)
+        object.__setattr__(self, "params", replace(self.params, mu=0.0))
+        object.__setattr__(self, "options", self.options.resolved())
+        resorbed = resorbed_size_for(self.params.necrotic_floor)
         if self.outcome is None:
-            object.__setattr__(self, "outcome", OutcomeOptions(resorbed_size=resorbed))
+            object.__setattr__(self, "outcome", self._default_outcome())
         check_instance("outcome", self.outcome, OutcomeOptions)
         if self.outcome.resorbed_size < resorbed:
             raise ParameterError(
@@ -191,24 +100,53 @@ class BoundaryProblem:
                 f"the damping band of `necrotic_floor` = {self.necrotic_floor:g} ({resorbed:g}): "
                 "cells parked in the band would count as living")
         check_real("g0", self.g0, lower=0.0, lower_open=True)
-        check_real("t_end", self.t_end, lower=0.0, lower_open=True)
-        check_real("max_t_end", self.max_t_end, lower=self.t_end)
-        check_choice("method", self.method, METHODS)
 
-    def params(self, mu: float) -> SpheroidParameters:
-        return SpheroidParameters(mu=mu, chi=self.chi, sigma=self.sigma, kappa=self.kappa,
-                                  load=self.load, core_radius=self.core_radius,
-                                  anisotropy=self.anisotropy, ell=self.ell,
-                                  necrotic_floor=self.necrotic_floor,
-                                  growth_gradient=self.growth_gradient)
+    def _default_outcome(self) -> OutcomeOptions:
+        return OutcomeOptions(steady_rate=self.options.steady_rate,
+                              resorbed_size=resorbed_size_for(self.params.necrotic_floor))
+
+    @classmethod
+    def of(cls, **values) -> "BoundaryProblem":
+        """The problem from keywords: the fields of ``SpheroidParameters`` (``mu`` excepted),
+        of ``RunOptions``, ``g0`` and ``outcome``; each goes to the object that holds it."""
+        outcome = values.pop("outcome", None)
+        problem = cls().varied(**values)
+        return problem if outcome is None else replace(problem, outcome=outcome)
+
+    def varied(self, **changes) -> "BoundaryProblem":
+        """This problem with some fields of ``params``, ``options`` or its own changed."""
+        physics = {k: changes.pop(k) for k in list(changes) if k in _PARAM_NAMES}
+        numerics = {k: changes.pop(k) for k in list(changes) if k in _OPTION_NAMES}
+        unknown = sorted(set(changes) - {"g0", "outcome"})
+        if unknown:
+            raise ParameterError(f"`{unknown[0]}` is not a parameter of a boundary problem")
+        if "outcome" not in changes and self.outcome == self._default_outcome():
+            changes["outcome"] = None  # the default follows the floor and the steady rate
+        return replace(self, params=replace(self.params, **physics),
+                       options=replace(self.options, **numerics), **changes)
+
+    def __getattr__(self, name):
+        if name in _PARAM_NAMES:
+            return getattr(self.params, name)
+        if name in _OPTION_NAMES:
+            return getattr(self.options, name)
+        raise AttributeError(f"'BoundaryProblem' object has no attribute {name!r}")
+
+    def line_tol(self) -> float:
+        """The default bracket width of a phase line: the ``boundary_tol`` of the accuracy
+        preset of ``options``."""
+        return preset(self.options.accuracy).boundary_tol
+
+    def params_at(self, mu: float) -> SpheroidParameters:
+        """The physical parameters at ``mu*``."""
+        return replace(self.params, mu=mu)
 
     def simulate(self, mu: float, **options):
         """One run of the problem at ``mu*`` (:func:`spheroid.solver.simulate` with the problem's
         grid, start, integrator and outcome test; ``options``: ``t_end`` or ``observe_at``),
         keeping only the few records a classification needs."""
-        return simulate(self.params(mu), n=self.n, g0=self.g0, method=self.method,
-                        rtol=self.rtol, atol=self.atol, outcome=self.outcome, max_records=4,
-                        **options)
+        return simulate(self.params_at(mu), self.options, g0=self.g0, outcome=self.outcome,
+                        max_records=4, **options)
 
     def key(self) -> dict:
         """Plain-data form of the problem for cache keys."""
@@ -310,11 +248,12 @@ def _settle_survival(run, lo, hi, tol, check, finish):
 
 def _across_unbounded(run, lo: RunRecord, hi: RunRecord, tol: float, check):
     """The survival bracket ``(lo, hi)`` when its upper end is unbounded and its lower end
-    bounded: it contains the unbounded line, where runs grow too slowly to be decided (module
-    docstring, Survival and unbounded growth). The unbounded line is found inside it first (a
-    bracket of width ``<= tol``); then, if the bounded end of that bracket has more than half of
-    the body resorbed, the survival line *is* the unbounded line (decided), else the survival
-    search goes on below it, between ``lo`` and that bounded survivor.
+    bounded: it contains the unbounded line, where runs grow too slowly to be decided
+    (docs/boundary_search.md, Survival and unbounded growth). The unbounded line is found
+    inside it first (a bracket of width ``<= tol``); then, if the bounded end of that bracket
+    has more than half of the body resorbed, the survival line *is* the unbounded line
+    (decided), else the survival search goes on below it, between ``lo`` and that bounded
+    survivor.
 
     Returns ``(lo, hi, reason, failure)``: the survival bracket, a reason if it is decided,
     and the undecided run that stopped the search (else None)."""
@@ -394,7 +333,7 @@ class BoundaryPoint:
         return cls(**data)
 
 
-def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
+def find_boundary(problem: BoundaryProblem, side: str, *, tol: float | None = None,
                   cache: ResultCache | None = None, max_bracket_steps: int = 12,
                   check=None, strategy: str = "secant", start: float | None = None,
                   start_step: float | None = None) -> BoundaryPoint:
@@ -404,13 +343,14 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     ----------
     problem : the boundary problem.
     side : ``"collapse"``, ``"survival"`` or ``"unbounded"``.
-    tol : width of the final bracket in ``mu*``.
+    tol : width of the final bracket in ``mu*`` (None: the ``boundary_tol`` of the problem's
+        accuracy preset, :meth:`BoundaryProblem.line_tol`).
     cache : result cache (None: no caching).
     max_bracket_steps : steps allowed while searching for the bracket.
     check : optional callable ``check(lo_record, hi_record)`` called after every step (tests use
         it to verify the bracket invariant).
-    strategy : ``"secant"`` (default) or ``"bisection"``, see :data:`STRATEGIES` and the module
-        docstring (Strategies). Both return a bracket with the same guarantee.
+    strategy : ``"secant"`` (default) or ``"bisection"``, see :data:`STRATEGIES` and
+        docs/boundary_search.md (Strategies). Both return a bracket with the same guarantee.
     start : first ``mu*`` to run (None: the analytic ``sigma* = 0`` line). A sweep passes the
         value predicted from its neighbouring ``chi`` (warm start).
     start_step : first step of the bracket search from ``start`` (None: a twentieth of the
@@ -420,14 +360,14 @@ def find_boundary(problem: BoundaryProblem, side: str, *, tol: float = 1e-3,
     check_instance("problem", problem, BoundaryProblem)
     check_choice("strategy", strategy, STRATEGIES)
     check_choice("side", side, ALL_SIDES)
-    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    tol = check_real("tol", problem.line_tol() if tol is None else tol, lower=TOL_RELATIVE_FLOOR)
     check_instance("cache", cache, ResultCache, allow_none=True)
     check_int("max_bracket_steps", max_bracket_steps, lower=1)
     if side != "unbounded" and tol < 2.0 * problem.outcome.steady_rate:
         warnings.warn(f"`tol` = {tol:g} is finer than the resolution of a collapse boundary, "
                       f"about the steady-state threshold steady_rate = "
-                      f"{problem.outcome.steady_rate:g} (module docstring, Resolution); lower "
-                      "steady_rate in the problem's outcome options", RuntimeWarning,
+                      f"{problem.outcome.steady_rate:g} (docs/boundary_search.md, Resolution); "
+                      "lower steady_rate in the problem's outcome options", RuntimeWarning,
                       stacklevel=2)
     cache = ResultCache(enabled=False) if cache is None else cache
     clock = time.perf_counter()
@@ -517,7 +457,7 @@ def _indicator(side: str, record: RunRecord) -> float | None:
       passes the fold's ghost (below) or creeps onto the steady state (above) in a time
       ``~ |mu - mu_c|^(-1/2)``.
     * ``unbounded``, runs that stay bounded: ``1 / (V/V0)^2``; the final size diverges like
-      ``|mu - mu_u|^(-1/2)`` (module docstring, Undecided runs). Unbounded runs: None.
+      ``|mu - mu_u|^(-1/2)`` (docs/boundary_search.md, Undecided runs). Unbounded runs: None.
     * ``survival``: None.
 
     Where the law does not hold (a discontinuous transition, a jump between branches of
@@ -568,8 +508,8 @@ def _estimate(side: str, lowers, uppers, lo: RunRecord, hi: RunRecord) -> float 
 
 
 def _secant(problem, side, tol, first, step, run, finish, check, max_bracket_steps):
-    """The ``"secant"`` strategy of :func:`find_boundary` from its first run (see the module
-    docstring, Strategies): bracket search and refinement guided by :func:`_estimate`,
+    """The ``"secant"`` strategy of :func:`find_boundary` from its first run (see
+    docs/boundary_search.md, Strategies): bracket search and refinement guided by :func:`_estimate`,
     straddling each estimate with two runs ``0.45 tol`` either side of it, with bisection
     whenever two steps did not halve the bracket or no estimate is accepted."""
     delta = 0.45 * tol

@@ -22,7 +22,6 @@ docs/numerics.md, from ``sizecontrol bench continuation``):
 
 from __future__ import annotations
 
-from dataclasses import replace
 
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.fold import collapse_fold
@@ -39,7 +38,7 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False) 
     """The continuation estimate of ``mu_collapse`` for one problem, as plain data."""
     lower, upper = problem.analytic()
     mu_start = lower + 0.5 * (upper - lower) if upper > lower else lower
-    result = collapse_fold(problem.params(mu_start), problem.n, g0=problem.g0,
+    result = collapse_fold(problem.params_at(mu_start), problem.n, g0=problem.g0,
                            mu_start=mu_start, follow_front=follow_front)
     return {"chi": problem.chi, "mu_collapse": result.mu_collapse if result.found else None,
             "mu_unbounded": None, "status": result.status, "kind": result.kind,
@@ -105,7 +104,7 @@ def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | Non
     check_instance("cache", cache, ResultCache, allow_none=True)
     cache = ResultCache(enabled=False) if cache is None else cache
     chis = [float(c) for c in as_chi_array(chi, max_ndim=1).ravel()]
-    tasks = [(replace(problem, chi=c), bool(follow_front), str(cache.root), cache.enabled)
+    tasks = [(problem.varied(chi=c), bool(follow_front), str(cache.root), cache.enabled)
              for c in chis]
     rows = parallel_map(_task, tasks, jobs=jobs, executor=executor, progress=progress,
                         label="continuation")

@@ -275,8 +275,6 @@ def horizon_sweep(problem: BoundaryProblem, chis, observe_at: float, *, share: f
     """:func:`find_horizon_boundary` at every ``chi`` of ``chis`` (``problem.chi`` replaced),
     serially or in parallel (:func:`analysis.runtime.parallel.parallel_map`), as the
     :meth:`HorizonPoint.as_dict` of each, in the order of ``chis``."""
-    from dataclasses import replace
-
     from analysis.runtime.parallel import parallel_map, resolve_workers
 
     check_instance("problem", problem, BoundaryProblem)
@@ -286,7 +284,7 @@ def horizon_sweep(problem: BoundaryProblem, chis, observe_at: float, *, share: f
     check_instance("cache", cache, ResultCache, allow_none=True)
     cache = ResultCache(enabled=False) if cache is None else cache
     jobs, executor = resolve_workers(jobs, executor)
-    tasks = [(replace(problem, chi=float(chi)), observe_at, share, tol, str(cache.root),
+    tasks = [(problem.varied(chi=float(chi)), observe_at, share, tol, str(cache.root),
               cache.enabled) for chi in chis]
     return parallel_map(_horizon_task, tasks, jobs=jobs, executor=executor, progress=progress,
                         label=f"resorbed share {share:g} at T = {observe_at:g}")

@@ -11,7 +11,7 @@ on worker processes, or on any :class:`concurrent.futures.Executor`
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,7 +41,7 @@ def _warm_start(problem: BoundaryProblem, side: str, tol: float,
     prediction), at least ``0.9 tol``. ``(None, None)`` (a cold start) without a converged
     point before."""
     def line(chi):
-        analytic = replace(problem, chi=chi).analytic()
+        analytic = problem.varied(chi=chi).analytic()
         return analytic[1] if side == "unbounded" else analytic[0]
 
     known = [p for p in done if p.status == "converged"]
@@ -54,7 +54,7 @@ def _warm_start(problem: BoundaryProblem, side: str, tol: float,
     else:
         slope = (offsets[1] - offsets[0]) / (known[-1].chi - known[-2].chi)
         predicted = offsets[1] + slope * (problem.chi - last.chi)
-    before, _ = _warm_start(replace(problem, chi=last.chi), side, tol, known[:-1])
+    before, _ = _warm_start(problem.varied(chi=last.chi), side, tol, known[:-1])
     missed = 0.5 * abs(offsets[-1]) if before is None else abs(last.mu - before)
     return line(problem.chi) + predicted, max(0.9 * tol, missed)
 
@@ -66,7 +66,7 @@ def _boundary_task(args) -> list[dict]:
     cache = ResultCache(cache_root, enabled=use_cache)
     done, out = [], []
     for chi in chis:
-        here = replace(problem, chi=chi)
+        here = problem.varied(chi=chi)
         start, step = _warm_start(here, side, tol, done)
         key = {"problem": here.key(), "side": side, "tol": tol, "strategy": strategy,
                "start": start, "start_step": step}
@@ -190,7 +190,7 @@ class BoundarySweep:
         return ax
 
 
-def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
+def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float | None = None,
                    cache: ResultCache | None = None, jobs: int = 1, executor=None,
                    progress: bool = False, survival: bool = False,
                    strategy: str = "secant", chain: int = 1) -> BoundarySweep:
@@ -224,7 +224,7 @@ def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,
     check_choice("strategy", strategy, STRATEGIES)
     chain = check_int("chain", chain, lower=1)
     chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
-    tol = check_real("tol", tol, lower=TOL_RELATIVE_FLOOR)
+    tol = check_real("tol", problem.line_tol() if tol is None else tol, lower=TOL_RELATIVE_FLOOR)
     check_instance("cache", cache, ResultCache, allow_none=True)
     jobs, executor = resolve_workers(jobs, executor)
     cache = ResultCache(enabled=False) if cache is None else cache

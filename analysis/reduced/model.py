@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
+from spheroid.parameters import SpheroidParameters
 from symbolic import _generated as gen
 from symbolic.errors import (
     KAPPA_MAX_REDUCED,
@@ -38,6 +39,8 @@ __all__ = ["MODELS", "ReducedModel", "logistic", "h", "rate", "log_slope"]
 MODELS = ("none", "bar", "sphere")
 _DIRECTIONS = {"none": 3, "bar": 1, "sphere": 3}
 _LOAD_NAMES = {"bar": "F_ext", "sphere": "p_ext"}
+#: the defaults of the mechanical parameters, those of the full model
+_DEFAULTS = SpheroidParameters()
 
 
 def logistic(u):
@@ -73,9 +76,12 @@ class ReducedModel:
     ----------
     model : ``"none"``, ``"bar"`` or ``"sphere"``.
     kappa : bulk over shear modulus, ``0 <= kappa <= 1e6``
-        (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default 1.
+        (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default: that
+        of :class:`~spheroid.parameters.SpheroidParameters` (1).
     load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses), ``|load| <=
-        1e6``; not allowed for ``"none"``. Default 0.
+        1e6``; not allowed for ``"none"``. Default: that of
+        :class:`~spheroid.parameters.SpheroidParameters` (-1, the paper's Fig. 6), so that a
+        point gives the same answer in the reduced and the full model.
 
     Attributes
     ----------
@@ -109,10 +115,10 @@ class ReducedModel:
             return
         # valid ranges (symbolic.errors.VALID_RANGES): c_hat is a difference of terms of size
         # kappa that cancel to O(load); beyond KAPPA_MAX_REDUCED it keeps fewer than 11 digits
-        kappa = check_real("kappa", 1.0 if self.kappa is None else self.kappa, lower=0.0,
-                           upper=KAPPA_MAX_REDUCED)
-        load = check_real("load", 0.0 if self.load is None else self.load, lower=-MAGNITUDE_MAX,
-                          upper=MAGNITUDE_MAX)
+        kappa = check_real("kappa", _DEFAULTS.kappa if self.kappa is None else self.kappa,
+                           lower=0.0, upper=KAPPA_MAX_REDUCED)
+        load = check_real("load", _DEFAULTS.load if self.load is None else self.load,
+                          lower=-MAGNITUDE_MAX, upper=MAGNITUDE_MAX)
         if 0.0 < kappa < sys.float_info.min:  # a subnormal overflows the equilibrium's
             kappa = 0.0  # polynomial; c_hat is continuous at 0 (equal to 1e-300's, measured)
         object.__setattr__(self, "kappa", kappa)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -55,7 +54,7 @@ def bench_boundary_runs(sigmas=(0.15, 0.0), chi=(0.0, 2.0, 4.0, 6.5, 8.0, 10.0),
     chi = tuple(float(c) for c in chi)
     rows = []
     for sigma in sigmas:
-        problem = BoundaryProblem(chi=0.0, sigma=float(sigma), n=n)
+        problem = BoundaryProblem.of(chi=0.0, sigma=float(sigma), n=n)
         reference = None
         for label in methods:
             strategy, chain = METHODS[label]
@@ -75,7 +74,7 @@ def bench_boundary_runs(sigmas=(0.15, 0.0), chi=(0.0, 2.0, 4.0, 6.5, 8.0, 10.0),
             if reference is not None:
                 row["max_diff_from_bisection"] = float(np.nanmax(np.abs(mus - reference)))
             if sigma == 0.0:
-                exact = np.array([replace(problem, chi=c).analytic()[i]
+                exact = np.array([problem.varied(chi=c).analytic()[i]
                                   for c in chi for i in range(len(SIDES))])
                 row["max_error_analytic"] = float(np.nanmax(np.abs(mus - exact)))
                 row["analytic_in_bracket"] = int(sum(

@@ -175,8 +175,10 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     n : grid sizes, increasing (at least two; three for an observed order).
     quantities : names from :data:`QUANTITIES`, or :data:`HORIZON_QUANTITIES` with
         ``observe_at`` (default: all).
-    t_end : end time of every long-time run (default 2000); quantities are read at the run's
-        end. Not with ``observe_at``.
+    t_end : end time of every long-time run; quantities are read at the run's end. Not with
+        ``observe_at``. Default: the long-time rule of the boundaries
+        (:func:`spheroid.solver.simulate_to_outcome`): ``RunOptions.t_end``, repeated with 4x
+        the end time up to ``RunOptions.max_t_end`` while the run is undecided.
     observe_at : observation time ``T`` of a finite-horizon study: every run ends at ``T``
         (``simulate(observe_at=T)``) and the quantities are those of its
         :class:`~spheroid.horizon.HorizonState`.
@@ -203,7 +205,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
     from spheroid.parameters import SpheroidParameters
-    from spheroid.solver import simulate
+    from spheroid.solver import simulate, simulate_to_outcome
     from symbolic.errors import ParameterError, check_real
 
     grids = tuple(int(k) for k in n)
@@ -219,7 +221,6 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         if boundary is not None:
             raise ParameterError("`boundary` is the finite-horizon boundary: it needs "
                                  "`observe_at`")
-        t_end = 2000.0 if t_end is None else t_end
         table = QUANTITIES
     names = tuple(table) if quantities is None else tuple(quantities)
     unknown = [q for q in names if q not in table]
@@ -247,7 +248,10 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     values = {q: [] for q in names}
     outcomes = []
     for k in grids:
-        if observe_at is None:
+        if observe_at is None and t_end is None:
+            run = simulate_to_outcome(params, n=k, **simulate_options)
+            read = run.profiles()
+        elif observe_at is None:
             run = simulate(params, n=k, t_end=t_end, **simulate_options)
             read = run.profiles()
         else:
@@ -310,13 +314,9 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
 def _boundary_problem(params, n: int, outcome, solver_rtol):
     """The boundary problem of ``params`` (all but ``mu*``) on ``n`` cells."""
     from analysis.phase.boundary import BoundaryProblem
+    from spheroid.options import RunOptions
 
-    tolerance = {} if solver_rtol is None else {"rtol": solver_rtol}
-    return BoundaryProblem(**tolerance, chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                           load=params.load, n=n, core_radius=params.core_radius,
-                           anisotropy=params.anisotropy, ell=params.ell,
-                           necrotic_floor=params.necrotic_floor,
-                           growth_gradient=params.growth_gradient, outcome=outcome)
+    return BoundaryProblem(params, RunOptions(n=n, rtol=solver_rtol), outcome=outcome)
 
 
 def _point_summary(point) -> dict:

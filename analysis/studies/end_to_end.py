@@ -41,7 +41,7 @@ except ImportError:
 if __name__ == "__main__":
     spec = json.loads(sys.argv[1])
     chi = np.linspace(0.0, 10.0, spec["chi_count"])
-    problem = BoundaryProblem(chi=0.0, sigma=spec["sigma"], n=spec["n"])
+    problem = BoundaryProblem.of(chi=0.0, sigma=spec["sigma"], n=spec["n"])
     with tempfile.TemporaryDirectory() as root:
         start = time.perf_counter()
         sweep = boundary_sweep(problem, chi, tol=spec["tol"], cache=ResultCache(root),

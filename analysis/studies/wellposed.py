@@ -106,7 +106,7 @@ def boundary(args) -> None:
         outcome = OutcomeOptions(steady_rate=args.steady_rate,
                                  unbounded_volume=args.unbounded_volume,
                                  resorbed_size=resorbed_size_for(params.necrotic_floor))
-        problem = BoundaryProblem(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
+        problem = BoundaryProblem.of(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
                            **MODELS[args.model])
         for side in args.sides:
             point = find_boundary(problem, side, tol=args.tol)

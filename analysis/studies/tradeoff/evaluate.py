@@ -69,7 +69,7 @@ def _reference(rows, quantity: Quantity, w: dict) -> Reference:
     if workload == "continuation":  # sigma* = 0: the fold is the analytic line
         from analysis.phase.boundary import BoundaryProblem
 
-        exact = BoundaryProblem(chi=BOUNDARY_CHI, sigma=0.0).analytic()[0]
+        exact = BoundaryProblem.of(chi=BOUNDARY_CHI, sigma=0.0).analytic()[0]
         extrapolation = richardson(*zip(*ladder), order=None) if len(ladder) >= 2 else None
         return Reference(**head, kind="analytic", value=exact, error_estimate=0.0, trusted=True,
                          extrapolation=extrapolation)

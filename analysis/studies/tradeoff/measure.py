@@ -122,7 +122,7 @@ def _fig6(setting: Setting) -> RunResult:
 def _boundary(setting: Setting) -> tuple[RunResult, _RunCount]:
     from analysis.phase.boundary import BoundaryProblem, find_boundary
 
-    problem = BoundaryProblem(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA, n=setting.n,
+    problem = BoundaryProblem.of(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA, n=setting.n,
                               method=setting.method, rtol=setting.rtol, atol=setting.atol)
     with _counting_runs() as counted:
         point = find_boundary(problem, setting.side, tol=setting.tol)
@@ -140,11 +140,11 @@ def _continuation(setting: Setting) -> RunResult:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.fold import collapse_fold
 
-    problem = BoundaryProblem(chi=BOUNDARY_CHI, sigma=0.0, n=setting.n)
+    problem = BoundaryProblem.of(chi=BOUNDARY_CHI, sigma=0.0, n=setting.n)
     lower, upper = problem.analytic()
     mu_start = lower + 0.5 * (upper - lower)  # as analysis.phase.continuation.continuation_point
     with _counting_runs() as counted:
-        result = collapse_fold(problem.params(mu_start), setting.n, g0=problem.g0,
+        result = collapse_fold(problem.params_at(mu_start), setting.n, g0=problem.g0,
                                mu_start=mu_start, tol_mu=setting.rtol)
     return RunResult({"mu_fold": result.mu_collapse if result.found else None},
                      bool(result.found), result.status, result.message, counted.nfev,
@@ -158,7 +158,7 @@ def _continuation_sigma(setting: Setting) -> RunResult:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.continuation import continuation_point
 
-    point = continuation_point(BoundaryProblem(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA,
+    point = continuation_point(BoundaryProblem.of(chi=BOUNDARY_CHI, sigma=BOUNDARY_SIGMA,
                                                n=setting.n))
     return RunResult({}, True, point["status"], point["message"], None, None,
                      {"kind": point["kind"], "mu_collapse": point["mu_collapse"],

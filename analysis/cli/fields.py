@@ -1,0 +1,84 @@
+"""Command-line flags made from dataclass fields (:func:`spheroid.fields.parameter`).
+
+A flag ``--name-with-dashes`` per field: its type, choices, default and help text come from the
+field, so the command line and the Python API share every default. Values are checked once, by
+the dataclass (its :class:`~symbolic.errors.ParameterError` names the field, which is the flag).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import MISSING, fields
+
+from symbolic.errors import ParameterError, check_int, check_real
+
+__all__ = ["add_fields", "field_values", "flag"]
+
+
+def flag(name: str) -> str:
+    """The flag of field ``name``: ``--`` and the name with dashes."""
+    return "--" + name.replace("_", "-")
+
+
+def _number(name: str, meta):
+    """An argparse ``type``: a number of the field's kind in the field's range, checked as the
+    dataclass checks it, at parse time (before any work)."""
+    kind = meta["kind"]
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            what = "an integer" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        try:
+            if kind is int:
+                return check_int(name, value, lower=meta["lower"], upper=meta["upper"])
+            return check_real(name, value, lower=meta["lower"], upper=meta["upper"],
+                              lower_open=meta["lower_open"], upper_open=meta["upper_open"])
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc).replace(f"`{name}` ", "", 1)) from None
+
+    parse.__name__ = "integer" if kind is int else "number"
+    return parse
+
+
+def _default_text(value) -> str:
+    if value is None:
+        return ""
+    return f" (default {value:g})" if isinstance(value, float) else f" (default {value})"
+
+
+def add_fields(parser, cls, names, *, defaults: dict | None = None, help: dict | None = None,
+               required: tuple = (), many: tuple = ()):
+    """Add the flags of the fields ``names`` of the dataclass ``cls`` to ``parser``.
+
+    ``defaults`` overrides a field's default for this command (for example a scenario's),
+    ``help`` replaces a field's help text; the flags of ``required`` must be given, those of
+    ``many`` take one or more values (a list)."""
+    defaults, help = defaults or {}, help or {}
+    by_name = {f.name: f for f in fields(cls)}
+    for name in names:
+        f = by_name[name]
+        meta = f.metadata
+        default = defaults.get(name, None if f.default is MISSING else f.default)
+        kwargs = {"dest": name, "help": help.get(name, meta["help"])}
+        if name in required:
+            kwargs["required"] = True
+        else:
+            kwargs["default"] = default
+            kwargs["help"] += _default_text(default)
+        if name in many:
+            kwargs["nargs"] = "+"
+        if meta["choices"]:
+            kwargs["choices"] = meta["choices"]
+        else:
+            kwargs["type"] = _number(name, meta)
+            kwargs["metavar"] = name.upper()
+        parser.add_argument(flag(name), **kwargs)
+
+
+def field_values(cls, args, names=None) -> dict:
+    """The values of the fields of ``cls`` (all, or ``names``) that ``args`` carries."""
+    wanted = {f.name for f in fields(cls)} if names is None else set(names)
+    return {name: getattr(args, name) for name in wanted if hasattr(args, name)}
