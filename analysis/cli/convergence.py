@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from spheroid.options import RunOptions
+from spheroid.integrate.options import RunOptions
 from symbolic.errors import N_MAX
 
 from ._common import CommandLineError, add_cache, add_json, count, emit, positive
@@ -15,7 +15,7 @@ __all__ = ["register"]
 
 def _convergence(args) -> None:
     from analysis.studies.convergence import convergence
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     params = SpheroidParameters(**field_values(SpheroidParameters, args))
     if args.observe_at is None:
@@ -96,7 +96,7 @@ def _convergence(args) -> None:
 
 def register(sub) -> None:
     """Add ``convergence`` to the ``sizecontrol`` subparsers ``sub`` (defaults: Fig. 6)."""
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     p = sub.add_parser("convergence", help="grid convergence of a run's outcomes (V/V0, stresses, "
                        "resorbed fraction, front) with observed order, Richardson estimate and "

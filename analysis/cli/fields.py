@@ -1,4 +1,4 @@
-"""Command-line flags made from dataclass fields (:func:`spheroid.fields.parameter`).
+"""Command-line flags made from dataclass fields (:func:`spheroid.model.fields.parameter`).
 
 A flag ``--name-with-dashes`` per field: its type, choices, default and help text come from the
 field, so the command line and the Python API share every default. Values are checked once, by

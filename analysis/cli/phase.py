@@ -4,8 +4,8 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 from __future__ import annotations
 
 from analysis.phase import STRATEGIES
-from spheroid.options import RunOptions
-from spheroid.presets import PRESETS
+from spheroid.integrate.options import RunOptions
+from spheroid.integrate.presets import PRESETS
 
 from ._common import (
     FIGURE_EXTENSIONS,
@@ -37,8 +37,8 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.parameters import SpheroidParameters
-    from spheroid.presets import preset
+    from spheroid.model.parameters import SpheroidParameters
+    from spheroid.integrate.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
         raise CommandLineError("sizecontrol boundary: argument --resorbed-share: needs "
@@ -138,8 +138,8 @@ def _horizon_boundary(args, problem, cache) -> None:
 
 def _line_flags(problem, sides) -> dict:
     """``{"mu_SIDE": reason}`` for the lines of ``problem`` that are not grid-converged
-    (:func:`spheroid.grid_dependence.line_grid_dependence`)."""
-    from spheroid.grid_dependence import line_grid_dependence
+    (:func:`spheroid.results.grid_dependence.line_grid_dependence`)."""
+    from spheroid.results.grid_dependence import line_grid_dependence
 
     params = problem.params_at(0.0)
     flags = {}
@@ -183,7 +183,7 @@ def _stability_map(args) -> None:
 
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
     add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),

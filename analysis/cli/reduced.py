@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 
 from ._common import add_json, emit, fmt, output_folder
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from spheroid.options import RunOptions
+from spheroid.integrate.options import RunOptions
 
 from ._common import FIGURE_EXTENSIONS, add_json, emit, flag_lines, output_file, save_figure
 from .fields import add_fields, field_values
@@ -13,7 +13,7 @@ __all__ = ["register"]
 
 
 def _simulate(args) -> None:
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     params = SpheroidParameters(**field_values(SpheroidParameters, args))
@@ -57,9 +57,9 @@ RUN_FLAGS = ("n", "accuracy", "t_end", "method", "kernels", "rtol", "atol", "max
 
 def register(sub) -> None:
     """Add ``simulate`` to the ``sizecontrol`` subparsers ``sub``; its defaults are those of
-    :class:`~spheroid.parameters.SpheroidParameters` (the paper's Fig. 6 scenario) and
-    :class:`~spheroid.options.RunOptions`, the same as in Python."""
-    from spheroid.parameters import SpheroidParameters
+    :class:`~spheroid.model.parameters.SpheroidParameters` (the paper's Fig. 6 scenario) and
+    :class:`~spheroid.integrate.options.RunOptions`, the same as in Python."""
+    from spheroid.model.parameters import SpheroidParameters
 
     p = sub.add_parser("simulate", help="simulate the growing spheroid (full model)")
     add_fields(p, SpheroidParameters, [f.name for f in dataclasses.fields(SpheroidParameters)])
@@ -72,6 +72,6 @@ def register(sub) -> None:
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the four panels into this file (PNG, PDF, SVG, ...)")
     p.add_argument("--save", type=output_file(".npz"), default=None,
-                   help="also save the run to this .npz file (format: spheroid.io)")
+                   help="also save the run to this .npz file (format: spheroid.results.io)")
     add_json(p)
     p.set_defaults(handler=_simulate)

@@ -29,11 +29,11 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
-from spheroid.discretization import resorbed_size_for
-from spheroid.outcome import OutcomeOptions
-from spheroid.options import RunOptions
-from spheroid.parameters import SpheroidParameters
-from spheroid.presets import preset
+from spheroid.model.discretization import resorbed_size_for
+from spheroid.integrate.outcome import OutcomeOptions
+from spheroid.integrate.options import RunOptions
+from spheroid.model.parameters import SpheroidParameters
+from spheroid.integrate.presets import preset
 from spheroid.solver import simulate
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
@@ -62,16 +62,16 @@ class BoundaryProblem:
 
     Parameters
     ----------
-    params : the physical point (:class:`~spheroid.parameters.SpheroidParameters`); its ``mu``
+    params : the physical point (:class:`~spheroid.model.parameters.SpheroidParameters`); its ``mu``
         is the one varied (stored as 0).
     options : grid, tolerances, end time and integrator of every run
-        (:class:`~spheroid.options.RunOptions`, resolved against its accuracy preset).
+        (:class:`~spheroid.integrate.options.RunOptions`, resolved against its accuracy preset).
         ``t_end`` is the first end time of a run, ``max_t_end`` the largest after
         extensions (x4 each).
     g0 : uniform initial ``|G|`` (the basin of the stable state must contain it).
     outcome : terminal conditions of the runs (default: the steady-state threshold of
         ``options``). Its ``resorbed_size`` must reach the top of the resorption floor's damping
-        band (:func:`spheroid.discretization.resorbed_size_for`; above ``1e-6`` only for a high
+        band (:func:`spheroid.model.discretization.resorbed_size_for`; above ``1e-6`` only for a high
         ``necrotic_floor``): the default is raised to it, an explicit ``outcome`` below it is
         refused.
 

@@ -1,15 +1,15 @@
 """BDF-DAE with each whole step compiled (optional, needs numba: ``pip install .[fast]``).
 
-The method is exactly that of :mod:`spheroid.dae` (variable-order BDF in backward-difference
+The method is exactly that of :mod:`spheroid.integrate.dae` (variable-order BDF in backward-difference
 form, one simplified Newton iteration on ``M (x - x_pred + psi) = c Phi(x)`` with the banded
 matrix ``M - c dPhi/dx``, error control on the growth variables, the same step-size and order
-rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.dae.BDFDAE.step`
-that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.compiled`, so a step
+rules); :func:`bdf_step` is a line-by-line transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`
+that calls the compiled residual, Jacobian and banded LU of :mod:`spheroid.kernels.compiled`, so a step
 makes one call from Python instead of some two hundred numpy calls. The numpy class stays the
 reference; ``tests/test_spheroid_compiled.py`` checks that both give the same run.
 
 The stepper that drives these functions from Python is
-:class:`spheroid.dae_kernels.CompiledBDFDAE`; :mod:`spheroid.aot` compiles the same functions
+:class:`spheroid.integrate.dae_kernels.CompiledBDFDAE`; :mod:`spheroid.kernels.aot` compiles the same functions
 ahead of time, so that a run need not import numba.
 """
 
@@ -18,20 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from . import compiled
-from .compiled import (
-    LOWER,
-    UPPER,
-    band_factor,
-    band_factor_columns,
-    band_solve_columns,
-    dae_jacobian,
-    dae_residual,
-)
-from .dae import _ALPHA, _ERROR_CONST, _GAMMA, MAX_FACTOR, MAX_ORDER, MIN_FACTOR, NEWTON_MAXITER
-from .kernel_layout import (
+from ..model.layout import (
     _ATOL,
     _H,
     _JAC_CURRENT,
@@ -52,12 +40,32 @@ from .kernel_layout import (
     SINGULAR,
     STEP_TOO_SMALL,
 )
+from . import compiled
+from .compiled import (
+    LOWER,
+    UPPER,
+    band_factor,
+    band_factor_columns,
+    band_solve_columns,
+    dae_jacobian,
+    dae_residual,
+)
+from .bdf_constants import (
+    ALPHA,
+    ERROR_CONST,
+    GAMMA,
+    MAX_FACTOR,
+    MAX_ORDER,
+    MIN_FACTOR,
+    NEWTON_MAXITER,
+)
+from .closure import kernel
 
 __all__ = ["bdf_step", "RUNNING", "FINISHED", "STEP_TOO_SMALL", "JACOBIAN_OVERFLOW",
            "SINGULAR"]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _rescale_matrix(order, factor):
     m = np.zeros((order + 1, order + 1))
     for j in range(order + 1):
@@ -75,10 +83,10 @@ def _rescale_matrix(order, factor):
 _CHUNK = 128
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _change_step(dd, order, factor):
     # the products in loops, not BLAS (numba's matrix product would load scipy's BLAS, which
-    # a process on the ahead-of-time module of spheroid.aot does not otherwise import)
+    # a process on the ahead-of-time module of spheroid.kernels.aot does not otherwise import)
     r, u = _rescale_matrix(order, factor), _rescale_matrix(order, 1.0)
     k = order + 1
     transform = np.zeros((k, k))
@@ -104,7 +112,7 @@ def _change_step(dd, order, factor):
                     dd[i, c] += tmi * old[m, c - start]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _norm_growth(factor, v, scale):
     """RMS of ``factor v / scale`` over the growth variables (rows ``4k, 4k+1``)."""
     total = 0.0
@@ -113,10 +121,10 @@ def _norm_growth(factor, v, scale):
     return math.sqrt(total / (v.size // 2))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, rowscale,
             x, d, step, x_eval, phi_eval):
-    """One simplified Newton iteration (:meth:`spheroid.dae.BDFDAE._newton`); returns
+    """One simplified Newton iteration (:meth:`spheroid.integrate.dae.BDFDAE._newton`); returns
     ``(converged, iterations)``, the solution in ``x`` and ``x - x_pred`` in ``d``, and, if it
     converged, the last evaluated iterate and its ``Phi`` in ``x_eval``, ``phi_eval`` (the
     state the outcome checks look at; a failed iteration leaves them). ``inv_scale`` holds
@@ -165,7 +173,7 @@ def _newton(x_pred, psi, c, inv_scale, fs, ist, lu, piv, per_cell, par, w, phi, 
     return False, NEWTON_MAXITER
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _converged(x, d, step, phi, x_eval, phi_eval):
     """The last Newton update of a converged iteration, the evaluated iterate kept."""
     for i in range(x.size):
@@ -175,7 +183,7 @@ def _converged(x, d, step, phi, x_eval, phi_eval):
         d[i] += step[i]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _iteration_matrix(jac, c, lu, piv):
     """Factorise ``[I - c J_F ; J_E]`` into ``lu``; returns LAPACK's ``info``."""
     size = jac.shape[1]
@@ -190,10 +198,10 @@ def _iteration_matrix(jac, c, lu, piv):
     return band_factor(lu, piv, LOWER, UPPER)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _iteration_matrix_columns(jac, c, lut, piv):
     """:func:`_iteration_matrix` into the column-major band storage of
-    :func:`spheroid.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
+    :func:`spheroid.kernels.compiled.band_factor_columns` (``lut`` of shape ``(4n, BAND_ROWS)``)."""
     size = jac.shape[1]
     neg_c = -c
     for j in range(size):
@@ -207,15 +215,15 @@ def _iteration_matrix_columns(jac, c, lut, piv):
     return band_factor_columns(lut, piv)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_eval, phi_eval):
-    """Advance by one accepted step; a transcription of :meth:`spheroid.dae.BDFDAE.step`.
+    """Advance by one accepted step; a transcription of :meth:`spheroid.integrate.dae.BDFDAE.step`.
 
     ``fs = (t, h, t_bound, rtol, atol, newton_tol)`` and ``ist = (order, equal steps,
     Jacobian current, LU valid, nfev, njev, nlu, Newton iterations)`` are updated in place, as are
     the state ``x``, the differences ``dd``, the Jacobian ``jac`` and the factors ``lu, piv`` of
     the iteration matrix (column-major band storage, ``lu`` of shape ``(4n, BAND_ROWS)``,
-    :func:`spheroid.compiled.band_factor_columns`).
+    :func:`spheroid.kernels.compiled.band_factor_columns`).
     ``x_eval, phi_eval`` receive the last evaluated iterate of the converged Newton iteration
     and its ``Phi``. Returns ``RUNNING``, ``FINISHED`` or a negative failure code.
     """
@@ -248,15 +256,15 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             x_pred[i] = 0.0 + dd[0, i]
             psi[i] = 0.0
         for j in range(1, order + 1):
-            gamma = _GAMMA[j]
+            gamma = GAMMA[j]
             for i in range(size):
                 x_pred[i] += dd[j, i]
                 psi[i] += dd[j, i] * gamma
-        alpha = _ALPHA[order]
+        alpha = ALPHA[order]
         for i in range(size):
             inv_scale[i] = 1.0 / (atol + rtol * abs(x_pred[i]))
             psi[i] /= alpha
-        c = h / _ALPHA[order]
+        c = h / ALPHA[order]
         converged = False
         while not converged:
             if ist[_LU_VALID] == 0:
@@ -287,7 +295,7 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
             continue
         for i in range(size):
             scale[i] = atol + rtol * abs(x_new[i])
-        error_norm = _norm_growth(_ERROR_CONST[order], d, scale)
+        error_norm = _norm_growth(ERROR_CONST[order], d, scale)
         safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
         if error_norm > 1.0:
             factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
@@ -314,9 +322,9 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     # order selection from the error estimates of orders order-1, order, order+1
     norms = np.array([np.inf, error_norm, np.inf])
     if order > 1:
-        norms[0] = _norm_growth(_ERROR_CONST[order - 1], dd[order], scale)
+        norms[0] = _norm_growth(ERROR_CONST[order - 1], dd[order], scale)
     if order < MAX_ORDER:
-        norms[2] = _norm_growth(_ERROR_CONST[order + 1], dd[order + 2], scale)
+        norms[2] = _norm_growth(ERROR_CONST[order + 1], dd[order + 2], scale)
     best, best_factor = 0, -1.0
     for i in range(3):
         f = 0.0 if norms[i] == np.inf else (np.inf if norms[i] == 0.0
@@ -332,9 +340,9 @@ def bdf_step(x, dd, jac, lu, piv, fs, ist, per_cell, par, w, phi, rowscale, x_ev
     return RUNNING
 
 
-@njit(cache=True, error_model="numpy")
+@kernel()
 def _may_be_terminal(x_eval, phi_eval, log_volume0, thresholds, chi):
-    """Whether :func:`spheroid.outcome.classify_state` can decide anything at this observation:
+    """Whether :func:`spheroid.integrate.outcome.classify_state` can decide anything at this observation:
     the same tests on ``thresholds = log(collapse_volume), log(unbounded_volume),
     log(certain_growth_size), steady_rate, log(resorbed_size)`` without building the verdict."""
     log_volume = 3.0 * x_eval[-1] - log_volume0
