@@ -22,6 +22,7 @@ from . import QUALITIES
 
 __all__ = [
     "DPI",
+    "model_text",
     "QUALITIES",
     "PAPER_MODEL_COLOR",
     "PAPER_MODEL_N",
@@ -44,12 +45,12 @@ __all__ = [
 #: accepted values of every ``compute(quality=...)``
 #: resolution of the PNG files
 DPI = 150
-#: colour of the well-posed model (``growth_gradient > 0``) in Figs. 6, 7 and 8
+#: colour of the well-posed model (a gradient regularisation of growth) in Figs. 6, 7 and 8
 WELL_POSED_COLOR = "#5b2a86"
 #: colour of the paper's model where Figs. 6 and 8 draw it thinly for comparison
 PAPER_MODEL_COLOR = "0.15"
 #: the well-posed model's two grids (coarse, fine) at each quality in Figs. 6, 7 and 8: both
-#: resolve ``growth_gradient = 0.1`` (``N ell_g >= 5``,
+#: resolve the well-posed model's length 0.1 (``N ell_g >= 5``,
 #: :data:`spheroid.results.grid_dependence.RESOLVED_CELLS`); the fine one is drawn, the coarse one gives
 #: the grid difference each panel states
 WELL_POSED_GRIDS = {"draft": (50, 100), "paper": (100, 200)}
@@ -61,6 +62,17 @@ REGIME_LABELS = {"collapse": "collapse", "size_control": "size control",
                  "unbounded": "unbounded growth"}
 #: colour of the right-hand-side curves (the paper: "shown as a blue curve in the insets")
 RHS_COLOR = "#1f4e9c"
+
+
+def model_text(params) -> str:
+    """The model of ``params`` in a caption: ``"paper model"``, or the fields in which it
+    differs from the paper's model (:meth:`SpheroidParameters.model_variants`) as
+    ``name = value``."""
+    variants = params.model_variants()
+    if not variants:
+        return "paper model"
+    return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
+                     for k, v in variants.items())
 
 
 def check_quality(quality) -> str:

@@ -11,8 +11,9 @@ control.
 Which model, and why. For ``sigma* != 0`` the paper's model has a singular centre
 (``symbolic/centre.py``): its steady state has a resorbed core whose size, and centre stresses
 whose values, grow with the grid without limit (docs/numerics.md). The figure therefore draws
-**the well-posed model** (``growth_gradient = ell_g =`` :data:`GROWTH_GRADIENT`, the gradient
-regularisation of the growth law of docs/numerics.md, "The well-posed model") in colour, on the
+**the well-posed model** (:meth:`SpheroidParameters.well_posed`, gradient length ``ell_g =``
+:data:`GROWTH_GRADIENT`, the gradient regularisation of the growth law of docs/numerics.md,
+"The well-posed model") in colour, on the
 fine grid of :data:`WELL_POSED_N`, and states in every panel the largest difference to the
 coarse grid (:class:`GridDifference`); **the paper's model** (``ell_g = 0``) at
 :data:`PAPER_MODEL_N` cells, the paper's likely resolution, is drawn thinly (black) for
@@ -40,7 +41,7 @@ docs/numerics.md ("Figs. 6, 8 and Table 1 on two grids").
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -53,6 +54,7 @@ from ._common import (
     PAPER_MODEL_N,
     WELL_POSED_GRIDS,
     check_quality,
+    model_text,
     new_figure,
     save,
 )
@@ -79,10 +81,10 @@ GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
 WELL_POSED_N = WELL_POSED_GRIDS
 
 
-def parameters(growth_gradient: float = 0.0) -> SpheroidParameters:
-    """The caption's parameters, in the paper's model (``growth_gradient = 0``) or the
-    well-posed one."""
-    return replace(FIG6.params, growth_gradient=growth_gradient)
+def parameters(well_posed: bool = False) -> SpheroidParameters:
+    """The caption's parameters, in the paper's model or the well-posed one (gradient length
+    :data:`GROWTH_GRADIENT`)."""
+    return FIG6.params.well_posed(GROWTH_GRADIENT) if well_posed else FIG6.params
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,7 +94,7 @@ class Fig6Run:
 
     Attributes
     ----------
-    growth_gradient : ``ell_g`` (0: the paper's model).
+    params : the model and point of the run (:class:`SpheroidParameters`).
     n : grid cells; ``outcome``, ``reason``, ``t_final`` of the run; ``seconds`` its wall time.
     t, volume_ratio : (m,) recorded times and ``V/V0`` (accepted steps).
     volume_at : (len(VOLUME_TIMES),) ``V/V0`` at :data:`VOLUME_TIMES` (stored exactly).
@@ -116,7 +118,7 @@ class Fig6Run:
         field, such as a nutrient concentration, is evolved).
     """
 
-    growth_gradient: float
+    params: SpheroidParameters
     n: int
     outcome: str
     reason: str
@@ -218,16 +220,15 @@ def _sign_change(r: np.ndarray, f: np.ndarray) -> float:
     return float(r[i] - f[i] * (r[i + 1] - r[i]) / (f[i + 1] - f[i]))
 
 
-def run_case(growth_gradient: float, n: int) -> Fig6Run:
+def run_case(params: SpheroidParameters, n: int) -> Fig6Run:
     """The caption's run on ``n`` cells: to its steady state (the final state and ``V/V0``),
     and once more to the last snapshot and volume time, storing exactly those times (a run's
     accepted steps differ between grids; the stored times must not)."""
-    params = parameters(growth_gradient)
     run = simulate(params, n=n, t_end=T_END, noise=NOISE, seed=SEED)
     times = np.union1d(SNAPSHOT_TIMES, VOLUME_TIMES)
     stored = simulate(params, n=n, t_end=float(times[-1]), noise=NOISE, seed=SEED, t_eval=times)
     if stored.t_final < T_SHOW:
-        raise RuntimeError(f"Fig. 6 (growth_gradient = {growth_gradient:g}, n = {n}) ended "
+        raise RuntimeError(f"Fig. 6 ({model_text(params)}, n = {n}) ended "
                            f"{stored.outcome} at t = {stored.t_final:g}, before t = "
                            f"{T_SHOW:g}: {stored.reason}")
     picks = [int(np.flatnonzero(stored.t == s)[0]) for s in SNAPSHOT_TIMES]
@@ -237,7 +238,7 @@ def run_case(growth_gradient: float, n: int) -> Fig6Run:
     unloaded = run.unloaded()
     living_u = unloaded.living
     return Fig6Run(
-        growth_gradient=float(growth_gradient), n=n, outcome=run.outcome, reason=run.reason,
+        params=params, n=n, outcome=run.outcome, reason=run.reason,
         t_final=run.t_final, seconds=float(run.stats.seconds + stored.stats.seconds),
         t=run.t.copy(), volume_ratio=run.volume_ratio, volume_at=volume_at,
         snap_t=np.array([*stored.t[picks], run.t_final]),
@@ -310,12 +311,12 @@ def compute(quality: str = "draft") -> Fig6Data:
     """Run the caption's spheroid to its steady state: the well-posed model on two grids, the
     paper's model on one."""
     coarse_n, fine_n = WELL_POSED_N[check_quality(quality)]
-    coarse = run_case(GROWTH_GRADIENT, coarse_n)
-    fine = run_case(GROWTH_GRADIENT, fine_n)
+    coarse = run_case(parameters(well_posed=True), coarse_n)
+    fine = run_case(parameters(well_posed=True), fine_n)
     return Fig6Data(mu=MU, chi=CHI, sigma=SIGMA, kappa=KAPPA, load=LOAD, noise=NOISE, seed=SEED,
                     wellposed=fine, wellposed_coarse=coarse,
                     difference=grid_difference(coarse, fine),
-                    paper=run_case(0.0, PAPER_MODEL_N))
+                    paper=run_case(parameters(), PAPER_MODEL_N))
 
 
 # ----------------------------------------------------------------------------- drawing
@@ -470,7 +471,7 @@ def plot(data: Fig6Data, path):
                  rf"$\hat\sigma^*={data.sigma:g}$, $\hat p_{{ext}}={data.load:g}$", fontsize=11,
                  y=0.985)
     fig.text(0.5, 0.93,
-             f"colours: the well-posed model (gradient length $\\ell_g={run.growth_gradient:g}$, "
+             f"colours: the well-posed model ({model_text(run.params)}, "
              f"docs/numerics.md), N = {run.n}, grid-converged: each panel states its largest "
              f"difference to N = {data.wellposed_coarse.n};\n"
              f"thin black: the paper's model ($\\ell_g=0$) at N = {paper.n}, whose centre is "

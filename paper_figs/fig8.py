@@ -14,8 +14,8 @@ them (sorted by initial radius).
 Which model, and why. For ``sigma* != 0`` the paper's model has a singular centre: in A a
 collapse front runs outward from the centre after the caption's window and stops where the grid
 puts it, and in B the onset of its necrotic core after the window moves with the grid
-(docs/numerics.md). The panels therefore draw **the well-posed model** (``growth_gradient =
-ell_g =`` :data:`GROWTH_GRADIENT`, docs/numerics.md "The well-posed model") on the fine grid of
+(docs/numerics.md). The panels therefore draw **the well-posed model** (gradient length
+``ell_g =`` :data:`GROWTH_GRADIENT`, docs/numerics.md "The well-posed model") on the fine grid of
 :data:`WELL_POSED_N` (purple lines, shading, points), and each states its largest difference to
 the coarse grid (:class:`WindowDifference`: both runs store the same times); **the paper's
 model** at :data:`PAPER_MODEL_N` cells is drawn thinly (black) for comparison.
@@ -65,7 +65,7 @@ The numbers, with the commands that re-run them, are in docs/figures.md and docs
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -80,6 +80,7 @@ from ._common import (
     WELL_POSED_COLOR,
     WELL_POSED_GRIDS,
     check_quality,
+    model_text,
     new_figure,
     save,
 )
@@ -126,10 +127,11 @@ NECROTIC_COLOR = "#9fb8e0"
 PROLIFERATING_COLOR = "#f4c2c2"
 
 
-def parameters(panel: str, growth_gradient: float = 0.0) -> SpheroidParameters:
-    """The caption's parameters of panel ``"A"`` or ``"B"``, in the paper's model
-    (``growth_gradient = 0``) or the well-posed one."""
-    return replace({"A": FIG8A, "B": FIG8B}[panel].params, growth_gradient=growth_gradient)
+def parameters(panel: str, well_posed: bool = False) -> SpheroidParameters:
+    """The caption's parameters of panel ``"A"`` or ``"B"``, in the paper's model or the
+    well-posed one (gradient length :data:`GROWTH_GRADIENT`)."""
+    params = {"A": FIG8A, "B": FIG8B}[panel].params
+    return params.well_posed(GROWTH_GRADIENT) if well_posed else params
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,8 +140,7 @@ class Fig8Case:
 
     Attributes
     ----------
-    mu, sigma, growth_gradient, n, window : parameters (``growth_gradient`` 0: the paper's
-        model), grid, drawn window.
+    params, n, window : the model and point (:class:`SpheroidParameters`), grid, drawn window.
     outcome, reason, t_final, seconds : of the whole run (which may go on after the window).
     t : (m,) stored times of the window; ``radius``, ``necrotic`` (m,) body and necrotic radius.
     marked_R, marked_polar : (p,) initial radius and polar angle of the marked points;
@@ -158,9 +159,7 @@ class Fig8Case:
         whole run, and the first such time (NaN: none).
     """
 
-    mu: float
-    sigma: float
-    growth_gradient: float
+    params: SpheroidParameters
     n: int
     window: float
     outcome: str
@@ -220,7 +219,7 @@ class FrontStudy:
 
     Attributes
     ----------
-    growth_gradient : the model (0: the paper's).
+    params : the model and point (:class:`SpheroidParameters`).
     n : (g,) grids; ``t_final`` (g,) where each run ended; ``outcome`` (g,) its outcome;
         ``seconds`` (g,) wall times.
     t : (s,) common times in ``[0, T_LONG]``.
@@ -232,7 +231,7 @@ class FrontStudy:
         necrotic: a run that keeps one has ``t_final``; NaN: never one).
     """
 
-    growth_gradient: float
+    params: SpheroidParameters
     n: np.ndarray
     t_final: np.ndarray
     outcome: np.ndarray
@@ -275,16 +274,16 @@ def _window_times(window: float, snapshots) -> np.ndarray:
                                  np.linspace(early, window, SAMPLES_PER_WINDOW + 1)), snapshots)
 
 
-def _case(panel: str, growth_gradient: float, n: int, window: float, t_end: float, snapshots,
+def _case(panel: str, well_posed: bool, n: int, window: float, t_end: float, snapshots,
           outcome: OutcomeOptions | None = None) -> Fig8Case:
     """Panel ``panel`` of one model on ``n`` cells: the window stored at fixed times, and (when
     ``t_end > window``) the whole run."""
-    params = parameters(panel, growth_gradient)
+    params = parameters(panel, well_posed)
     times = _window_times(window, snapshots)
     run = simulate(params, n=n, t_end=window, g0=G0, t_eval=times, outcome=outcome,
                    progress=sys.stderr.isatty())
     if len(run.t) < len(times):
-        raise RuntimeError(f"Fig. 8{panel} (growth_gradient = {growth_gradient:g}, n = {n}) "
+        raise RuntimeError(f"Fig. 8{panel} ({model_text(params)}, n = {n}) "
                            f"ended {run.outcome} at t = {run.t_final:g}, inside the window "
                            f"t <= {window:g}: {run.reason}")
     whole = run if t_end <= window else simulate(params, n=n, t_end=t_end, g0=G0,
@@ -306,8 +305,7 @@ def _case(panel: str, growth_gradient: float, n: int, window: float, t_end: floa
     imax = int(np.argmax(radius))
     on = np.flatnonzero(full_nec > 0)
     return Fig8Case(
-        mu=params.mu, sigma=params.sigma, growth_gradient=float(growth_gradient), n=n,
-        window=float(window), outcome=whole.outcome, reason=whole.reason,
+        params=params, n=n, window=float(window), outcome=whole.outcome, reason=whole.reason,
         t_final=whole.t_final,
         seconds=float(run.stats.seconds + (0.0 if whole is run else whole.stats.seconds)),
         t=t, radius=radius, necrotic=necrotic, marked_R=marks.R, marked_polar=marks.polar,
@@ -342,11 +340,11 @@ def window_difference(coarse: Fig8Case, fine: Fig8Case) -> WindowDifference:
         necrotic_onset=float(onset))
 
 
-def _front_study(growth_gradient: float, grids, samples: int) -> FrontStudy:
+def _front_study(well_posed: bool, grids, samples: int) -> FrontStudy:
     t_common = np.linspace(0.0, T_LONG, samples)
     rows = []
     for n in grids:
-        run = simulate(parameters("A", growth_gradient), n=n, t_end=T_LONG, g0=G0,
+        run = simulate(parameters("A", well_posed), n=n, t_end=T_LONG, g0=G0,
                        max_records=20000, progress=sys.stderr.isatty())
         front = run.resorbed_core_radii()
         k = np.clip(np.searchsorted(run.t, t_common, side="right") - 1, 0, len(run.t) - 1)
@@ -359,7 +357,7 @@ def _front_study(growth_gradient: float, grids, samples: int) -> FrontStudy:
                      front[-1], run.volume_ratio[-1],
                      run.t[necrotic[-1]] if necrotic.size else np.nan))
     cols = list(zip(*rows))
-    return FrontStudy(growth_gradient=float(growth_gradient), n=np.array(cols[0]),
+    return FrontStudy(params=parameters("A", well_posed), n=np.array(cols[0]),
                       t_final=np.array(cols[1], dtype=float), outcome=np.array(cols[2]),
                       seconds=np.array(cols[3], dtype=float), t=t_common,
                       front=np.array(cols[4]), volume=np.array(cols[5]),
@@ -373,16 +371,16 @@ def compute(quality: str = "draft") -> Fig8Data:
     well-posed model on two grids and of the paper's model on one, and the long runs of A."""
     quality = check_quality(quality)
     grids = WELL_POSED_N[quality]
-    a_runs = [_case("A", GROWTH_GRADIENT, n, WINDOW_A, WINDOW_A, SNAPSHOTS_A) for n in grids]
-    b_runs = [_case("B", GROWTH_GRADIENT, n, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B)
+    a_runs = [_case("A", True, n, WINDOW_A, WINDOW_A, SNAPSHOTS_A) for n in grids]
+    b_runs = [_case("B", True, n, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B)
               for n in grids]
     return Fig8Data(
         CHI, KAPPA, LOAD, a=a_runs[1], b=b_runs[1],
         a_difference=window_difference(*a_runs), b_difference=window_difference(*b_runs),
-        a_paper=_case("A", 0.0, PAPER_MODEL_N, WINDOW_A, WINDOW_A, SNAPSHOTS_A),
-        b_paper=_case("B", 0.0, PAPER_MODEL_N, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B),
-        long=_front_study(0.0, _LONG[quality], _LONG_SAMPLES[quality]),
-        long_wellposed=_front_study(GROWTH_GRADIENT, grids, _LONG_SAMPLES[quality]))
+        a_paper=_case("A", False, PAPER_MODEL_N, WINDOW_A, WINDOW_A, SNAPSHOTS_A),
+        b_paper=_case("B", False, PAPER_MODEL_N, WINDOW_B, T_END_B, SNAPSHOTS_B, OUTCOME_B),
+        long=_front_study(False, _LONG[quality], _LONG_SAMPLES[quality]),
+        long_wellposed=_front_study(True, grids, _LONG_SAMPLES[quality]))
 
 
 # ----------------------------------------------------------------------------- drawing
@@ -546,7 +544,7 @@ def plot(data: Fig8Data, path):
     ax_a.legend(fontsize=7, loc="lower right", framealpha=0.9)
     ax_a.text(0.01, 0.02, _difference_note(data.a_difference), transform=ax_a.transAxes,
               fontsize=7, va="bottom", bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
-    ax_a.set_title(rf"A   $\hat\mu^*={a.mu:g}$, $\hat\sigma^*={a.sigma:g}$: "
+    ax_a.set_title(rf"A   $\hat\mu^*={a.params.mu:g}$, $\hat\sigma^*={a.params.sigma:g}$: "
                    f"necrotic core from t = {a.necrotic_onset:.2g}; peak radius "
                    f"{a.radius_max:.4g} at t = {a.t_radius_max:.2g}, then inward flow",
                    loc="left", fontsize=9)
@@ -560,7 +558,7 @@ def plot(data: Fig8Data, path):
     ax_b.text(0.99, 0.02, _difference_note(data.b_difference), transform=ax_b.transAxes,
               fontsize=7, va="bottom", ha="right",
               bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
-    ax_b.set_title(rf"B   $\hat\mu^*={b.mu:g}$, $\hat\sigma^*={b.sigma:g}$: "
+    ax_b.set_title(rf"B   $\hat\mu^*={b.params.mu:g}$, $\hat\sigma^*={b.params.sigma:g}$: "
                    f"no necrotic core for t <= {b.window:g}; all points move outward",
                    loc="left", fontsize=9)
     _after_window(ax_b2, b, data.b_paper)
@@ -571,8 +569,8 @@ def plot(data: Fig8Data, path):
                  rf"$\hat\chi={data.chi:g}$; uniform start $|\mathbb{{G}}|=1$", fontsize=11,
                  y=0.99)
     fig.text(0.5, 0.955,
-             f"purple, shading, points: the well-posed model (gradient length "
-             f"$\\ell_g={a.growth_gradient:g}$, docs/numerics.md), N = {a.n}, grid-converged "
+             f"purple, shading, points: the well-posed model ({model_text(a.params)}, "
+             f"docs/numerics.md), N = {a.n}, grid-converged "
              f"(each panel states its largest difference to N = {data.a_difference.n[0]});\n"
              f"black thin: the paper's model ($\\ell_g=0$) at N = {data.a_paper.n}; right of "
              f"A, greys: its long runs on {len(data.long.n)} grids, whose resorbed core depends "

@@ -40,7 +40,7 @@ import numpy as np
 
 from . import fig6 as _fig6
 from . import fig8 as _fig8
-from ._common import check_quality
+from ._common import check_quality, model_text
 
 __all__ = ["COLUMNS", "LITERATURE", "OUTPUTS", "PAPER_PRESENT", "REQUIRES", "ROWS", "Table1Data",
            "compute", "necrotic_core_present", "plot", "residual_stress_as_in_experiments"]
@@ -199,9 +199,9 @@ def markdown(data: Table1Data) -> str:
          "opens a spheroid upon incision. In Walker et al. this holds only very close to the "
          "edge; in the bulk the profile is reversed (the paper's caption)."),
         "",
-        (f"Both computed entries come from the well-posed model (growth_gradient = "
-         f"{_fig6.GROWTH_GRADIENT:g}, docs/numerics.md), on two grids: its states converge with the grid. The paper's "
-         "model (growth_gradient = 0) has a singular centre for sigma* != 0: its steady state "
+        (f"Both computed entries come from the well-posed model "
+         f"({model_text(_fig6.parameters(well_posed=True))}, docs/numerics.md), on two grids: "
+         "its states converge with the grid. The paper's model has a singular centre for sigma* != 0: its steady state "
          "has a grid-dependent resorbed core and a centre stress that grows with N (only its "
          "sign is a result), and in Fig. 8A a collapse front from the centre follows the "
          "transient and stops where the grid puts it (`paper_figs/fig6.py`, "

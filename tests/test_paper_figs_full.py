@@ -37,8 +37,9 @@ def _assert_frozen_plain(data):
             _assert_frozen_plain(value)
         elif isinstance(value, tuple):
             assert all(isinstance(v, str) for v in value), field.name
-        else:
-            assert isinstance(value, (np.ndarray, float, int, str, bool)), field.name
+        else:  # None: an optional model field that does not apply (``ell`` of the paper model)
+            assert value is None or isinstance(value, (np.ndarray, float, int, str, bool)), (
+                field.name)
 
 
 # ----------------------------------------------------------------------------- Fig. 6
@@ -46,8 +47,9 @@ def test_fig6_models_and_grids(data6):
     _assert_frozen_plain(data6)
     assert (data6.mu, data6.chi, data6.sigma, data6.kappa, data6.load) == (2, 6.5, 0.15, 1, -1)
     assert (data6.wellposed_coarse.n, data6.wellposed.n) == fig6.WELL_POSED_N["draft"]
-    assert data6.wellposed.growth_gradient == data6.wellposed_coarse.growth_gradient == 0.1
-    assert data6.paper.growth_gradient == 0.0 and data6.paper.n == fig6.PAPER_MODEL_N
+    assert (data6.wellposed.params.growth_gradient == data6.wellposed_coarse.params.growth_gradient
+            == 0.1)
+    assert data6.paper.params.growth_gradient == 0.0 and data6.paper.n == fig6.PAPER_MODEL_N
     assert list(data6.difference.n) == list(fig6.WELL_POSED_N["draft"])
 
 
@@ -128,14 +130,14 @@ def test_fig8a_necrotic_core_during_transient(data8):
     _assert_frozen_plain(data8)
     assert (data8.chi, data8.kappa, data8.load) == (10, 1, 0)
     for a in (data8.a, data8.a_paper):
-        assert (a.mu, a.sigma) == (4.5, 0.49)
+        assert (a.params.mu, a.params.sigma) == (4.5, 0.49)
         assert a.t[-1] == pytest.approx(fig8.WINDOW_A)
         # no necrotic core during the rapid growth, then one of positive radius
         assert a.necrotic_max > 0
         assert 0.1 < a.necrotic_onset < 1.0
         assert np.all(a.necrotic[a.t < 0.1] == 0)
         assert np.all(a.necrotic <= a.radius * (1 + 1e-12))
-    assert data8.a.growth_gradient == 0.1 and data8.a_paper.growth_gradient == 0.0
+    assert data8.a.params.growth_gradient == 0.1 and data8.a_paper.params.growth_gradient == 0.0
     assert data8.a.n == fig8.WELL_POSED_N["draft"][1] and data8.a_paper.n == fig8.PAPER_MODEL_N
 
 
@@ -168,7 +170,7 @@ def test_fig8a_points_move_out_then_in(data8):
 
 def test_fig8b_no_necrotic_core_in_window_points_move_out(data8):
     for b in (data8.b, data8.b_paper):
-        assert (b.mu, b.sigma) == (6.5, 0.52)
+        assert (b.params.mu, b.params.sigma) == (6.5, 0.52)
         assert b.outcome == "unbounded", b.reason
         assert "10000 V0" in b.reason  # the certain-growth test is off: the run passes the window
         assert b.t[-1] == pytest.approx(fig8.WINDOW_B)
@@ -188,13 +190,13 @@ def test_fig8a_long_runs(data8):
     (where it stops depends on the grid); the well-posed model comes to rest with nothing
     resorbed, the same on both grids."""
     long = data8.long
-    assert list(long.n) == list(fig8._LONG["draft"]) and long.growth_gradient == 0
+    assert list(long.n) == list(fig8._LONG["draft"]) and long.params.growth_gradient == 0
     window = long.t <= fig8.WINDOW_A
     assert np.nanmax(long.front[:, window]) <= 0.1
     assert np.all(long.front_final >= 0.3)
     assert np.all(long.volume_final < np.nanmax(long.volume, axis=1))
     well = data8.long_wellposed
-    assert list(well.n) == list(fig8.WELL_POSED_N["draft"]) and well.growth_gradient == 0.1
+    assert list(well.n) == list(fig8.WELL_POSED_N["draft"]) and well.params.growth_gradient == 0.1
     assert list(well.outcome) == ["size_control", "size_control"]
     assert np.all(well.front == 0) and np.all(well.front_final == 0)
     assert abs(well.volume_final[1] - well.volume_final[0]) < 1e-3

@@ -265,38 +265,6 @@ def save_figure(figure, path: str, **savefig) -> None:
     plt.close(figure)
 
 
-def add_model_variants(p, *, core_radius: float = 0.0) -> None:
-    """The flags that choose the model next to the paper's (each default is the paper's model,
-    :class:`spheroid.model.parameters.SpheroidParameters`): ``--core-radius``, ``--necrotic-floor``,
-    ``--anisotropy`` with ``--ell``, ``--growth-gradient``."""
-    from spheroid.model.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
-
-    p.add_argument("--core-radius", type=float, default=core_radius,
-                   help="regularisation: switch sigma* off inside this initial radius "
-                   f"(default {core_radius:g}, the paper's model)")
-    p.add_argument("--necrotic-floor", type=float, default=1e-9,
-                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
-                   "volume (default 1e-9, the paper's model)")
-    p.add_argument("--anisotropy", choices=ANISOTROPY_MODELS, default="paper",
-                   help="sigma* uniform (paper, the default) or vanishing at the centre over "
-                   "--ell in the current configuration (current)")
-    p.add_argument("--ell", type=float, default=None, help="length of --anisotropy current "
-                   f"(current radius; default {ELL_DEFAULT:g}); not used by the paper's model")
-    p.add_argument("--growth-gradient", type=float, default=0.0, metavar="ELL_G",
-                   help="the well-posed model: a gradient regularisation of the growth law "
-                   "over this length (initial radius units; 0.1 recommended, default 0, the "
-                   "paper's model; docs/numerics.md)")
-
-
-def model_kwargs(args) -> dict:
-    """The ``SpheroidParameters`` keywords of :func:`add_model_variants`' flags."""
-    if args.ell is not None and args.anisotropy == "paper":
-        raise CommandLineError("argument --ell: only used with --anisotropy current")
-    return {"core_radius": args.core_radius, "necrotic_floor": args.necrotic_floor,
-            "anisotropy": args.anisotropy, "ell": args.ell,
-            "growth_gradient": args.growth_gradient}
-
-
 def flag_lines(flags: dict) -> list[str]:
     """The table form of a ``not_grid_converged`` mapping ``{name: reason}``: one line
     ``not grid-converged: names: reason`` per reason."""

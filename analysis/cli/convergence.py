@@ -63,11 +63,9 @@ def _convergence(args) -> None:
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
-                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g} "
-                 f"necrotic_floor={args.necrotic_floor:g}, "
-                 f"growth_gradient={args.growth_gradient:g}, "
-                 f"anisotropy={params.anisotropy}"
-                 + (f" ell={params.ell:g}" if params.ell is not None else "")
+                 f"kappa={args.kappa:g} p_ext={args.load:g}"
+                 + "".join(f" {k}={v:g}" if isinstance(v, float) else f" {k}={v}"
+                           for k, v in params.model_variants().items())
                  + (f" noise={args.noise:g} seed={args.seed}" if args.noise else "")
                  + f", n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():

@@ -3,9 +3,12 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from analysis.phase import STRATEGIES
 from spheroid.integrate.options import RunOptions
 from spheroid.integrate.presets import PRESETS
+from spheroid.model.parameters import SpheroidParameters
 
 from ._common import (
     FIGURE_EXTENSIONS,
@@ -26,9 +29,10 @@ from .fields import add_fields, field_values
 
 __all__ = ["register"]
 
-#: the physical parameters that ``boundary`` takes as flags (``chi`` is a list, ``mu`` varies)
-PHYSICS_FLAGS = ("sigma", "kappa", "load", "core_radius", "necrotic_floor", "anisotropy", "ell",
-                 "growth_gradient")
+#: the physical parameters that ``boundary`` takes as flags besides ``--chi`` (a list); ``mu``
+#: is the one varied
+PHYSICS_FLAGS = tuple(f.name for f in dataclasses.fields(SpheroidParameters)
+                      if f.name not in ("mu", "chi"))
 #: its run options (``--method`` is the boundary search's; the integrator is the default one)
 RUN_FLAGS = ("n", "accuracy", "rtol", "atol", "t_end", "max_t_end")
 
@@ -37,7 +41,6 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.model.parameters import SpheroidParameters
     from spheroid.integrate.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
@@ -183,8 +186,6 @@ def _stability_map(args) -> None:
 
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
-    from spheroid.model.parameters import SpheroidParameters
-
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
     add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),
                many=("chi",), help={"chi": "growth penalties chi (one line point each)"})

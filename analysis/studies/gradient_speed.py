@@ -12,7 +12,7 @@ after a warm-up run that loads numba's disk cache; the best of ``--repeats``):
 * the same two checkouts' compiled residual and Jacobian alone, per call, at the state of
   Fig. 6 at ``t = 50`` (N = 400; the best of 7 rounds of 3000 and 1000 calls): the kernels'
   own cost without the integrator around them;
-* the regularised model ``simulate(SpheroidParameters(mu=1, growth_gradient=0.1), n=200,
+* the regularised model ``simulate(SpheroidParameters(mu=1).well_posed(0.1), n=200,
   t_end=2000)`` on the numpy reference path and on numba's kernels of this checkout.
 """
 
@@ -34,7 +34,7 @@ simulate(n=8, t_end=1e-3, kernels=kernels)  # loads the compiled kernels
 if case == "paper":
     params, kw = SpheroidParameters(), dict(n=400, t_end=500.0)
 else:
-    params, kw = SpheroidParameters(mu=1.0, growth_gradient=0.1), dict(n=200, t_end=2000.0)
+    params, kw = SpheroidParameters(mu=1.0).well_posed(0.1), dict(n=200, t_end=2000.0)
 start = time.perf_counter()
 run = simulate(params, kernels=kernels, **kw)
 seconds = time.perf_counter() - start
@@ -156,7 +156,7 @@ def document(result: dict) -> str:
                      f"{r['residual'] / ref['residual']:.3f} | "
                      f"{r['jacobian'] / ref['jacobian']:.3f} |")
     lines += ["", "## The regularised model",
-              "", "`simulate(SpheroidParameters(mu=1, growth_gradient=0.1), n=200, "
+              "", "`simulate(SpheroidParameters(mu=1).well_posed(0.1), n=200, "
               "t_end=2000)` on the numpy reference path and on the compiled kernels.", ""]
     lines += _table(sorted(gradient, key=lambda r: r["name"] != "this checkout, numpy"),
                     "this checkout, numpy")

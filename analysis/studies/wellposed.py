@@ -37,6 +37,11 @@ from spheroid.integrate.outcome import OutcomeOptions
 from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
+def _well_posed(length: float) -> dict:
+    """The model fields of the well-posed model of gradient length ``length``."""
+    return SpheroidParameters().well_posed(length).model_variants()
+
+
 SCENARIOS = {"fig6": dict(sigma=0.15, mu=2.0, chi=6.5), "mu1": dict(sigma=0.15, mu=1.0, chi=6.5),
              "neg": dict(sigma=-0.4, mu=1.0, chi=4.0)}
 MODELS = {
@@ -48,8 +53,8 @@ MODELS = {
     "current0.1+floor0.3": dict(anisotropy="current", ell=0.1, necrotic_floor=0.3),
     "current0.2+floor0.1": dict(anisotropy="current", ell=0.2, necrotic_floor=0.1),
     "current0.2+floor0.3": dict(anisotropy="current", ell=0.2, necrotic_floor=0.3),
-    **{f"gradient{e}": dict(growth_gradient=e) for e in (0.1, 0.05, 0.02, 0.01, 0.005)},
-    "gradient0.05+floor0.1": dict(growth_gradient=0.05, necrotic_floor=0.1),
+    **{f"gradient{e}": _well_posed(e) for e in (0.1, 0.05, 0.02, 0.01, 0.005)},
+    "gradient0.05+floor0.1": {**_well_posed(0.05), "necrotic_floor": 0.1},
 }
 
 
