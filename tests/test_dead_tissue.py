@@ -39,8 +39,8 @@ def test_collapse_line_and_the_outcome_below_do_not_depend_on_the_floor(sigma, c
     completely just below the lowest bracket and 0.1 below it, and keeps living tissue just
     above the highest."""
     tol = 2e-3
-    problems = {floor: BoundaryProblem(chi=chi, sigma=sigma, n=25, growth_gradient=0.1,
-                                       necrotic_floor=floor) for floor in (1e-12, 1e-9, 1e-6)}
+    problems = {floor: BoundaryProblem.of(chi=chi, sigma=sigma, n=25, growth_gradient=0.1,
+                                          necrotic_floor=floor) for floor in (1e-12, 1e-9, 1e-6)}
     points = {floor: find_boundary(p, "collapse", tol=tol) for floor, p in problems.items()}
     assert all(p.status == "converged" for p in points.values()), points
     mids = [p.mu for p in points.values()]

@@ -83,7 +83,7 @@ def collapse_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4) ->
     rows = []
     for ell in ells:
         n = grid_for(ell)
-        point = find_boundary(BoundaryProblem(chi=chi, sigma=sigma, n=n, growth_gradient=ell),
+        point = find_boundary(BoundaryProblem.of(chi=chi, sigma=sigma, n=n, growth_gradient=ell),
                               "collapse", tol=tol)
         rows.append({"sigma": sigma, "chi": chi, "ell": ell, "n": n, "status": point.status,
                      "mu": point.mu, "bracket": list(point.bracket), "runs": point.runs,
@@ -104,9 +104,9 @@ def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
     rows = []
     for ell in ells:
         n = grid_for(ell)
-        problem = BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                                  load=params.load, n=n, necrotic_floor=params.necrotic_floor,
-                                  growth_gradient=ell)
+        problem = BoundaryProblem.of(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+                                     load=params.load, n=n, necrotic_floor=params.necrotic_floor,
+                                     growth_gradient=ell)
         point = find_boundary(problem, "collapse", tol=tol, cache=cache)
         rows.append({"ell": ell, "n": n, "status": point.status, "mu": point.mu,
                      "bracket": list(point.bracket), "runs": point.runs})
@@ -136,8 +136,8 @@ def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02
     steps = []
 
     def is_closed(ell):
-        problem = BoundaryProblem(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                                  load=params.load, n=grid_for(ell), growth_gradient=ell)
+        problem = BoundaryProblem.of(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
+                                     load=params.load, n=grid_for(ell), growth_gradient=ell)
         sweep = boundary_sweep(problem, [params.chi], tol=tol, strategy="secant")
         row = sweep.rows()[0]
         steps.append({"ell": ell, "n": problem.n, "band": row["band"],
