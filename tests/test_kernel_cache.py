@@ -51,7 +51,11 @@ def test_the_closure_holds_every_module_the_kernels_read():
     assert {"spheroid/kernels/assembly.py", "spheroid/kernels/dae_compiled.py",
             "spheroid/kernels/bdf_constants.py", "spheroid/model/layout.py",
             "symbolic/_generated_scalar.py", "spheroid/kernels/aot.py"} <= set(files)
-    assert not any(f.startswith(("analysis", "paper_figs")) for f in files)
+    # and nothing else: an edit elsewhere (the driver, the results, the numpy face of the
+    # model) keeps the compiled code
+    allowed = ("spheroid/kernels/", "spheroid/model/layout.py", "symbolic/_generated_scalar.py")
+    rest = [f for f in files if not f.startswith(allowed) and not f.endswith("__init__.py")]
+    assert not rest, rest
 
 
 def test_a_constant_edited_in_a_copy_gives_a_new_ahead_of_time_key(scratch, monkeypatch):

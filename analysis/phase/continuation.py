@@ -23,7 +23,6 @@ docs/numerics.md, from ``sizecontrol bench continuation``):
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.fold import collapse_fold

@@ -301,7 +301,7 @@ def _reduced_sweep(problem: BoundaryProblem, chi, survival: bool) -> BoundarySwe
     chis = tuple(float(c) for c in np.atleast_1d(as_chi_array(chi, max_ndim=1)))
     points = {}
     for value in chis:
-        collapse, unbounded = replace(problem, chi=value).analytic()
+        collapse, unbounded = problem.varied(chi=value).analytic()
         for side, mu in (("collapse", collapse), ("survival", collapse),
                          ("unbounded", unbounded)):
             if side == "survival" and not survival:
