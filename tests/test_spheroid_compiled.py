@@ -249,7 +249,7 @@ def test_ida_matches_bdf_dae():
 def test_banded_nested_solve_matches_dense_jacobian(rng):
     """The banded iteration matrix of the nested BDF detour solves ``(I - c dF/dy) v = b`` with
     the dense implicit-function Jacobian ``F_y - F_z E_z^{-1} E_y``."""
-    from spheroid.solver import GrowthSystem, _BandedIdentity, _BandedNested
+    from spheroid.integrate.nested import GrowthSystem, _BandedIdentity, _BandedNested
 
     disc = Discretization(Grid(16), SpheroidParameters())
     system = GrowthSystem(disc)
