@@ -1,45 +1,17 @@
 """Steady states of the radially symmetric spheroid near its centre ``r = 0``, derived in sympy.
 
-With the homeostatic stress ``S* = diag(mu + sigma, mu - sigma/2, mu - sigma/2)``
-(``eq:deviatoric-hydrostatic-splot``) the growth laws ``eq:full-sphere-gamma-R`` and
-``eq:full-sphere-gamma-Theta`` of a cell differ only by the deviatoric terms,
+With ``S*`` of ``eq:deviatoric-hydrostatic-splot`` the growth laws ``eq:full-sphere-gamma-R`` and
+``eq:full-sphere-gamma-Theta`` differ only by their deviatoric terms, so a steady state needs
 
-.. math:: \\frac{d\\log\\gamma_R}{dt} - \\frac{d\\log\\gamma_\\theta}{dt}
-          = \\tfrac32\\sigma^* - |A|\\,(T_\\theta - T_R),
+.. math:: J\\,(T_\\theta - T_R) = \\tfrac32 \\sigma^*, \\qquad J = |A|            \\tag{1}
 
-(the energy and the growth penalty enter both equally), so a steady state needs
+at every radius. With the stress balance ``eq:full-sphere-stress-balance`` (2) and the
+constitutive law ``eq:Cauchy-stress-W`` this gives ``d log J / d log r = p(J) -> 3 sigma*`` at the
+centre (3): ``J ~ r^(3 sigma*)``, ``T_R ~ -r^(-3 sigma*)``, and the radial growth rate (4) tends
+to ``-inf`` there: for ``sigma* > 0`` **no steady state has a living centre**.
 
-.. math:: J\\,(T_\\theta - T_R) = \\alpha_\\theta^2 - \\alpha_R^2 = \\tfrac32 \\sigma^*,
-          \\qquad J = |A| = \\alpha_R \\alpha_\\theta^2                      \\tag{1}
-
-at every radius. With (1) the stress balance ``eq:full-sphere-stress-balance``,
-``d T_R/dr = 2 (T_theta - T_R)/r``, becomes
-
-.. math:: \\frac{dT_R}{dr} = \\frac{3\\sigma^*}{J\\, r}.                        \\tag{2}
-
-For ``sigma* > 0`` the radial stress falls without bound towards the centre, so ``J -> 0``
-there; (1) then fixes ``alpha_theta^2 -> 3 sigma*/2`` and ``alpha_R = J/alpha_theta^4 -> 0``, and
-the constitutive law (``eq:Cauchy-stress-W``) gives ``J T_R = alpha_R^2 - 1 + kappa J (J - 1)
--> -1``. Writing ``T_R = g(J)/J`` on the steady branch (1) (``alpha_theta^2 = w(J)``), (2) is an
-equation for ``J(r)``,
-
-.. math:: \\frac{d\\log J}{d\\log r} = p(J) = \\frac{3\\sigma^*}{J g'(J) - g(J)}
-          \\;\\xrightarrow{J\\to 0}\\; 3\\sigma^*,                                \\tag{3}
-
-so ``J ~ r^(3 sigma*)`` and ``T_R ~ -r^(-3 sigma*)``: a power-law divergence whose exponent
-does not depend on ``kappa`` (the ``-kappa J`` of ``g`` cancels in ``J g' - g``; ``kappa`` enters
-``p`` at order ``J^2``), nor on ``mu*`` or ``chi``. Away from the limit, ``p(J)`` is below
-``3 sigma*`` (:func:`local_exponent`).
-
-The radial growth rate of such a state tends to
-
-.. math:: \\frac{d\\log\\gamma_R}{dt} = \\log J + \\mu^* - \\tfrac{\\sigma^*}2 + \\tfrac{1-\\kappa}2
-          + \\chi h(|G|) + o(1),                                              \\tag{4}
-
-and ``chi h`` is bounded (``h`` lies in ``[h_min, h_max]``, :func:`penalty_bounds`), so the rate
-tends to ``-inf`` where ``J -> 0``: **no steady state has a living centre** for ``sigma* > 0``.
-Some central region is resorbed; the discrete model resorbs cells until the front stops at a
-grid-dependent radius (docs/design.md, point 5; measurements in docs/numerics.md).
+The derivation, equations (1) to (4): docs/centre.md. What the discrete model does at the
+centre, and its measurements: docs/design.md, point 5, and docs/numerics.md, "The centre".
 
 Every function returns sympy objects; nothing here is simplified unless asked, and nothing is
 typed in from the paper's results: stresses and rates come from :mod:`symbolic.model`.
@@ -87,7 +59,7 @@ def deviatoric_rate() -> sp.Expr:
 
 
 def steady_condition() -> sp.Expr:
-    """``J (T_theta - T_R) - 3 sigma/2``, zero at every steady cell (equation (1) above).
+    """``J (T_theta - T_R) - 3 sigma/2``, zero at every steady cell (equation (1), docs/centre.md).
 
     It equals ``-deviatoric_rate()`` identically (tested), which fixes the factor ``3/2``.
     """

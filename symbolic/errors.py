@@ -4,35 +4,10 @@ They live in the lowest numerical layer so that :mod:`spheroid` and :mod:`analys
 types. Every message names the offending argument in backticks, as the command-line interface
 prints it unchanged (its flags carry the same names).
 
-Valid ranges
-------------
 Every parameter has a range inside which the code computes correctly; outside it the input is
 refused with a :class:`ParameterError` before any work (the command line exits with status 2).
-:data:`VALID_RANGES` holds the table; the bounds that are not physical are measured:
-
-============================  ===========================  =========================================
-argument                      valid range                  why the bound
-============================  ===========================  =========================================
-``n`` (grid cells)            ``8 <= n <= N_MAX = 20000``  a grid of ``N_MAX`` cells already takes
-                                                           hours; a larger one would only allocate
-``kappa`` (full model)        ``0 <= kappa <= 1e4``        ``kappa = 1e5`` and above: the elastic
-                                                           solve fails (measured, N = 16)
-``kappa`` (reduced models)    ``0 <= kappa <= 1e6``        ``c_hat`` loses ``kappa * 1e-17``
-                                                           (cancellation): 1.2e-11 at ``1e6``,
-                                                           1.5e-8 at ``1e8`` (measured, load -1)
-``mu, sigma, load``           ``|x| <= MAGNITUDE_MAX=1e6``  beyond it the equilibria overflow
-``chi``                       ``0 <= chi <= 1e6``          as above
-``g0`` (initial ``|G|``)      ``0 < g0 <= 1e6``            a start at or below the resorption
-                                                           threshold collapses at once
-``seed``                      ``0 <= seed < 2**63``        :func:`numpy.random.default_rng`
-``rtol``                      ``1e-13 <= rtol <= 0.1``     round-off of the log-growth state
-``atol``                      ``1e-20 <= atol <= 1``       smaller is below the round-off of every
-                                                           state and overflows the error norm
-``tol`` (boundary bracket)    ``tol >= 1e-12``             about the float resolution of ``mu*``
-                                                           near 1e4; the bisection also stops when
-                                                           the bracket's midpoint equals one of its
-                                                           ends (larger ``|mu*|``)
-============================  ===========================  =========================================
+:data:`VALID_RANGES` holds the ranges; the table with the reason for each bound, and the
+measurements behind the bounds that are not physical: docs/valid_ranges.md.
 """
 
 from __future__ import annotations
@@ -63,9 +38,9 @@ __all__ = [
 
 #: largest grid accepted (cells); checked before anything is allocated
 N_MAX = 20_000
-#: largest bulk/shear modulus of the full model (the elastic solve fails from 1e5 on, measured)
+#: largest bulk/shear modulus of the full model (measured: docs/valid_ranges.md)
 KAPPA_MAX_FULL = 1e4
-#: largest bulk/shear modulus of the reduced models (c_hat keeps 1e-11 absolute, measured)
+#: largest bulk/shear modulus of the reduced models (measured: docs/valid_ranges.md)
 KAPPA_MAX_REDUCED = 1e6
 #: largest magnitude of mu*, sigma*, chi and the loads
 MAGNITUDE_MAX = 1e6
@@ -77,7 +52,7 @@ TOL_RELATIVE_FLOOR = 1e-12
 #: seeds are non-negative integers below this bound
 SEED_MAX = 2**63
 
-#: argument name -> (lower, upper) of its valid range (None: unbounded); see the module docstring
+#: argument name -> (lower, upper) of its valid range (None: unbounded); docs/valid_ranges.md
 VALID_RANGES = {
     "n": (8, N_MAX),
     "kappa": (0.0, KAPPA_MAX_FULL),

@@ -1,11 +1,8 @@
 """The constitutive model of Erlich & Recho, written once in sympy.
 
-Everything is non-dimensional (shear modulus ``G = 1``, growth-rate tensor ``K = 1``)
-and specialised to *diagonal* elastic and growth tensors,
-``A = diag(a1, a2, a3)`` and ``G = diag(g1, g2, g3)``, which covers every geometry of
-the paper (bar, homogeneous sphere, radially symmetric spheroid).
-
-The chain of definitions follows the paper:
+Non-dimensional (shear modulus ``G = 1``, growth-rate tensor ``K = 1``) and specialised to
+*diagonal* tensors ``A = diag(a1, a2, a3)``, ``G = diag(g1, g2, g3)``, which covers every geometry
+of the paper (bar, homogeneous sphere, radially symmetric spheroid). The chain of definitions:
 
 * energy per reference volume (``eq:quadratic-form-free-energy-nondim``)
 
@@ -20,8 +17,8 @@ The chain of definitions follows the paper:
 * growth law (``eq:growth-law-non-dim``),
   :math:`\\dot G G^{-1} = S^* - S - |G| \\, \\partial W/\\partial |G| \\, 1`.
 
-No expression below is typed in from the paper's results: stresses and rates are obtained
-by differentiating ``W``. The tests compare them with the printed equations.
+Nothing is typed in from the paper's results: stresses and rates come from differentiating
+``W``, and the tests compare them with the printed equations.
 """
 
 from __future__ import annotations
