@@ -5,19 +5,17 @@ interval and follows the branch of steady states downward in ``mu*`` by pseudo-a
 continuation to the fold that ends it. This module runs it over ``chi`` (cached, in parallel) and
 returns rows in the form of ``sizecontrol boundary``.
 
-What it gives (``kappa = 1``, ``p_ext = -1``; timings against bisection at equal accuracy in
-docs/numerics.md, from ``sizecontrol bench continuation``):
-
-* ``sigma* = 0``: the fold is global and equals the analytic ``mu_collapse`` to ~1e-11, tested;
-  the bisection's resolution is limited by the steady-state threshold of its runs near the fold.
+* ``sigma* = 0``: the fold is global and equals the analytic ``mu_collapse`` (tested).
 * ``sigma* != 0``: the centre is singular (resorbed cells) and the first fold is *local* (one
   central cell collapses, the body goes on); the row reports ``status = "local_fold"`` and no
   ``mu_collapse``. With ``follow_front`` the front is followed fold by fold to the *quasi-static*
-  collapse boundary (slowly decreasing ``mu*``), which lies below the bisection's (a run from
-  ``g0`` at fixed ``mu*``) because a thin living shell and total collapse are both stable between
-  them.
+  collapse boundary (slowly decreasing ``mu*``), below the bisection's (a run from ``g0`` at
+  fixed ``mu*``).
 * The unbounded side has no fold (the branch's size diverges as ``mu*`` approaches
   ``mu_unbounded``): ``mu_unbounded`` is reported as None; use bisection.
+
+Accuracy and timings against bisection (``kappa = 1``, ``p_ext = -1``, ``sizecontrol bench
+continuation``): docs/numerics.md, "Steady-state continuation".
 """
 
 from __future__ import annotations

@@ -153,20 +153,22 @@ def collapse_fold(params: SpheroidParameters, n: int, g0: float = 1.0, *,
     :func:`solve_steady`, then continues the branch downward in ``mu*`` (:func:`continue_branch`)
     to the first fold.
 
-    * ``sigma* = 0``: the fold is global, the homogeneous sphere's ``-5 chi/54 - c_hat`` (to
-      ~1e-11 at every ``N``): ``mu_collapse``.
-    * ``sigma* != 0`` (measured: kappa = 1, p_ext = -1, chi = 6.5, sigma* = 0.15, N = 25, 50,
-      with or without ``core_radius = 0.1``): the paper's model has a resorbed, singular centre
+    * ``sigma* = 0``: the fold is global, the homogeneous sphere's ``-5 chi/54 - c_hat``:
+      ``mu_collapse``.
+    * ``sigma* != 0``: the paper's model has a resorbed, singular centre
       (``status = "singular"`` unless ``freeze_resorbed``), and the first fold is *local*: the
-      innermost living cell collapses, at ``mu*`` just below the start (1.66 at N = 25 and 1.79 at
-      N = 50 unregularised, 1.82 with the core), and the body continues with one more resorbed cell
-      (confirmed by runs on either side). That fold is not the collapse boundary and is reported
+      innermost living cell collapses, at ``mu*`` just below the start, and the body continues
+      with one more resorbed cell. That fold is not the collapse boundary and is reported
       as ``status = "local_fold"``. With ``follow_front`` the front is followed through its local
       folds (after each, a run from the fold state at ``mu_fold - front_offset`` finds the next
       branch, its resorbed cells are frozen, the continuation goes on) until a run leaves no living
       cell: the last fold is the *quasi-static* collapse boundary, a history (slowly decreasing
       ``mu*``) different from that of the bisection (a run from ``g0`` at fixed ``mu*``), and lower
       than it (bistability between a thin living shell and total collapse).
+
+    The measured folds (the ``sigma* = 0`` accuracy, the local folds' ``mu*`` and the staircase
+    of ``follow_front``): docs/numerics.md, "Steady-state continuation" and "Local folds and the
+    resorption front".
 
     Parameters
     ----------

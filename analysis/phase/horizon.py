@@ -1,40 +1,18 @@
 """A finite-horizon phase boundary: the ``mu*`` at which a stated share of the body is resorbed
 at the observation time ``T``.
 
-The long-time lines of :mod:`analysis.phase.boundary` (complete collapse, survival) move with the
-grid without limit for ``sigma* != 0`` (docs/numerics.md, "Phase boundaries with sigma* != 0"),
-because the long-time resorbed core does. An experiment lasts a stated time: here each run ends at
+The long-time lines of :mod:`analysis.phase.boundary` move with the grid without limit for
+``sigma* != 0`` (docs/numerics.md, "Phase boundaries with sigma* != 0"). Here each run ends at
 ``T`` (``simulate(observe_at=T)``, :mod:`spheroid.results.horizon`) and the boundary is where the
-resorbed fraction at ``T`` (by initial volume, interpolated between the cells' resorption times)
-crosses ``share`` (default 1/2): below it more than ``share`` is resorbed at ``T`` (the lower
-side), above it at most ``share``. A run that collapses completely before ``T`` is on the lower
-side (fraction 1), one that grows without bound before ``T`` is read at the time it was decided.
-Resorption is irreversible (dead tissue is inert, docs/numerics.md) and the interpolated front
-never moves back, so a run that fails before ``T`` (solver failure, step limit) with more than
-``share`` already resorbed is on the lower side too; one that fails with less makes the point
-``undecided``.
+resorbed fraction at ``T`` (by initial volume, interpolated) crosses ``share`` (default 1/2):
+below it more than ``share`` is resorbed at ``T`` (the lower side), above it at most ``share``.
 
-Search
-------
-The same guarantee as :func:`analysis.phase.boundary.find_boundary`: a bracket ``[lo, hi]`` whose
-ends are verified to lie on the lower and the upper side at every step (``check`` sees every
-bracket), reported once ``hi - lo <= tol``. The indicator ``f(mu) = fraction(mu, T) - share`` is
-signed and continuous in ``mu*`` except for small jumps (a cell's resorption at ``T``,
-:mod:`spheroid.results.horizon`), so
-
-* the bracket search starts at the analytic ``sigma* = 0`` collapse line plus 0.15 times the
-  analytic size-control interval (or ``start``: the measured lines lie near there, and runs
-  near complete collapse are the slowest, docs/numerics.md "Finite horizon") and steps by a
-  secant through the two nearest runs when it points the right way and reaches no further than
-  the geometric step (which doubles otherwise);
-* the refinement takes the regula-falsi root of the bracket's two ends and straddles it with a
-  run ``0.45 tol`` to one side (the side that shrinks the bracket more if the root is right), so
-  that a right root closes the bracket in one or two runs; two steps that did not halve the
-  bracket are followed by a bisection.
-
-``mu`` is the midpoint of the final bracket (error at most ``tol / 2`` for this grid and ``T``);
-``mu_interpolated`` the regula-falsi root inside it. The grid error is not in ``tol``: measure it
-with ``sizecontrol convergence --observe-at T --boundary`` (docs/numerics.md, "Finite horizon").
+:func:`find_horizon_boundary` returns a bracket ``[lo, hi]`` of width at most ``tol`` whose ends
+are verified runs on either side, as :func:`analysis.phase.boundary.find_boundary` does; ``mu`` is
+its midpoint, ``mu_interpolated`` the regula-falsi root inside it. Which side a collapsed,
+unbounded or failed run is on, and how the bracket is searched and refined: docs/boundary_search.md,
+"Finite-horizon lines". The grid error is not in ``tol``: measure it with ``sizecontrol
+convergence --observe-at T --boundary`` (measurements: docs/numerics.md, "Finite horizon").
 """
 
 from __future__ import annotations
@@ -138,7 +116,7 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
                           max_bracket_steps: int = 12, check=None, start: float | None = None,
                           start_step: float | None = None) -> HorizonPoint:
     """The ``mu*`` at which the resorbed fraction at ``observe_at`` crosses ``share``, as a
-    verified bracket of width at most ``tol`` (module docstring).
+    verified bracket of width at most ``tol`` (docs/boundary_search.md, "Finite-horizon lines").
 
     Parameters
     ----------
@@ -151,7 +129,7 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
     max_bracket_steps : runs allowed while searching for the bracket.
     check : optional ``check(lo_record, hi_record)`` called on every bracket (tests).
     start, start_step : first ``mu*`` (default: the analytic ``sigma* = 0`` collapse line plus
-        0.15 times the analytic size-control interval, module docstring) and
+        0.15 times the analytic size-control interval, docs/boundary_search.md) and
         first step of the bracket search (default: a twentieth of the analytic size-control
         interval, at least 0.1).
     """
