@@ -1,28 +1,24 @@
 """Speed of the spheroid solver, before and after the compiled kernels, measured in one run.
 
-:func:`speed_table` times the Fig. 6 scenario (``SpheroidParameters()``, ``t_end = 500``) with
+:func:`speed_table` times the Fig. 6 scenario (``SpheroidParameters()``, ``t_end = 500``) with the
+numpy reference path (``kernels="numpy"``, the "before" of every ratio), the compiled kernels
+(``kernels="numba"``, after one warm-up run that loads the disk cache), SUNDIALS IDA
+(``method="IDA"``) when asked for and scikit-sundae is installed, and optionally a checkout of an
+earlier commit (``baseline``), timed around ``simulate`` inside a subprocess of that checkout
+(its own interpreter, :func:`analysis.studies.end_to_end.python_of`, in its folder so that its
+packages come first on ``sys.path``; import time excluded, as in the in-process rows). The runs
+are interleaved, so that the load of a shared machine falls on all of them alike.
 
-* the numpy reference path of this checkout (``kernels="numpy"``), the "before" of every ratio;
-* the compiled kernels (``kernels="numba"``, after one warm-up run that loads the disk cache);
-* SUNDIALS IDA (``method="IDA"``) when asked for and scikit-sundae is installed;
-* optionally a checkout of an earlier commit (``baseline``), run in a subprocess of that
-  checkout (its own interpreter, as :func:`analysis.studies.end_to_end.python_of` finds it, in
-  its folder, so that its packages come first on ``sys.path``), timed inside that process around
-  ``simulate`` (so import time is excluded, as in the in-process rows);
+It also times the compiled BDF-DAE alone over more grid sizes (the cost per step against
+``N``), the whole ``sizecontrol simulate --n 50 --json`` process of this checkout (and of the
+baseline), with ``PYTHONDONTWRITEBYTECODE=1`` and with bytecode cached in a
+``PYTHONPYCACHEPREFIX`` folder of its own (written by an untimed first run; no measured process
+writes into a checkout), and what such a process spends its time on (imports, loading the
+compiled cache, the run).
 
-interleaved, so that the load of a shared machine falls on all of them alike. It also times the
-compiled BDF-DAE alone over more grid sizes (the cost per step against ``N``), the whole
-``sizecontrol simulate --n 50 --json`` process of this checkout (and of the baseline), and what
-such a process spends its time on (imports, loading the compiled cache, the run).
-:func:`document` writes ``docs/speed.md``; regenerate it with
+:func:`document` writes ``docs/speed.md``, which holds the measurements; regenerate it with
 ``sizecontrol bench speed --baseline BASELINE --out docs/speed.md`` or
 ``python -m analysis.studies.speed [BASELINE]``.
-
-No measured process writes into a checkout. The whole processes are timed twice over: with
-``PYTHONDONTWRITEBYTECODE=1`` (the modules of a checkout without ``__pycache__`` folders are
-compiled in every process) and with their bytecode cached, as after any first run of a Python
-program, in a folder of their own (``PYTHONPYCACHEPREFIX``, one per checkout, written by an
-untimed first run).
 """
 
 from __future__ import annotations

@@ -1,30 +1,18 @@
 """Accuracy against cost of the spheroid solver: grid size, tolerance and integrator.
 
 Every *setting* (grid cells ``N``, integrator, tolerance) is run on one of the workloads of
-:data:`analysis.studies.WORKLOADS` (the Fig. 6 trajectory, the same with a regularised centre, a
-boundary point by bisection, the collapse fold by continuation), and its wall time, peak
-memory, right-hand-side evaluations and errors against a reference are measured; the Pareto
-front of time against error says which settings are worth using, and the presets are read off
-it. ``sizecontrol tradeoff`` runs it; ``docs/tradeoff.md`` holds the measured results.
+:data:`analysis.studies.WORKLOADS` (Fig. 6, with or without a regularised centre, a bisection, a
+continuation), and its wall time, peak memory, right-hand-side evaluations and errors against a
+reference are measured; the Pareto front of time against error says which settings are worth
+using, and the presets are read off it. ``sizecontrol tradeoff`` runs it; docs/tradeoff.md holds
+the results and describes the workloads, the grids and how each thing is measured.
 
-The package, in the order the data flows:
-
-* :mod:`~analysis.studies.tradeoff.grid` -- :class:`Setting`, :class:`Quantity`, the grids
-  :data:`GRIDS` and :func:`settings_of`;
-* :mod:`~analysis.studies.tradeoff.measure` -- the workloads and :func:`measure` (timing,
-  tracemalloc peak, evaluations) of one setting in this process;
-* :mod:`~analysis.studies.tradeoff.driver` -- :func:`tradeoff` and :func:`run_settings`: a grid
-  in worker processes under time limits
-  (:func:`analysis.runtime.parallel.run_with_time_limits`), with skips and a checkpoint;
-  :func:`from_rows` for saved rows;
-* :mod:`~analysis.studies.tradeoff.numerics` -- :func:`richardson` (extrapolation in ``N`` with
-  the observed order) and :func:`pareto_front`;
-* :mod:`~analysis.studies.tradeoff.evaluate` -- :func:`analyse`: references, the total, grid and
-  integration errors of every setting, the fronts; :func:`presets`;
-* :mod:`~analysis.studies.tradeoff.records` -- the typed results (:class:`Measurement`,
-  :class:`Reference`, :class:`Payload`, ...) and their JSON form (``to_dict`` / ``from_dict``),
-  the only place where plain dicts appear;
-* :mod:`~analysis.studies.tradeoff.report` -- :func:`to_markdown` and :func:`plot`.
+The package, in the order the data flows (docs/tradeoff.md, "The code"): :mod:`~.grid` (the
+settings and :data:`GRIDS`), :mod:`~.measure` (one setting in this process), :mod:`~.driver` (a
+grid in worker processes under time limits, with skips and a checkpoint), :mod:`~.numerics`
+(Richardson extrapolation, Pareto front), :mod:`~.evaluate` (references, errors, fronts,
+presets), :mod:`~.records` (the typed results and their JSON form) and :mod:`~.report` (Markdown
+tables and the plot).
 
 Examples
 --------

@@ -7,25 +7,8 @@ the time limit per setting; :func:`settings_of` expands it, adding the runs of t
 integrator that the references need. A :class:`Quantity` names what is measured on a workload.
 
 Not full products everywhere: grid error (``N``) and integration error (tolerance at fixed ``N``)
-are measured apart, and where a product would cost hours for nothing (bisections with explicit
-integrators at every ``N``) the grid is two lines through a base point.
-
-``quick``
-    ``N`` in {12, 25, 50}, ``rtol`` in {1e-3, 1e-6}, ``BDF-DAE`` and ``LSODA`` (one ``RK45``
-    point) on both Fig. 6 workloads, ladders {50, 100, 200} (paper model, ``rtol`` 1e-8) and
-    {100, 200, 400} (regularised, 1e-10); one bisection setting (``N = 12``, ``rtol = 1e-4``)
-    with a ladder of {12, 16} and a bracket of 1e-2 -- a sample of the method, not a converged
-    boundary (its reference is flagged untrustworthy); the continuation on ``N`` in
-    {12, 25, 50}. Minutes on two workers.
-``full`` (the command line's default)
-    ``N`` in {12, 25, 50, 100, 200, 400}, ``rtol`` in {1e-3, 1e-4, 1e-6, 1e-8, 1e-10}, all seven
-    integrators on both Fig. 6 workloads (ladders {100, 200, 400}); the bisections (bracket
-    2e-4) with ``BDF-DAE`` at ``rtol = 1e-6`` on ``N`` in {12, 25, 50, 100, 200} and with every
-    integrator at ``rtol`` in {1e-3, 1e-4, 1e-6} (``BDF-DAE`` also 1e-8) on ``N = 25``; the
-    continuation on the same ``N`` and tolerances as Fig. 6; time limits of 300 s per setting
-    (per bisection 2400 s with ``BDF-DAE``, 600 s with the others). Hours on two cores,
-    dominated by the scipy integrators on the nested formulation at ``N >= 200`` and by the
-    bisections at ``N >= 100``: run it with a checkpoint.
+are measured apart. The two grids, ``quick`` and ``full`` (the command line's default), what
+each contains and what it costs: docs/tradeoff.md, "The grids".
 """
 
 from __future__ import annotations

@@ -1,43 +1,17 @@
 """Measuring one setting: the workloads, wall time, peak memory and evaluations.
 
-The workloads (:data:`analysis.studies.WORKLOADS`):
+The workloads of :data:`analysis.studies.WORKLOADS`: ``fig6`` (the Fig. 6 trajectory,
+:data:`spheroid.model.scenarios.FIG6`, the paper's model from ``g0 = 1``), ``fig6-core`` (the
+same with the regularised centre, :data:`spheroid.model.scenarios.FIG6_CORE`), ``boundary`` (one
+boundary point by bisection, :func:`analysis.phase.boundary.find_boundary`), ``continuation``
+(the ``sigma* = 0`` collapse fold, :func:`analysis.phase.fold.collapse_fold`) and
+``continuation-sigma`` (its status at the Fig. 6 ``sigma*``). Their quantities:
+docs/tradeoff.md, "The workloads".
 
-``fig6``
-    The Fig. 6 trajectory (:data:`spheroid.model.scenarios.FIG6`, uniform start ``g0 = 1``, so
-    ``V0`` is the same on every grid) with the paper's unregularised model. Quantities: the
-    final volume ratio ``V/V0`` and the edge hoop stress ``profiles().hoop_stress_edge`` of the
-    final (steady) state.
-``fig6-core``
-    The same with the regularised centre (:data:`spheroid.model.scenarios.FIG6_CORE`).
-``boundary``
-    One boundary point at the Fig. 6 ``chi`` and ``sigma*`` by bisection on long-time outcomes
-    (:func:`analysis.phase.boundary.find_boundary`), the ``survival`` and the ``collapse`` side.
-``continuation``
-    The collapse boundary as the fold of the steady-state branch
-    (:func:`analysis.phase.fold.collapse_fold`) at ``sigma* = 0``, where the fold is the
-    analytic line (the reference is exact); the "tolerance" of a setting is the fold tolerance
-    ``tol_mu`` (the continuation has no integrator tolerance).
-``continuation-sigma``
-    What :func:`analysis.phase.continuation.continuation_point` reports at the Fig. 6
-    ``sigma*`` (a status, no value).
-
-How things are measured
------------------------
-* Wall time: ``time.perf_counter`` around the call; the median over ``repeat`` runs if the first
-  run took under 1 s, over 3 runs if under 5 s, else one run (:func:`repeats_after`).
-* Peak memory: ``tracemalloc`` peak of one extra run (not timed: tracemalloc slows these runs
-  severalfold). It counts the Python and numpy allocations made by the run itself, which is
-  what a setting changes; a ``getrusage`` RSS delta would be dominated by the interpreter and
-  libraries and, being a high-water mark, would read 0 for every run after the largest one. It
-  does not count memory that LAPACK or scipy's C code allocate internally. For ``boundary`` it
-  is the peak of the bisection's most expensive run (the runs are sequential and independent,
-  without cache), for ``continuation`` that of the whole call. It is skipped (and says so)
-  when one run took longer than the memory budget (a quarter of the time limit).
-* Right-hand-side evaluations: ``run.stats.nfev`` (residual evaluations for BDF-DAE), summed
-  over all runs of a bisection or continuation (counted by an observer of ``simulate``,
-  :mod:`spheroid.integrate.observers`); the continuation's Newton iterations are given apart.
-* ``atol = 1e-3 rtol`` throughout (the package default pair is ``1e-6, 1e-9``), so that a
-  tight ``rtol`` is not capped by a fixed ``atol``.
+:func:`measure` times a setting (``time.perf_counter``, repeated by :func:`repeats_after`),
+takes the ``tracemalloc`` peak of one extra run and counts right-hand-side evaluations
+(``run.stats.nfev``, summed by an observer of ``simulate``); ``atol = 1e-3 rtol`` throughout.
+What each of these counts and why: docs/tradeoff.md, "How things are measured".
 """
 
 from __future__ import annotations
