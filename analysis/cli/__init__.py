@@ -8,22 +8,13 @@
 * :mod:`analysis.cli._common` -- the parser class, output and the shared flags.
 
 Every subcommand accepts ``--json`` and then prints exactly one JSON object on stdout. Parameter
-flags are spelled the same everywhere (``--mu --chi --sigma --kappa --load --n --t-end --g0
---seed``); they carry the names of the Python arguments, so an error message that names an argument
-in backticks names the flag. Bad input exits with status 2 and one line on stderr; a numerical
-failure exits with status 1 and one line; neither prints a traceback (set ``SIZECONTROL_DEBUG=1``
-to see one). With ``--json`` an error also prints one JSON object ``{"error": ..., "argument":
-...}`` on stdout (``argument`` the name of the argument at fault, or null). A warning is one line
-``warning: ...`` on stderr. Ctrl-C (SIGINT) stops every command at once: worker processes are
-killed (they ignore SIGINT themselves, so that they print nothing), one line is printed and the
-exit status is 130; the result cache keeps only complete entries, so it stays valid.
-
-A process runs one command, so :func:`main` imports only the module of that command's group
-(``sizecontrol --help``, an unknown command or a flag before the command imports them all), and
-heavy modules are imported inside the handler that needs them: ``sizecontrol simulate`` imports
-neither scipy nor sympy, matplotlib or numba (``tests/test_cli.py`` checks its import closure).
-The command line is the package's top: it may import every layer, including :mod:`paper_figs`
-(for ``figures``).
+flags are spelled the same everywhere and carry the names of the Python arguments. Bad input
+exits with status 2 and one line on stderr, a numerical failure with status 1 and one line,
+Ctrl-C with status 130; none prints a traceback (``SIZECONTROL_DEBUG=1`` shows one). :func:`main`
+imports only the module of the command's group, and handlers import heavy modules themselves.
+The command line is the package's top: it may import every layer, including :mod:`paper_figs`.
+The whole contract (JSON errors, warnings, SIGINT, import closure): docs/design.md,
+"Command-line contract".
 """
 
 from __future__ import annotations
