@@ -1,7 +1,7 @@
 """One module per figure of the paper; ``compute(quality)`` returns data, ``plot(data, path)`` draws it.
 
-* :mod:`paper_figs.fig1` ... :mod:`paper_figs.fig9` -- the figures, each docstring says what
-  matches the paper's caption and what does not;
+* :mod:`paper_figs.fig1` ... :mod:`paper_figs.fig9` -- the figures, each docstring says what it
+  draws; docs/figures.md what matches the paper's caption and what does not;
 * :mod:`paper_figs.table1` -- Table 1, computed from the Fig. 6 and Fig. 8 data;
 * :mod:`paper_figs.build` -- builds them all (``sizecontrol figures``);
 * :mod:`paper_figs._common` -- shared drawing helpers.

@@ -9,18 +9,8 @@ analytic values ``mu*_collapse = -5/54`` and ``mu*_unbounded = 1/2`` (from
 and the unstable root ``g_minus`` (dashed); three insets of the right-hand side
 ``f(|G|) = mu* + chi h(|G|)`` at one representative point per region, marked by black circles.
 
-Choices where the caption is silent or ambiguous:
-
-* Representative points ``mu* = -0.3, 0.2, 0.75`` (the middle of each band as drawn, the plot
-  covering ``mu*`` in ``[-0.6, 1]``).
-* Linear vertical axis up to ``|G| = 8`` so that the final size 0 of the collapse band can be
-  drawn; ``g_plus`` diverges like ``(1/2 - mu*)^(-1/2)`` at the unbounded edge and leaves the
-  frame there. The circle of the unbounded point sits on the top edge with an arrow
-  (``|G| -> inf``).
-* "Independently of the initial conditions" holds for initial sizes above ``g_minus`` only; below
-  it the suspension collapses. ``g_minus`` is drawn (dashed) to show that edge of the basin.
-* The insets show ``f`` as printed in the paper. This package's time is that of the tensor law,
-  ``d log|G|/dt = 3 f`` for isotropic growth; the factor 3 rescales time and moves no zero.
+The choices where the caption is silent or ambiguous (the representative points, the vertical
+axis, why ``g_minus`` is drawn, the factor 3 of the time): docs/figures.md, Fig. 2.
 """
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ force ``F_ext`` on its end faces.
 Choices: the label of the paper's figure says "two bars in parallel" but the caption and the text
 describe a single bar; a single bar is drawn. The proportions are not arbitrary: ``gamma_z = 1.8``
 (illustrative) and ``alpha``, ``alpha_z`` are the bar's elastic stretches at the parameters of
-Fig. 4, ``kappa = 1``, ``F_ext = -1`` (from :class:`analysis.reduced.model.ReducedModel`,
-``alpha = 1.077``, ``alpha_z = 0.688``), so ``B_t`` is shorter and wider than ``B_r``. The
+Fig. 4, ``kappa = 1``, ``F_ext = -1`` (from :class:`analysis.reduced.model.ReducedModel`; their
+values: docs/figures.md, Fig. 3), so ``B_t`` is shorter and wider than ``B_r``. The
 compressive force (``F_ext < 0``) is drawn as arrows pushing on the end faces. Boxes are drawn in
 an oblique projection.
 """

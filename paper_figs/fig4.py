@@ -1,33 +1,22 @@
 """Fig. 4: dynamics and final size of a bar growing uniaxially (``fig:1D-model``).
 
 Caption parameters: ``kappa = 1``, ``F_ext = -1`` (compression), "``mu* = 1``". The reduced law is
-``eq:homogeneous-bar-short``, ``d log gamma_z/dt = mu* + chi h(gamma_z) + c_hat`` with
-``c_hat = -0.8306`` from the force balance ``eq:implicit-alpha-alphaZ`` (physical branch,
+``eq:homogeneous-bar-short``, ``d log gamma_z/dt = mu* + chi h(gamma_z) + c_hat`` with ``c_hat``
+from the force balance ``eq:implicit-alpha-alphaZ`` (physical branch,
 :class:`analysis.reduced.model.ReducedModel`). The bar has one growing direction, so the package's time
 (that of the tensor law) equals the paper's here.
-
-Panels:
 
 * **A** the region diagram in ``(mu*, chi)`` (:meth:`analysis.reduced.regions.RegionDiagram.plot`),
   ``chi`` in ``[0, 10]``, the marked point ``(mu*, chi) = (1, 2)`` and an inset of trajectories
   ``|G|(t)`` there (:func:`analysis.reduced.trajectories.trajectories`).
 * **B** final size against ``mu*`` at ``chi = 2`` with the right-hand side ``f(|G|)`` as insets at
   ``mu* = 0.3`` (collapse), ``1`` (size control, the marked point), ``2.3`` (unbounded).
-* **C** the same at ``chi = 0`` (classical theory): collapse for ``mu* < -c_hat = 0.8306`` and
-  unbounded growth above, no size-control interval; insets at ``mu* = 0.3`` and ``mu* = 1``.
+* **C** the same at ``chi = 0`` (classical theory): collapse for ``mu* < -c_hat`` and unbounded
+  growth above, no size-control interval; insets at ``mu* = 0.3`` and ``mu* = 1``.
 
-Choices where the caption is silent or ambiguous:
-
-* The caption gives ``mu* = 1`` but no ``chi`` for the marked point and the slice of B; we take
-  ``chi = 2``, inside the size-control region at ``mu* = 1``
-  (``mu*_collapse = 0.6454 < 1 < mu*_unbounded = 1.8306``, checked in :func:`compute`).
-* "Independently of initial conditions" holds above the unstable root
-  ``g_minus = 0.1636``: the inset shows six starts above it (solid, all reaching
-  ``g_plus = 1.3536``) and one below it (grey, dotted), which collapses. ``g_minus`` and
-  ``g_plus`` are drawn as thin horizontal lines.
-* Trajectories are resampled for plotting on a common time grid (linear interpolation of
-  ``log|G|`` between solver steps); the end state of every run comes from the integrator.
-* Linear vertical axes in B and C (so that the final size 0 can be drawn), up to ``|G| = 6``.
+The choices where the caption is silent or ambiguous (the marked point's ``chi``, the starts of
+the inset, the resampling, the axes) and the values of ``c_hat``, the boundaries and the roots
+``g_minus``, ``g_plus``: docs/figures.md, Fig. 4.
 """
 
 from __future__ import annotations

@@ -7,9 +7,10 @@ position of the material radius ``R``.
 
 Choices: the radius ``b`` of the sketch is the homogeneous sphere's (``eq:homogeneous-compressible-sphere``,
 ``b = (|A| |G|)^(1/3) B``) at an illustrative ``|G| = 4`` under ``p_ext = -1``, ``kappa = 1``
-(``|A|^(1/3) = 0.826`` from :class:`analysis.reduced.model.ReducedModel`), so ``b = 1.31 B``. The
-single arrow from ``B_0`` to ``B_t`` is split into its ``G`` and ``A`` parts at a placeholder for
-the unsketched ``B_r``. The local basis ``e_R``, ``e_theta`` is drawn at the material point.
+(``|A|`` from :class:`analysis.reduced.model.ReducedModel`; the values: docs/figures.md,
+Fig. 5). The single arrow from ``B_0`` to ``B_t`` is split into its ``G`` and ``A`` parts at a
+placeholder for the unsketched ``B_r``. The local basis ``e_R``, ``e_theta`` is drawn at the
+material point.
 """
 
 from __future__ import annotations

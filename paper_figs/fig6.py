@@ -8,35 +8,16 @@ amplitude ``NOISE = 0.05`` in ``log gamma_R`` and ``log gamma_theta`` (``SEED = 
 on until the steady test (``max |d log gamma/dt| < 1e-6`` in every living cell) decides size
 control.
 
-Which model, and why. For ``sigma* != 0`` the paper's model has a singular centre
-(``symbolic/centre.py``): its steady state has a resorbed core whose size, and centre stresses
-whose values, grow with the grid without limit (docs/numerics.md). The figure therefore draws
-**the well-posed model** (:meth:`SpheroidParameters.well_posed`, gradient length ``ell_g =``
-:data:`GROWTH_GRADIENT`, the gradient regularisation of the growth law of docs/numerics.md,
-"The well-posed model") in colour, on the
-fine grid of :data:`WELL_POSED_N`, and states in every panel the largest difference to the
-coarse grid (:class:`GridDifference`); **the paper's model** (``ell_g = 0``) at
-:data:`PAPER_MODEL_N` cells, the paper's likely resolution, is drawn thinly (black) for
-comparison: its final state in B-D and its volume in A.
+Drawn: **the well-posed model** (:meth:`SpheroidParameters.well_posed`, ``ell_g =``
+:data:`GROWTH_GRADIENT`) in colour on the fine grid of :data:`WELL_POSED_N`, every panel stating
+its largest difference to the coarse grid (:class:`GridDifference`), and **the paper's model**
+(``ell_g = 0``, singular centre: ``symbolic/centre.py``) thinly at :data:`PAPER_MODEL_N` cells.
+**A** ``V/V0`` against time; **B** ``|G|`` and ``|A|`` against the current radius at snapshot
+times; **C** ``T_R`` and ``T_theta`` at the same times; **D** the residual stress after
+unloading to ``p_ext = 0`` (``SpheroidRun.unloaded``).
 
-* **A** ``V/V0`` against time, with the snapshot times of B and C marked.
-* **B** ``|G|`` (solid) and ``|A|`` (dashed) against the current radius at snapshot times (colour:
-  time; the final, steady state thick and rose).
-* **C** ``T_R`` (solid) and ``T_theta`` (dashed) at the same times.
-* **D** the residual stress: the final growth field re-equilibrated with ``p_ext = 0``
-  (``SpheroidRun.unloaded``).
-
-What matches the caption, in both models: size control (``V/V0`` rises to a maximum near 2 at
-``t ~ 1``, then settles); noisy initial ``|G|`` and ``|A|``, smooth final ones; all loaded
-stresses compressive; after unloading, the hoop stress tensile at the periphery and compressive at
-the centre, changing sign once, and the radial stress compressive throughout (negative in every
-living cell, zero at the free edge). The well-posed model has no resorbed core; its innermost
-cell's stress converges more slowly than the rest (order 1.1-1.4, docs/numerics.md), and the
-largest differences of C and D are there. The paper's model ends with a resorbed core of a few
-cells at the centre (grid-dependent, not drawn) and centre stresses that grow with N; only
-their signs, and its far field (edge stresses, the volume to about 1e-4), are results. The
-numbers of both, and the command that re-runs them, are in docs/figures.md and
-docs/numerics.md ("Figs. 6, 8 and Table 1 on two grids").
+Why the well-posed model, what matches the caption in both models, and the numbers:
+docs/figures.md, Fig. 6 (the commands: docs/numerics.md, "Figs. 6, 8 and Table 1 on two grids").
 """
 
 from __future__ import annotations

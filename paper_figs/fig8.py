@@ -3,63 +3,21 @@
 Caption parameters, both panels: ``p_ext = 0``, ``kappa = 1``, ``chi = 10``; **A**
 ``mu* = 4.5``, ``sigma* = 0.49`` (size-control side), **B** ``mu* = 6.5``, ``sigma* = 0.52``
 (unbounded growth). The full radial spheroid (:func:`spheroid.solver.simulate`, BDF, time
-of the tensor growth law) from the uniform start ``|G| = 1`` (the caption mentions no noise; the
-paper's appendix starts from a uniform isotropic field). The *necrotic core* is
+of the tensor growth law) from the uniform start ``|G| = 1``. The *necrotic core* is
 ``SpheroidRun.necrotic_radius``: the resorbed core with the connected region around it where
 ``d log|G|/dt < -1e-4`` (the paper: ``d|G|/dt < 0``). 100 points are marked uniformly at random
-in the initial ball (``SpheroidRun.material_points(100, seed=0)``); the cross-sections draw them
-at ``(r cos phi, r sin phi)`` with their random polar angle ``phi``. Grey paths: every 8th of
-them (sorted by initial radius).
+in the initial ball (``SpheroidRun.material_points(100, seed=0)``).
 
-Which model, and why. For ``sigma* != 0`` the paper's model has a singular centre: in A a
-collapse front runs outward from the centre after the caption's window and stops where the grid
-puts it, and in B the onset of its necrotic core after the window moves with the grid
-(docs/numerics.md). The panels therefore draw **the well-posed model** (gradient length
-``ell_g =`` :data:`GROWTH_GRADIENT`, docs/numerics.md "The well-posed model") on the fine grid of
-:data:`WELL_POSED_N` (purple lines, shading, points), and each states its largest difference to
-the coarse grid (:class:`WindowDifference`: both runs store the same times); **the paper's
-model** at :data:`PAPER_MODEL_N` cells is drawn thinly (black) for comparison.
+Drawn: **the well-posed model** (``ell_g =`` :data:`GROWTH_GRADIENT`) on the fine grid of
+:data:`WELL_POSED_N` (purple), every panel stating its largest difference to the coarse grid
+(:class:`WindowDifference`), and **the paper's model** (singular centre) thinly at
+:data:`PAPER_MODEL_N` cells. **A** ``0 <= t <= 10``: body radius, material paths, necrotic
+radius and cross-sections, and beside it the long times up to ``t = 1000`` (not in the paper);
+**B** the window ``0 <= t <= 0.35`` and the whole run until ``V > 1e4 V0`` (:data:`OUTCOME_B`).
 
-Panels:
-
-* **A** ``0 <= t <= 10``: body radius, material paths (grey), necrotic radius (dashed),
-  necrotic core shaded blue, proliferating shell light red; cross-sections at
-  ``t = 0, 0.3, 1.4, 4, 8.5`` (necrotic core blue, proliferating shell light red, marked
-  points black), all to the same scale.
-* **A, long times** (not in the paper): up to ``t = 1000``, the outer initial radius of the
-  resorbed core (the collapse front) and ``V/V0``: the paper's model on several grids (greys),
-  the well-posed model on its two grids (purple).
-* **B** the window ``0 <= t <= 0.35``: body radius, material paths, cross-sections at
-  ``t = 0, 0.12, 0.24, 0.35``; beside it the whole run (log radius) of both models, run until
-  ``V > 1e4 V0`` (:data:`OUTCOME_B`: the certain-growth test is off, else the well-posed run
-  would be decided inside the window).
-
-What matches the caption, in both models: in A all material points first move outward, the body
-radius peaks near ``t ~ 1.4``, then every marked point moves back inward and, relative to the
-body, towards the centre; no necrotic core during the rapid growth (``t < 0.3``), then one that
-spreads outward to a thin proliferating rim around a shrinking core; in B fast growth, no
-necrotic core and every marked point moving outward in the window.
-
-What the models add, and where they differ:
-
-* A, well-posed model: the body comes to rest (size control, nothing resorbed), as the caption's
-  "eventually all growth stops" says, and the necrotic core is transient: the whole body
-  shrinks for a while after ``t ~ 5``, the rim proliferates again from ``t ~ 8``, and the
-  necrotic core is gone before the steady state (``FrontStudy.necrotic_end``). The largest
-  necrotic-radius difference between the grids is where the shrinking region reaches the edge
-  or the rim reappears there (threshold crossings whose times move slightly with the grid).
-* A, paper's model: it does not come to rest at ``t ~ 8.5``; from ``t ~ 6.5`` the central
-  cells are crushed and resorbed one after another, and the front stops at a radius that grows
-  with the grid (or is still moving at ``t = 1000`` on fine grids): its final state is
-  grid-dependent, and the resorbed core stays (crushed material at the centre, counted as
-  necrotic by ``necrotic_radius``).
-* B: the well-posed model has no necrotic core in the whole run; the paper's model has one after
-  the window, from the centre, at a time that moves with the grid, small against the body.
-* The caption's "white ring" in the snapshots is not reproduced as such; the necrotic core is
-  shaded blue and the proliferating shell light red, as in the ``(t, r)`` panel.
-
-The numbers, with the commands that re-run them, are in docs/figures.md and docs/numerics.md
-("Figs. 6, 8 and Table 1 on two grids").
+The panels in detail, why the well-posed model, what matches the caption and where the models
+differ: docs/figures.md, Fig. 8 (the numbers and the commands that re-run them: docs/numerics.md,
+"Figs. 6, 8 and Table 1 on two grids").
 """
 
 from __future__ import annotations

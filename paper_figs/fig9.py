@@ -6,32 +6,16 @@ Caption parameters (panel B): ``mu* = 0.7``, ``chi = 1``, ``kappa = 1``; the hom
 from ``eq:detA-positive-root`` and ``eq:c-definition`` (:class:`analysis.reduced.model.ReducedModel`).
 
 * **A** a *qualitative* sketch of Shraiman's non-monotonic feedback, adapted from Hufnagel et al.
-  (2007), Fig. 3: growth rate against stress, negative under compression, maximal at a moderate
-  tension, negative again under strong tension. The curve is a bell
-  ``(1 + c) exp(-((s - s0)/w)^2) - c`` with zeros at ``s = 0`` and ``s = 2 s0``; it carries no
-  data and its axes have no scale.
-* **B** the growth rate ``d log|G|/dt = 3 (mu* + chi h(|G|) + c_hat(p_ext))`` (the time of the
-  tensor law; the paper's printed law drops the 3, which moves no zero) as a colour map over
-  ``(p_ext, |G|)``, ``p_ext`` from 0 down to ``-1.5``, with the equilibria ``rate = 0`` in black:
-  the stable branch ``g_plus(p_ext)`` solid, the unstable ``g_minus(p_ext)`` dashed (the
-  equilibria are the analytic roots, :func:`analysis.reduced.fixed_points.size_curve`, not a contour of
-  the sampled map).
+  (2007), Fig. 3: a bell ``(1 + c) exp(-((s - s0)/w)^2) - c``; it carries no data.
+* **B** the growth rate ``d log|G|/dt = 3 (mu* + chi h(|G|) + c_hat(p_ext))`` as a colour map
+  over ``(p_ext, |G|)``, ``p_ext`` from 0 down to ``-1.5``, with the equilibria (the analytic
+  roots, :func:`analysis.reduced.fixed_points.size_curve`): ``g_plus`` solid, ``g_minus`` dashed.
 
-**Discrepancy with the caption.** The caption says that "even in the absence of mechanical
-feedback (``p = 0``), a finite size can be reached". At the caption's parameters it is not:
-``c_hat(0) = 0`` and ``h >= h(0) = -1/2``, so ``f = mu* + chi h + c_hat >= 0.7 - 0.5 = 0.2 > 0``
-for every ``|G|`` and the body grows without bound. The model at ``mu* = 0.7, chi = 1`` is in the
-size-control regime only for ``c_hat`` in ``[-mu* - 5 chi/54, chi/2 - mu*) = [-0.7926, -0.2)``,
-i.e. for ``p_ext`` in ``[p_collapse, p_unbounded) = [-1.0666, -0.2131)`` (computed in
-:func:`compute` by bisection on ``p_ext``): unbounded growth for weaker compression (including
-``p = 0``), collapse for stronger. Inside that interval the equilibrium size decreases
-monotonically as the compression increases, as the caption says. The parameters are not changed
-to match the caption; the figure marks the three ``p_ext`` intervals and says so. (A finite size
-at ``p = 0`` needs ``-5 chi/54 <= mu* < chi/2``, e.g. ``mu* < 0.5`` at ``chi = 1``.)
-
-Other choices: ``|G|`` on a log axis in ``[1e-3, 1e2]``; ``p_ext`` axis reversed so that the
-compression grows to the right; a diverging colour map centred on rate 0 (green growth, purple
-resorption), chosen not to clash with the regime colours of the strip above the map.
+**Discrepancy with the caption.** The caption says a finite size is reached at ``p = 0``; at its
+parameters ``f >= mu* - chi/2 > 0`` there and the body grows without bound. The ``p_ext``
+interval of size control is computed in :func:`compute` (bisection on ``p_ext``) and marked;
+the parameters are not changed. The argument, the interval and the other choices:
+docs/figures.md, Fig. 9.
 """
 
 from __future__ import annotations

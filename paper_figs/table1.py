@@ -4,28 +4,14 @@ Rows: "residual stress as in experiments", "necrotic core is present", "oxygen d
 modeled", "derived from thermodynamics". Columns: Shi-Lei et al. (``xue2016biochemomechanical``),
 Ambrosi et al. (``ambrosi2017solid``), Walker et al. (``walker2022towards``) and the present model.
 
-The three literature columns are typed from the paper (they describe other people's models and
-cannot be computed here). The *present* column is not typed in:
-
-* **residual stress as in experiments** (the caption's definition: tensile hoop stress at the
-  periphery, compressive hoop stress near the core, compressive radial stress throughout) is
-  computed from the Fig. 6 runs after unloading (:func:`residual_stress_as_in_experiments`): the
-  unloaded edge hoop stress ``> 0``, the hoop stress of the innermost living cell ``< 0`` and the
-  radial stress ``< 0`` in every living cell, on both grids of the well-posed model (grid-converged
-  quantities, or signs that hold on both grids; the paper's model, whose centre stress grows with
-  N, is checked too and reported).
-* **necrotic core is present** is computed from the Fig. 8A runs of the well-posed model
-  (:func:`necrotic_core_present`): a necrotic core of positive radius during the transient
-  (``0 <= t <= WINDOW_A``), appearing at the same time on both grids.
-* **oxygen diffusion is modeled**: no, a fact of the model: the growth law
-  (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``) evolves only the growth stretches
-  ``gamma_R``, ``gamma_theta`` (two unknowns per cell, recorded from the Fig. 6 run); there is no
-  diffusing species, the nutrient supply enters only as the constant chemical potential ``mu*``.
-* **derived from thermodynamics**: yes, a property of the formulation: the growth law is the
-  close-to-equilibrium relation ``dG/dt G^-1 = K calG`` with ``K`` symmetric positive-definite
-  (``K = 1`` after scaling), which makes the dissipation
-  ``Theta = int |G| rho_r calG : dG/dt G^-1 dX >= 0`` (``eq:Dissipation-over-Jg``,
-  ``eq:growth-law-TD-generic``).
+The three literature columns are typed from the paper. The *present* column is not typed in:
+the residual stress is computed from the Fig. 6 runs after unloading
+(:func:`residual_stress_as_in_experiments`) and the necrotic core from the Fig. 8A runs
+(:func:`necrotic_core_present`), both on the two grids of the well-posed model; no oxygen
+diffusion (``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` evolve only ``gamma_R``,
+``gamma_theta``) and the derivation from thermodynamics (``eq:Dissipation-over-Jg``,
+``eq:growth-law-TD-generic``) are facts of the formulation. How each entry is decided:
+docs/figures.md, Table 1.
 
 ``compute`` reuses the data of Figs. 6 and 8 when given (``paper_figs.build`` passes them, see
 ``REQUIRES``) and computes them otherwise. ``plot`` writes ``<stem>.md`` only (``OUTPUTS``).
@@ -131,7 +117,7 @@ def compute(quality: str = "draft", *, fig6: _fig6.Fig6Data | None = None,
     wellposed = (fig6.wellposed_coarse, fig6.wellposed)
     residual = all(residual_stress_as_in_experiments(run) for run in wellposed)
     necrotic = necrotic_core_present(fig8)
-    oxygen, thermodynamics = False, True  # facts of the formulation (module docstring)
+    oxygen, thermodynamics = False, True  # facts of the formulation (docs/figures.md, Table 1)
     present = np.array([residual, necrotic, oxygen, thermodynamics])
     a, run, paper = fig8.a, fig6.wellposed, fig6.paper
     grids6 = " / ".join(str(r.n) for r in wellposed)
