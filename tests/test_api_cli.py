@@ -87,3 +87,18 @@ def test_a_flag_out_of_range_is_refused_at_parse_time_naming_it(capsys):
     status = main(["simulate", "--necrotic-floor", "0.7"])
     err = capsys.readouterr().err
     assert status == 2 and "--necrotic-floor" in err and "<= 0.5" in err
+
+
+def test_the_documented_valid_ranges_are_the_fields_ranges():
+    """symbolic.errors.VALID_RANGES is the table users read; the fields' metadata is what is
+    checked. They must be one table."""
+    from spheroid.model.fields import spec
+    from symbolic.errors import VALID_RANGES
+
+    for name, (lower, upper) in VALID_RANGES.items():
+        owner = next((cls for cls in (SpheroidParameters, RunOptions)
+                      if name in {f.name for f in fields(cls)}), None)
+        if owner is None:
+            continue  # a range of another API (reduced models, seeds, boundary tol)
+        meta = spec(owner, name)
+        assert (meta["lower"], meta["upper"]) == (lower, upper), name
