@@ -261,10 +261,14 @@ class SpheroidRun:
 
     @classmethod
     def load(cls, path) -> "SpheroidRun":
-        """The run saved at ``path`` by :meth:`save` (arrays bit for bit)."""
-        from .io import read_archive
+        """The run saved at ``path`` by :meth:`save` (arrays bit for bit), every field checked
+        before use (:func:`spheroid.io.read_archive`, :func:`spheroid.io.check_metadata`);
+        anything else is refused with one :class:`~symbolic.errors.ParameterError` naming
+        ``path``."""
+        from .io import check_metadata, read_archive
 
         arrays, meta = read_archive(path)
+        check_metadata(path, arrays, meta)
         try:
             known = {f.name for f in fields(SolverStats)}
             stats = SolverStats(**{k: v for k, v in meta["stats"].items() if k in known})
@@ -278,9 +282,8 @@ class SpheroidRun:
                        volume0=meta["volume0"], outcome=meta["outcome"], reason=meta["reason"],
                        stats=stats, status=meta.get("status"), t_stop=meta.get("t_stop"),
                        observe_at=meta.get("observe_at"), resorbed_at=resorbed_at, **arrays)
-        except ParameterError:
-            raise
-        except (ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
+            # a ParameterError of a field's own check (`mu` out of range, say) included
             raise ParameterError(f"`path`: cannot load a run from {path} ({exc})") from None
 
     @property

@@ -45,6 +45,7 @@ __all__ = [
     "ParameterError",
     "NoEquilibriumError",
     "SolverError",
+    "OutputError",
     "check_real",
     "check_int",
     "check_seed",
@@ -108,6 +109,11 @@ class NoEquilibriumError(ParameterError):
 
 class SolverError(SizeControlError, RuntimeError):
     """A numerical solve failed; the message says why and what to try."""
+
+
+class OutputError(SizeControlError, OSError):
+    """A file or stream could not be written; the message names it and says why (a file that
+    was being replaced is unchanged: :mod:`spheroid.files`)."""
 
 
 def check_real(name: str, value, *, lower: float | None = None, upper: float | None = None,
