@@ -14,7 +14,9 @@ are ``1`` and ``1.0``. A new package version never reads an older version's entr
 An entry is plain JSON, never a pickle: opening one cannot run code. It carries its kind, key,
 version and a sha256 checksum of them and of the value; a truncated, corrupted, hand-edited or
 misplaced entry fails these checks, is counted in :attr:`ResultCache.rejected`, removed, and
-treated as a miss. Entries are written atomically (a temporary file in the same directory,
+treated as a miss; so is anything but a regular file of at most :data:`MAX_ENTRY_BYTES` (a FIFO
+or a link to a device planted under an entry's name is never read). Entries are written
+atomically (:func:`spheroid.files.atomic_write`: a temporary file in the same directory,
 flushed and fsynced, then :func:`os.replace`), so concurrent writers of the same entry leave one
 complete entry. A cache directory that cannot be written warns once and the computation goes on
 without caching.
@@ -27,12 +29,13 @@ import hashlib
 import json
 import os
 import re
-import tempfile
+import stat
 import warnings
 from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
+from spheroid.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
 from symbolic.errors import ParameterError, short_repr
 
 __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",
@@ -46,7 +49,9 @@ FALLBACK_VERSION = "0+unknown"
 _ENTRY_FIELDS = frozenset({"format", "kind", "key", "version", "value", "checksum"})
 _KIND_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _ENTRY_NAME = re.compile(r"[0-9a-f]{64}\.json")
-_TEMP_PREFIX = ".tmp-"
+_TEMP_PREFIX = TEMP_PREFIX
+#: largest entry read (an entry holds one result's numbers: kilobytes)
+MAX_ENTRY_BYTES = 64 << 20
 
 
 class CacheWarning(UserWarning):
@@ -213,10 +218,16 @@ class ResultCache:
         digest = self._digest(kind, key)
         path = self.root / kind / digest[:2] / f"{digest}.json"
         try:
-            with open(path, "rb") as handle:
+            # a regular file of bounded size only: a FIFO planted here would block the read,
+            # a link to /dev/zero would never end
+            with open_regular(path, max_bytes=MAX_ENTRY_BYTES) as handle:
                 identity = os.fstat(handle.fileno())
-                raw = handle.read()
+                raw = handle.read(MAX_ENTRY_BYTES + 1)
         except (FileNotFoundError, NotADirectoryError):
+            return None
+        except NotRegularFileError:
+            self.rejected += 1
+            self._remove(path, None)
             return None
         except OSError as exc:  # unreadable file or directory: not evidence of a bad entry
             self._warn(f"cannot read cache entry {path}: {exc}")
@@ -253,10 +264,14 @@ class ResultCache:
         return entry["value"]
 
     def _remove(self, path: Path, identity: os.stat_result) -> None:
-        # best effort; skip it if another process has meanwhile replaced the bad entry
+        # best effort; skip it if another process has meanwhile replaced the bad entry (a
+        # planted non-file, identity None, is removed as the link or node it is; a folder only
+        # if empty)
         try:
-            now = os.stat(path)
-            if (now.st_ino, now.st_dev) == (identity.st_ino, identity.st_dev):
+            now = os.lstat(path) if identity is None else os.stat(path)
+            if identity is None:
+                (os.rmdir if stat.S_ISDIR(now.st_mode) else os.remove)(path)
+            elif (now.st_ino, now.st_dev) == (identity.st_ino, identity.st_dev):
                 os.remove(path)
         except OSError:
             pass
@@ -287,27 +302,13 @@ class ResultCache:
                                 "version": self.version, "value": value, "checksum": checksum})
         digest = self._digest(kind, key)
         directory = self.root / kind / digest[:2]
-        temporary = None
         try:
             directory.mkdir(parents=True, exist_ok=True)
-            with tempfile.NamedTemporaryFile("wb", dir=directory, prefix=_TEMP_PREFIX,
-                                             suffix=".part", delete=False) as handle:
-                temporary = handle.name
-                handle.write(entry.encode("ascii"))
-                handle.flush()
-                os.fsync(handle.fileno())
-            os.replace(temporary, directory / f"{digest}.json")
-            temporary = None
-        except OSError as exc:
+            write_bytes(directory / f"{digest}.json", entry.encode("ascii"))
+        except OSError as exc:  # OutputError included
             self._writable = False
             self._warn(f"cannot write to the result cache {self.root} ({exc}); "
                        "continuing without caching")
-        finally:
-            if temporary is not None:
-                try:
-                    os.remove(temporary)
-                except OSError:
-                    pass
 
     def get_or_compute(self, kind: str, key: dict, compute: Callable[[], dict]) -> dict:
         """The stored value of ``(kind, key)``, or ``compute()`` stored and returned.
