@@ -17,6 +17,7 @@ from analysis.reduced.fixed_points import size_curve
 from analysis.reduced.model import ReducedModel, h
 from analysis.reduced.regions import REGIME_COLORS, REGIMES
 from symbolic.errors import ParameterError
+from symbolic.files import save_figure
 
 from . import QUALITIES
 
@@ -90,8 +91,8 @@ def save(fig, path) -> list[Path]:
     stem.parent.mkdir(parents=True, exist_ok=True)
     png = stem.parent / f"{stem.name}.png"
     pdf = stem.parent / f"{stem.name}.pdf"
-    fig.savefig(png, dpi=DPI)
-    fig.savefig(pdf)
+    save_figure(fig, png, dpi=DPI)  # atomically: a failed write keeps the previous file
+    save_figure(fig, pdf)
     return [png, pdf]
 
 

@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic.files import write_text
+
 from . import fig6 as _fig6
 from . import fig8 as _fig8
 from ._common import check_quality
@@ -218,5 +220,5 @@ def plot(data: Table1Data, path) -> list[Path]:
         stem = stem.with_suffix("")
     stem.parent.mkdir(parents=True, exist_ok=True)
     out = stem.parent / f"{stem.name}.md"
-    out.write_text(markdown(data), encoding="utf-8")
+    write_text(out, markdown(data))
     return [out]

@@ -29,7 +29,7 @@ member's, the members together may not declare more than :data:`MAX_EXPANSION` t
 file's size (a small file cannot make the reader allocate gigabytes), the arrays must be finite,
 the times non-decreasing, and the metadata a JSON object. Anything else is refused with one
 :class:`~symbolic.errors.ParameterError` naming ``path``; :meth:`spheroid.result.SpheroidRun.load`
-then checks every metadata field. Writing is atomic (:mod:`spheroid.files`): a failed save keeps
+then checks every metadata field. Writing is atomic (:mod:`symbolic.files`): a failed save keeps
 the previous file.
 """
 
@@ -41,8 +41,7 @@ import os
 import numpy as np
 
 from symbolic.errors import ParameterError
-
-from .files import atomic_write, open_regular
+from symbolic.files import atomic_write, open_regular
 
 __all__ = ["FORMAT", "VERSION", "MAX_EXPANSION", "write_archive", "read_archive"]
 

@@ -230,9 +230,11 @@ def build_scalar_source() -> str:
 
 
 def main() -> None:
-    GENERATED_PATH.write_text(build_source())
+    from .files import write_text
+
+    write_text(GENERATED_PATH, build_source())
     print(f"wrote {GENERATED_PATH}")
-    SCALAR_PATH.write_text(build_scalar_source())
+    write_text(SCALAR_PATH, build_scalar_source())
     print(f"wrote {SCALAR_PATH}")
 
 

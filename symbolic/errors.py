@@ -113,7 +113,7 @@ class SolverError(SizeControlError, RuntimeError):
 
 class OutputError(SizeControlError, OSError):
     """A file or stream could not be written; the message names it and says why (a file that
-    was being replaced is unchanged: :mod:`spheroid.files`)."""
+    was being replaced is unchanged: :mod:`symbolic.files`)."""
 
 
 def check_real(name: str, value, *, lower: float | None = None, upper: float | None = None,

@@ -16,7 +16,9 @@ to see one). With ``--json`` an error also prints one JSON object ``{"error": ..
 ...}`` on stdout (``argument`` the name of the argument at fault, or null). A warning is one line
 ``warning: ...`` on stderr. Ctrl-C (SIGINT) stops every command at once: worker processes are
 killed (they ignore SIGINT themselves, so that they print nothing), one line is printed and the
-exit status is 130; the result cache keeps only complete entries, so it stays valid.
+exit status is 130; the result cache keeps only complete entries, so it stays valid. Output that
+stdout cannot take (started with stdout closed, a full disk) is one line on stderr and exit
+status 1; files are written atomically (:mod:`symbolic.files`).
 
 A process runs one command, so :func:`main` imports only the module of that command's group
 (``sizecontrol --help``, an unknown command or a flag before the command imports them all), and
@@ -49,7 +51,13 @@ if (_multiprocessing is not None and _multiprocessing.parent_process() is not No
     # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-from ._common import CommandLineError, Parser, error_argument  # noqa: E402
+from ._common import (  # noqa: E402
+    CommandLineError,
+    Parser,
+    StdoutError,
+    error_argument,
+    flush_stdout,
+)
 
 __all__ = ["main", "build_parser", "GROUPS"]
 
@@ -81,6 +89,15 @@ def _fail(message: str, status: int, as_json: bool) -> int:
     return status
 
 
+def _silence_stdout() -> None:
+    """Point stdout's descriptor at the null device, so that the interpreter's last flush of
+    what is still buffered cannot fail a second time."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real descriptor behind sys.stdout
+        pass
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     """Warnings as one line on stderr, without the source line."""
     text = " ".join(str(message).split())
@@ -110,6 +127,9 @@ def main(argv=None) -> int:
     debug = bool(os.environ.get("SIZECONTROL_DEBUG"))
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
+    if sys.stdout is None:  # started with stdout closed: the results would be lost
+        return _fail("stdout is closed, so the results could not be printed; redirect it to "
+                     "a file or /dev/null instead", 1, False)
     previous = signal.getsignal(signal.SIGINT)
     previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
     if previous is signal.default_int_handler:  # leave a handler installed by the caller alone
@@ -125,6 +145,12 @@ def main(argv=None) -> int:
             # the command is the first token (the top level has no option but --help)
             args = build_parser(argv[0] if argv else None).parse_args(argv)
             args.handler(args)
+            flush_stdout()
+    except StdoutError as exc:
+        # stdout cannot take the output (a full disk, a closed descriptor): say so once on
+        # stderr, and drop what is buffered so that the exit does not fail again
+        _silence_stdout()
+        return _fail(str(exc), 1, False)
     except CommandLineError as exc:
         return _fail(str(exc), 2, as_json)
     except ParameterError as exc:
@@ -139,7 +165,7 @@ def main(argv=None) -> int:
         return _fail("interrupted", 130, as_json)
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): not an error of ours; silence the flush
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         return 1
     except Exception as exc:  # a bug: still one line, with the type, unless debugging
         if debug:

@@ -20,7 +20,7 @@ import sys
 
 from spheroid.presets import PRESETS
 
-__all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
+__all__ = ["CommandLineError", "StdoutError", "flush_stdout", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
            "add_cache", "add_workers", "workers", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
            "error_argument"]
 
@@ -181,13 +181,39 @@ def output_folder(text: str) -> str:
     return text
 
 
+class StdoutError(Exception):
+    """stdout cannot take the output (a full disk, a closed descriptor); carries one line."""
+
+
+def _write_stdout(text: str) -> None:
+    try:
+        print(text)
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise StdoutError(f"cannot write the output to stdout ({exc.strerror or exc})") from None
+
+
+def flush_stdout() -> None:
+    """Flush stdout, turning a failure into :class:`StdoutError` (a broken pipe excepted)."""
+    if sys.stdout is None:
+        return
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except (OSError, ValueError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        raise StdoutError(f"cannot write the output to stdout ({why})") from None
+
+
 def emit(payload: dict, as_json: bool, table) -> None:
     """Print ``payload`` as one JSON object, or as ``table(payload)`` for a person."""
     if as_json:
         # allow_nan=False: a NaN or infinity must never reach the output silently
-        print(json.dumps(payload, allow_nan=False))
+        _write_stdout(json.dumps(payload, allow_nan=False))
     else:
-        print(table(payload))
+        _write_stdout(table(payload))
 
 
 def fmt(value) -> str:
@@ -255,14 +281,19 @@ def add_cache(p: argparse.ArgumentParser) -> None:
 
 
 def save_figure(figure, path: str, **savefig) -> None:
-    """Write a matplotlib figure made by a ``plot()`` method to ``path`` and close it."""
+    """Write a matplotlib figure made by a ``plot()`` method to ``path`` (atomically: a failed
+    write keeps the previous file) and close it."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure.savefig(path, dpi=150, **savefig)
-    plt.close(figure)
+    from symbolic.files import save_figure as save
+
+    try:
+        save(figure, path, dpi=150, **savefig)
+    finally:
+        plt.close(figure)
 
 
 def add_model_variants(p, *, core_radius: float = 0.0) -> None:

@@ -168,11 +168,13 @@ def _stability_map(args) -> None:
                                progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
     if args.out:
+        from symbolic.errors import OutputError
+        from symbolic.files import write_text
+
         try:
-            with open(args.out, "w", encoding="utf-8") as handle:
-                handle.write(result.to_markdown())
-        except OSError as exc:
-            raise ParameterError(f"`out`: cannot write {args.out} ({exc})") from None
+            write_text(args.out, result.to_markdown())
+        except OutputError as exc:
+            raise OutputError(f"`out`: {exc}") from None
         payload["out"] = args.out
     emit(payload, args.json, lambda p: result.to_markdown(cells=False)
          + (f"\nreport: {p['out']}" if "out" in p else ""))

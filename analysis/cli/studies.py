@@ -64,13 +64,13 @@ def _bench(args) -> None:
 
 
 def _write(path, text, flag):
-    from symbolic.errors import ParameterError
+    from symbolic.errors import OutputError
+    from symbolic.files import write_text
 
     try:
-        with open(path, "w", encoding="utf-8") as handle:
-            handle.write(text)
-    except OSError as exc:
-        raise ParameterError(f"`{flag}`: cannot write {path} ({exc})") from None
+        write_text(path, text)  # atomically: a failed write keeps the previous file
+    except OutputError as exc:
+        raise OutputError(f"`{flag}`: {exc}") from None
 
 
 def _no_constants(name):
@@ -78,24 +78,26 @@ def _no_constants(name):
 
 
 #: what a file that is not the expected JSON raises while it is read back
-_NOT_OURS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError)
+_NOT_OURS = (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError,
+             RecursionError)
 
 
 def _check_checkpoint(path: str) -> None:
     """Refuse, before any work, a checkpoint whose lines are not rows of the trade-off."""
     from analysis.studies.tradeoff.records import Measurement
     from symbolic.errors import ParameterError
+    from symbolic.files import read_regular
 
     if not os.path.exists(path):
         return
     try:
-        with open(path, encoding="utf-8") as handle:
-            for number, line in enumerate(handle, 1):
-                if line.strip():
-                    try:
-                        Measurement.from_dict(json.loads(line, parse_constant=_no_constants))
-                    except _NOT_OURS as exc:
-                        raise ValueError(f"line {number}: {type(exc).__name__}: {exc}") from None
+        # a regular file only (a FIFO would block); decoding errors are ValueErrors
+        for number, line in enumerate(read_regular(path).decode("utf-8").splitlines(), 1):
+            if line.strip():
+                try:
+                    Measurement.from_dict(json.loads(line, parse_constant=_no_constants))
+                except _NOT_OURS as exc:
+                    raise ValueError(f"line {number}: {type(exc).__name__}: {exc}") from None
     except _NOT_OURS as exc:
         raise ParameterError(f"`checkpoint`: {path} is not a trade-off checkpoint ({exc})") \
             from None
@@ -106,9 +108,10 @@ def _read_payload(path: str, grid: str):
     from analysis.studies import tradeoff
     from symbolic.errors import ParameterError
 
+    from symbolic.files import read_regular
+
     try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
+        text = read_regular(path).decode("utf-8")
         if path.endswith(".jsonl"):
             rows = [json.loads(line, parse_constant=_no_constants)
                     for line in text.splitlines() if line.strip()]

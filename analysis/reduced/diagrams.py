@@ -12,6 +12,7 @@ import numpy as np
 
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
+from symbolic.files import save_figure, write_text
 
 __all__ = ["PAPER_REDUCED_MODELS", "draw_reduced_diagrams"]
 
@@ -45,11 +46,13 @@ def draw_reduced_diagrams(out, *, quiet: bool = False) -> list[Path]:
                   for r in rows]
         tables.append("\n".join(lines))
     path = out / "reduced_region_diagrams.png"
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=150)  # atomically: a failed write keeps the previous file
+    finally:
+        plt.close(fig)
     written.append(path)
     table_path = out / "reduced_region_tables.md"
-    table_path.write_text("\n\n".join(tables) + "\n")
+    write_text(table_path, "\n\n".join(tables) + "\n")
     written.append(table_path)
     if not quiet:
         print("\n\n".join(tables))

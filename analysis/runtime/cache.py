@@ -16,7 +16,7 @@ version and a sha256 checksum of them and of the value; a truncated, corrupted, 
 misplaced entry fails these checks, is counted in :attr:`ResultCache.rejected`, removed, and
 treated as a miss; so is anything but a regular file of at most :data:`MAX_ENTRY_BYTES` (a FIFO
 or a link to a device planted under an entry's name is never read). Entries are written
-atomically (:func:`spheroid.files.atomic_write`: a temporary file in the same directory,
+atomically (:func:`symbolic.files.atomic_write`: a temporary file in the same directory,
 flushed and fsynced, then :func:`os.replace`), so concurrent writers of the same entry leave one
 complete entry. A cache directory that cannot be written warns once and the computation goes on
 without caching.
@@ -35,7 +35,7 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-from spheroid.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
+from symbolic.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
 from symbolic.errors import ParameterError, short_repr
 
 __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",

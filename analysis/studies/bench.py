@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.errors import ParameterError
+from symbolic.files import write_text
 
 __all__ = ["bench_reduced", "bench_simulate", "bench_boundary", "bench_presets",
            "bench_continuation", "bench_speed", "bench_end_to_end", "console_command"]
@@ -252,7 +253,7 @@ def _write_document(out: str | None, text: str) -> None:
     if out is None:
         return
     try:
-        Path(out).write_text(text, encoding="utf-8")
+        write_text(out, text)
     except OSError as exc:
         raise ParameterError(f"`out`: cannot write {out} ({exc})") from None
 

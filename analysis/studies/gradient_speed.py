@@ -173,7 +173,9 @@ def main(argv=None) -> None:
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
     result = measure(args.baseline, args.repeats)
-    args.out.write_text(document(result))
+    from symbolic.files import write_text
+
+    write_text(args.out, document(result))
     print(args.out)
 
 

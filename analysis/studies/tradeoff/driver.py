@@ -20,6 +20,7 @@ from dataclasses import replace
 
 from analysis.runtime.parallel import run_with_time_limits
 from symbolic.errors import ParameterError, check_int, check_real
+from symbolic.files import append_text
 
 from .evaluate import PRESET_FRONTS, analyse, presets
 from .grid import REFERENCE_METHOD, Setting, grid_spec, plain_spec, settings_of
@@ -103,8 +104,8 @@ def run_settings(settings, *, repeat: int = 3, jobs: int = 1, timeouts=None,
         count += 1
         done[row.setting.key] = row
         if checkpoint is not None:
-            with open(checkpoint, "a") as handle:
-                handle.write(json.dumps(row.to_dict(), allow_nan=False) + "\n")
+            # rewritten atomically: an interrupted append never leaves half a line
+            append_text(checkpoint, json.dumps(row.to_dict(), allow_nan=False) + "\n")
         if progress is not None:
             seconds = "-" if row.seconds is None else f"{row.seconds:.3g} s"
             progress(f"[{count}/{total}] {row.setting.label()}: {row.status}, {seconds}"

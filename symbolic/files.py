@@ -14,7 +14,8 @@ Native code is loaded only from a folder that :func:`untrusted_reason` accepts: 
 user, writable by no one else, and reached through folders that no one else can rename (owned by
 this user or root, not writable by others unless sticky, as ``/tmp``). :func:`private_folder`
 creates folders ``0700`` whatever the umask. The guarantees are collected in ``docs/files.md``.
-This module uses the standard library only, so that every layer can use it.
+This module uses the standard library only and lives in the bottom layer, so that every layer
+(``symbolic.codegen`` included) can use it.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ import stat
 
 from symbolic.errors import OutputError
 
-__all__ = ["atomic_write", "write_bytes", "write_text", "append_text", "open_regular",
+__all__ = ["atomic_write", "write_bytes", "write_text", "append_text", "save_figure",
+           "open_regular",
            "read_regular", "NotRegularFileError", "private_folder", "untrusted_reason",
            "TEMP_PREFIX"]
 
@@ -103,6 +105,16 @@ def write_bytes(path, data: bytes) -> str:
 def write_text(path, text: str, *, encoding: str = "utf-8") -> str:
     """Write ``text`` to ``path`` atomically (:func:`atomic_write`); returns the path."""
     return write_bytes(path, text.encode(encoding))
+
+
+def save_figure(figure, path, **savefig) -> str:
+    """``figure.savefig`` into ``path`` atomically (the format from the extension unless
+    ``format`` is given); a failed write keeps the previous file. Returns the path."""
+    path = os.fspath(path)
+    savefig.setdefault("format", os.path.splitext(path)[1][1:].lower() or None)
+    with atomic_write(path) as handle:
+        figure.savefig(handle, **savefig)
+    return path
 
 
 def append_text(path, text: str, *, encoding: str = "utf-8",
