@@ -18,7 +18,20 @@ The module is a cache, never part of the installed package (which may be read-on
   numpy versions and the Python ABI: any change of these builds a new module;
 * it is built on first use by ``kernels="auto"`` (or beforehand by ``python -m spheroid.aot
   build``), in a subprocess, into a temporary folder renamed into place when complete, so that
-  concurrent builds and interrupted ones leave no partial module;
+  concurrent builds and interrupted ones leave no partial module. The compile subprocess runs
+  in a process group of its own that dies with its parent (it watches the parent's pid and,
+  on Linux, asks for SIGTERM at the parent's death); a temporary folder left by a build whose
+  process is gone is removed by the next build;
+* native code is loaded only from folders that :func:`symbolic.files.untrusted_reason`
+  accepts (the kernels folder, the key's folder and the module file owned by this user and
+  writable by no one else); folders are created ``0700`` whatever the umask. An untrusted
+  folder is never built into nor loaded from: the just-in-time kernels run instead, with one
+  :class:`KernelWarning`;
+* a build writes a record of the module's size and sha256 beside it (``SIDECAR``), checked
+  before every import: a truncated module (which would crash the process with SIGBUS) or one
+  changed since, a module that does not load, or one without every entry point, is set aside
+  (its folder renamed ``<key>.damaged-...``) and rebuilt; if that fails too, the just-in-time
+  kernels run, with one :class:`KernelWarning`;
 * building needs numba and a C compiler. Without them, or if the build fails, :func:`kernels`
   returns the just-in-time kernels (or ``None`` without numba: the numpy path) and says why in
   a debug message of the ``spheroid.aot`` logger and in :func:`status`; it never raises for
@@ -32,13 +45,26 @@ import sys
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
+from . import kernel_files
+from .kernel_files import sha256 as _sha256
+
 if TYPE_CHECKING:
     from pathlib import Path
 
-__all__ = ["Kernels", "SIGNATURES", "MODULE_NAME", "cache_key", "cache_folder", "build",
-           "load", "loaded", "kernels", "status"]
+__all__ = ["Kernels", "KernelWarning", "SIGNATURES", "MODULE_NAME", "SIDECAR", "cache_key",
+           "cache_folder", "build", "load", "loaded", "kernels", "status"]
 
 MODULE_NAME = "_sizecontrol_kernels"
+#: the record of a built module's size and sha256, beside it
+SIDECAR = kernel_files.RECORD
+
+
+class KernelWarning(UserWarning):
+    """The ahead-of-time kernels cannot be used safely; the just-in-time kernels run."""
+
+
+class _Untrusted(RuntimeError):
+    """The kernels folder or module may have been written by someone else."""
 
 _F1, _F2, _I1 = "f8[::1]", "f8[:, ::1]", "i8[::1]"
 #: exported name -> (module, function, numba signature) of every compiled entry point
@@ -145,19 +171,6 @@ def _extension_suffix() -> str:
     return importlib.machinery.EXTENSION_SUFFIXES[0]
 
 
-def _sha256():
-    """A new sha256 hash object. The builtin implementation (the one :mod:`hashlib` falls back
-    to) serves: importing hashlib loads OpenSSL, which takes longer than hashing these sources."""
-    try:
-        from _sha2 import sha256  # Python >= 3.12
-    except ImportError:
-        try:
-            from _sha256 import sha256
-        except ImportError:
-            from hashlib import sha256
-    return sha256()
-
-
 def cache_key() -> str | None:
     """The sha256 (hex, first 24 digits) that names the module of these sources and versions;
     None without numba (nothing can be built, and nothing built elsewhere is trusted).
@@ -207,9 +220,9 @@ def _folder() -> str:
 
 
 def _module_path(folder) -> str | None:
-    """The module's file in ``folder`` if it is there."""
+    """The module's file in ``folder`` if something is there (checked before use)."""
     path = os.path.join(folder, MODULE_NAME + _extension_suffix())
-    return path if os.path.isfile(path) else None
+    return path if os.path.lexists(path) else None
 
 
 def _module_file(folder: Path) -> Path | None:
@@ -233,64 +246,75 @@ def _compile_into(folder: Path) -> None:
     cc.compile()
 
 
+def _compile_command(tmp: str) -> list[str]:
+    """The command of the compile subprocess (the parent's pid lets it watch the parent)."""
+    return [sys.executable, "-m", "spheroid.aot", "compile", tmp, str(os.getpid())]
+
+
 def build(folder: Path | None = None, *, timeout: float = BUILD_TIMEOUT) -> Path:
     """Build the module for the current :func:`cache_key` (if it is not there yet) and return
     its path.
 
-    The compilation runs in a subprocess (``python -m spheroid.aot compile TMP``) into a
-    temporary folder next to the final one, which is renamed into place when complete.
+    The compilation runs in a subprocess (``python -m spheroid.aot compile TMP PID``) into a
+    temporary folder next to the final one, which is renamed into place when complete, with
+    the module's size and sha256 recorded beside it (:data:`SIDECAR`).
 
     Parameters
     ----------
-    folder : the cache folder (default :func:`cache_folder`).
+    folder : the cache folder (default :func:`cache_folder`); created ``0700``.
     timeout : seconds the compilation may take.
 
     Raises
     ------
     RuntimeError
-        without numba, or if the compilation fails (its output in the message).
+        without numba, if the folder is not trusted (:func:`symbolic.files.untrusted_reason`),
+        or if the compilation fails (its output in the message).
     """
     import shutil
-    import subprocess
     import tempfile
     from pathlib import Path
+
+    from symbolic.files import private_folder
 
     key = cache_key()
     if key is None:
         raise RuntimeError("building the ahead-of-time kernels needs numba "
                            "(pip install sizecontrol[fast])")
-    base = cache_folder() if folder is None else Path(folder)
-    final = base / key
-    existing = _module_file(final)
+    base = os.fspath(cache_folder() if folder is None else folder)
+    private_folder(base)
+    why = kernel_files.untrusted(base)
+    if why is not None:
+        raise _Untrusted(f"no ahead-of-time kernels are built in {base}: {why}")
+    final = os.path.join(base, key)
+    existing = _module_path(final)
     if existing is not None:
-        return existing
-    base.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=base))
+        return Path(existing)
+    kernel_files.clean_stale(base, 2 * BUILD_TIMEOUT)
+    tmp = tempfile.mkdtemp(prefix=kernel_files.temporary_prefix(key), dir=base)  # mode 0700
     try:
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [str(_root())] + [p for p in [os.environ.get("PYTHONPATH")] if p]))
-        try:
-            done = subprocess.run([sys.executable, "-m", "spheroid.aot", "compile", str(tmp)],
-                                  capture_output=True, text=True, timeout=timeout, env=env,
-                                  cwd=str(tmp))
-        except subprocess.TimeoutExpired:
-            raise RuntimeError(f"building the ahead-of-time kernels took over {timeout:g} s"
-                               ) from None
-        if done.returncode != 0 or _module_file(tmp) is None:
-            tail = (done.stderr or done.stdout).strip().splitlines()[-5:]
+        code, out, err = kernel_files.run_compile(_compile_command(tmp), tmp, timeout, env)
+        module = _module_path(tmp)
+        if code != 0 or module is None:
+            tail = (err or out).strip().splitlines()[-5:]
             raise RuntimeError("building the ahead-of-time kernels failed: " + " | ".join(tail))
-        for stray in tmp.iterdir():  # keep the module only
-            if stray.name != _module_file(tmp).name:
-                shutil.rmtree(stray, ignore_errors=True) if stray.is_dir() else stray.unlink()
+        for stray in os.listdir(tmp):  # keep the module only
+            if stray != os.path.basename(module):
+                stray = os.path.join(tmp, stray)
+                shutil.rmtree(stray, ignore_errors=True) if os.path.isdir(stray) \
+                    else os.remove(stray)
+        os.chmod(module, 0o700)  # the compiler's mode follows the umask
+        kernel_files.write_record(tmp, module, key)
         try:
             os.rename(tmp, final)
         except OSError:  # another process finished first: use its module
-            if _module_file(final) is None:
+            if _module_path(final) is None:
                 raise
     finally:
-        if tmp.exists():
+        if os.path.exists(tmp):
             shutil.rmtree(tmp, ignore_errors=True)
-    return _module_file(final)
+    return Path(_module_path(final))
 
 
 def _import_module(path):
@@ -304,13 +328,35 @@ def _import_module(path):
     return module
 
 
+def _open(folder: str, path: str, key: str) -> Kernels:
+    """The kernels of a checked module, or RuntimeError saying what is wrong with it."""
+    why = kernel_files.damage(folder, path, key)
+    if why is None:
+        try:
+            module = _import_module(path)
+            return Kernels("aot", *(getattr(module, name) for name in SIGNATURES))
+        except (ImportError, OSError) as exc:
+            why = f"it does not load ({exc})"
+        except AttributeError as exc:
+            why = f"it lacks an entry point ({exc})"
+    raise _Damaged(why)
+
+
+class _Damaged(RuntimeError):
+    """The module on disk is not the one built (or does not load)."""
+
+
 def load(*, build_missing: bool = True, folder: Path | None = None):
     """The ahead-of-time :class:`Kernels`, building them first if ``build_missing``.
+
+    Nothing is loaded from an untrusted folder; a damaged module is set aside and, if
+    ``build_missing``, rebuilt (module docstring).
 
     Raises
     ------
     RuntimeError
-        if they are turned off (``SIZECONTROL_AOT=0``), cannot be built or cannot be loaded.
+        if they are turned off (``SIZECONTROL_AOT=0``), untrusted, cannot be built or cannot
+        be loaded.
     """
     if os.environ.get("SIZECONTROL_AOT", "1").strip().lower() in ("0", "off", "false", "no"):
         raise RuntimeError("the ahead-of-time kernels are turned off (SIZECONTROL_AOT=0)")
@@ -320,18 +366,45 @@ def load(*, build_missing: bool = True, folder: Path | None = None):
     base = _folder() if folder is None else os.fspath(folder)
     if _state["loaded_key"] == (base, key):
         return _state["module"]
-    path = _module_path(os.path.join(base, key))
-    if path is None:
-        if not build_missing:
-            raise RuntimeError(f"no ahead-of-time module in {os.path.join(base, key)}")
-        path = build(cache_folder() if folder is None else folder)
-    try:
-        module = _import_module(path)
-    except ImportError as exc:
-        raise RuntimeError(f"the ahead-of-time module {path} does not load: {exc}") from None
-    found = Kernels("aot", *(getattr(module, name) for name in SIGNATURES))
+    target = os.path.join(base, key)
+    set_aside = None  # why the module found was set aside
+    for attempt in range(2):
+        path = _module_path(target)
+        if path is None:
+            if not build_missing:
+                raise RuntimeError(f"no ahead-of-time module in {target}")
+            try:
+                path = os.fspath(build(base))
+            except RuntimeError as exc:
+                if set_aside is None:
+                    raise
+                raise _Damaged(f"{set_aside}; rebuilding it failed ({exc})") from None
+        why = kernel_files.untrusted(base, target, path)
+        if why is not None:
+            raise _Untrusted(f"the ahead-of-time kernels in {base} are not loaded: {why}")
+        try:
+            found = _open(target, path, key)
+            break
+        except _Damaged as exc:
+            aside = kernel_files.set_aside(target, str(exc))
+            _debug(f"set aside the ahead-of-time module in {target} as {aside}: {exc}")
+            set_aside = f"the ahead-of-time module {path} was set aside: {exc}"
+            if not build_missing or attempt == 1:
+                raise _Damaged(set_aside) from None
     _state["module"], _state["loaded_key"] = found, (base, key)
     return found
+
+
+#: warnings given in this process (each once)
+_warned: set = set()
+
+
+def _warn(message: str) -> None:
+    if message not in _warned:
+        _warned.add(message)
+        import warnings
+
+        warnings.warn(message, KernelWarning, stacklevel=3)
 
 
 def _jit() -> Kernels:
@@ -362,6 +435,8 @@ def kernels(choice: str = "auto") -> Kernels | None:
             if choice == "aot":
                 raise RuntimeError(str(exc)) from None
             reason = f"no ahead-of-time kernels ({exc})"
+            if isinstance(exc, (_Untrusted, _Damaged)):
+                _warn(f"{exc}; the just-in-time kernels run instead")
     else:
         reason = "just-in-time kernels requested"
     try:
@@ -378,9 +453,10 @@ def kernels(choice: str = "auto") -> Kernels | None:
 
 
 def _main(argv: list[str]) -> int:
-    if len(argv) == 2 and argv[0] == "compile":
+    if len(argv) == 3 and argv[0] == "compile":
         from pathlib import Path
 
+        kernel_files.die_with_parent(int(argv[2]))
         _compile_into(Path(argv[1]))
         return 0
     if argv in ([], ["build"]):
