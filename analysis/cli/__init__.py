@@ -14,9 +14,11 @@ in backticks names the flag. Bad input exits with status 2 and one line on stder
 failure exits with status 1 and one line; neither prints a traceback (set ``SIZECONTROL_DEBUG=1``
 to see one). With ``--json`` an error also prints one JSON object ``{"error": ..., "argument":
 ...}`` on stdout (``argument`` the name of the argument at fault, or null). A warning is one line
-``warning: ...`` on stderr. Ctrl-C (SIGINT) stops every command at once: worker processes are
-killed (they ignore SIGINT themselves, so that they print nothing), one line is printed and the
-exit status is 130; the result cache keeps only complete entries, so it stays valid. Output that
+``warning: ...`` on stderr. Ctrl-C (SIGINT), SIGTERM (a batch system's time limit) and SIGHUP
+stop every command at once: worker processes are killed (they ignore SIGINT themselves, so that
+they print nothing, and end themselves if their parent dies any other way), one line is printed
+and the exit status is 128 + the signal's number (130, 143, 129); the result cache keeps only
+complete entries, so it stays valid. Output that
 stdout cannot take (started with stdout closed, a full disk) is one line on stderr and exit
 status 1; files are written atomically (:mod:`symbolic.files`).
 
@@ -83,9 +85,13 @@ def build_parser(command: str | None = None) -> Parser:
 def _fail(message: str, status: int, as_json: bool) -> int:
     """Print the error line on stderr (and its JSON object on stdout with ``--json``)."""
     message = " ".join(str(message).split())  # one line, whatever the exception carried
-    if as_json:
-        print(json.dumps({"error": message, "argument": error_argument(message)}), flush=True)
-    print(f"error: {message}", file=sys.stderr, flush=True)
+    try:
+        if as_json:
+            print(json.dumps({"error": message, "argument": error_argument(message)}),
+                  flush=True)
+        print(f"error: {message}", file=sys.stderr, flush=True)
+    except OSError:  # a hung-up terminal, a closed pipe: the exit status still says it
+        _silence_stdout()
     return status
 
 
@@ -104,9 +110,23 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
+#: the signals that stop a command as Ctrl-C does (exit status 128 + the signal's number)
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
+class _Stopped(BaseException):
+    """A stop signal other than SIGINT (not an ``Exception``: nothing on the way catches it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
 def _interrupt(signum, frame):
-    """SIGINT in the command's process: end its worker processes now (a process pool would
-    otherwise wait for the running tasks), then stop the command."""
+    """A stop signal in the command's process: end its worker processes now (a process pool
+    would otherwise wait for the running tasks), then stop the command (KeyboardInterrupt for
+    SIGINT, :class:`_Stopped` for SIGTERM and SIGHUP)."""
     import threading
 
     # the pool's manager thread may trip over futures cancelled under it: nothing to report
@@ -117,7 +137,24 @@ def _interrupt(signum, frame):
             os.kill(child.pid, signal.SIGKILL)
         except OSError:
             pass
-    raise KeyboardInterrupt
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise _Stopped(signum)
+
+
+def _install_stop_handlers() -> dict:
+    """Handle the stop signals whose handler is still Python's default (a caller's own is left
+    alone); returns the previous handlers of those installed."""
+    previous = {}
+    for signum in STOP_SIGNALS:
+        default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+        if signal.getsignal(signum) is default:
+            try:
+                signal.signal(signum, _interrupt)
+            except ValueError:  # not the main thread: only the main thread may set handlers
+                return previous
+            previous[signum] = default
+    return previous
 
 
 def main(argv=None) -> int:
@@ -130,15 +167,10 @@ def main(argv=None) -> int:
     if sys.stdout is None:  # started with stdout closed: the results would be lost
         return _fail("stdout is closed, so the results could not be printed; redirect it to "
                      "a file or /dev/null instead", 1, False)
-    previous = signal.getsignal(signal.SIGINT)
     previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
-    if previous is signal.default_int_handler:  # leave a handler installed by the caller alone
-        try:
-            signal.signal(signal.SIGINT, _interrupt)
-        except ValueError:  # not the main thread: only the main thread may set handlers
-            pass
-        else:
-            os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
+    previous = _install_stop_handlers()
+    if signal.SIGINT in previous:
+        os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
@@ -163,6 +195,9 @@ def main(argv=None) -> int:
         return _fail(str(exc), 1, as_json)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, as_json)
+    except _Stopped as exc:
+        return _fail(f"stopped by {signal.Signals(exc.signum).name}", 128 + exc.signum,
+                     as_json)
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): not an error of ours; silence the flush
         _silence_stdout()
@@ -173,8 +208,10 @@ def main(argv=None) -> int:
         return _fail(f"internal error ({type(exc).__name__}: {exc}); rerun with "
                      "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json)
     finally:
-        if signal.getsignal(signal.SIGINT) is _interrupt:
-            signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            if signal.getsignal(signum) is _interrupt:
+                signal.signal(signum, handler)
+        if signal.SIGINT in previous:
             if previous_variable is None:
                 os.environ.pop(_IGNORE_INTERRUPT_VARIABLE, None)
             else:

@@ -11,6 +11,8 @@
     BLAS and a time limit per task; a task over its limit is stopped (its worker is ended and
     replaced) and reported as a :class:`TaskOutcome`, as is an exception. The measurements of
     :mod:`analysis.studies.tradeoff` use it.
+
+The workers of both never outlive the process that started them (:func:`die_with_parent`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 from collections import deque
@@ -33,7 +36,8 @@ from spheroid.progress import ProgressBar, progress_bar
 from symbolic.errors import ParameterError, SolverError, check_int
 
 __all__ = ["TaskOutcome", "parallel_map", "resolve_workers", "is_dask_client",
-           "connect_scheduler", "run_with_time_limits", "process_pool"]
+           "connect_scheduler", "run_with_time_limits", "process_pool", "start_worker",
+           "die_with_parent"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -197,11 +201,55 @@ IGNORE_INTERRUPT_VARIABLE = "SIZECONTROL_WORKERS_IGNORE_SIGINT"
 
 def process_pool(jobs: int) -> ProcessPoolExecutor:
     """The package's pool of ``jobs`` worker processes: started by ``spawn`` (no state forked
-    from the caller), each ignoring SIGINT if asked (:func:`ignore_interrupt_if_asked`). Use it
-    as a context manager; :func:`parallel_map` makes one when given neither executor nor a
-    single job, and a caller that runs several maps on one pool passes it as ``executor``."""
+    from the caller), each ignoring SIGINT if asked and ending itself when its parent is gone
+    (:func:`start_worker`). Use it as a context manager; :func:`parallel_map` makes one when
+    given neither executor nor a single job, and a caller that runs several maps on one pool
+    passes it as ``executor``."""
     return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=ignore_interrupt_if_asked)
+                               initializer=start_worker)
+
+
+#: seconds between two checks of a worker that its parent is alive
+PARENT_POLL_INTERVAL = 0.5
+#: the parent this process watches (set once by die_with_parent)
+_watched: dict = {}
+
+
+def start_worker() -> None:
+    """First call of a worker process of this package: ignore SIGINT if asked
+    (:func:`ignore_interrupt_if_asked`) and never outlive the parent (:func:`die_with_parent`)."""
+    ignore_interrupt_if_asked()
+    die_with_parent()
+
+
+def die_with_parent() -> None:
+    """End this worker process as soon as the process that started it is gone, whatever ended
+    it (SIGKILL included): at once on Linux (``PR_SET_PDEATHSIG``), and everywhere by a thread
+    that compares the parent's pid every :data:`PARENT_POLL_INTERVAL` seconds (a worker
+    whose parent died is re-parented, so its ``getppid`` changes)."""
+    parent = multiprocessing.parent_process()
+    if parent is None or parent.pid is None:
+        return
+    expected = parent.pid
+    if _watched.get("parent") == expected:
+        return  # already watching
+    _watched["parent"] = expected
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != expected:  # gone before the request above took effect
+        os._exit(1)
+
+    def watch():
+        while os.getppid() == expected:
+            time.sleep(PARENT_POLL_INTERVAL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="sizecontrol-parent-watch", daemon=True).start()
 
 
 def ignore_interrupt_if_asked() -> None:
@@ -384,7 +432,7 @@ _NO_TASK = object()
 def _limited_worker_main(conn, fn, warm_up) -> None:
     """Loop of a worker of :func:`run_with_time_limits`: warm up, then run the tasks received,
     sending ``ready``, ``partial``, ``done`` and ``error`` messages."""
-    ignore_interrupt_if_asked()
+    start_worker()
     if warm_up is not None:
         warm_up()
     conn.send(("ready", None))
