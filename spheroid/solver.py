@@ -337,12 +337,15 @@ class _Records:
 class _OutputTimes:
     """The states at requested times ``t_eval``, between the integrator's accepted steps.
 
-    Over a step from ``(t0, y0)`` to ``(t1, y1)`` the growth state is the cubic Hermite
-    interpolant of the two states and their rates ``F(y0)``, ``F(y1)`` (fourth order in the
-    step), and the elastic state at the output time is solved from it, so every recorded
-    ``(y, z)`` satisfies ``E(y, z) = 0``. A time that is a step's end is that step's state.
-    The rates and elastic solves run on a system of their own: the integration is the same
-    with or without ``t_eval``.
+    Over a step from ``(t0, y0, z0)`` to ``(t1, y1, z1)`` the growth state and the elastic
+    state are the cubic Hermite interpolants of the two states and their time derivatives
+    (fourth order in the step): ``dy/dt = F(y)`` and, by the implicit-function theorem on the
+    elastic equations ``E(y, z) = 0``, ``dz/dt = -E_z^{-1} E_y F``. The derivatives cost two
+    elastic solves and two banded solves per step that holds requested times, once; each
+    requested time then costs a few vector operations (no solve), so ``E(y, z)`` vanishes
+    there to the interpolation error, as the growth state is exact to it. A time that is a
+    step's end is that step's state. The rates run on a system of their own: the integration
+    is the same with or without ``t_eval``.
     """
 
     def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0,
@@ -364,34 +367,57 @@ class _OutputTimes:
         self.z.append(np.array(z))
         self.next += 1
 
-    def _rate(self, y, z) -> np.ndarray:
-        self.system.warm_start(y, z)
-        return self.system.rhs(0.0, y)
+    def _derivatives(self, y, z) -> tuple[np.ndarray, np.ndarray]:
+        """``(dy/dt, dz/dt)`` at the equilibrium ``(y, z)``."""
+        system = self.system
+        system.warm_start(y, z)
+        eq = system.equilibrium(y)
+        rates = system.disc.rates(eq.lin)
+        e_y_rates = system.disc.residual_growth_jacobian(eq.lin) @ rates
+        z_rates = -system.solver._solve_banded(system.disc.jacobian_banded(eq.lin), e_y_rates)
+        return rates, z_rates
 
     def after_step(self, t1: float, y1: np.ndarray, z1: np.ndarray) -> None:
-        t0, y0, z0, f0 = self.prev
-        f1 = None
-        while self.next < len(self.times) and self.times[self.next] < t1:
-            if f0 is None:
-                f0 = self._rate(y0, z0)
-            if f1 is None:
-                f1 = self._rate(y1, z1)
+        t0, y0, z0, d0 = self.prev
+        d1 = None
+        stop = int(np.searchsorted(self.times, t1, side="left"))  # requested times < t1
+        if stop > self.next:
+            d0 = self._derivatives(y0, z0) if d0 is None else d0
+            d1 = self._derivatives(y1, z1)
             h = t1 - t0
-            s = (self.times[self.next] - t0) / h
-            y = ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * h * f0
-                 + (3 * s**2 - 2 * s**3) * y1 + (s**3 - s**2) * h * f1)
-            # Newton starts from the straight line between the two equilibria (a second-order
-            # guess: one iteration, mostly); the nearer one, with its state, is the fallback
-            self.system.warm_start(y0 if s < 0.5 else y1, z0 if s < 0.5 else z1)
-            guess = z0 + s * (z1 - z0)
-            self._record(self.times[self.next], y, self.system.equilibrium(y, guess).z)
+            s = ((self.times[self.next:stop] - t0) / h)[:, None]
+            s2, s3 = s * s, s * s * s
+            h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, 3 * s2 - 2 * s3, s3 - s2
+            for start, end, rate0, rate1, out in ((y0, y1, d0[0], d1[0], self.y),
+                                                  (z0, z1, d0[1], d1[1], self.z)):
+                block = h00 * start + h10 * h * rate0 + h01 * end + h11 * h * rate1
+                out.extend(block)
+            self.t.extend(float(t) for t in self.times[self.next:stop])
+            self.next = stop
         self._take_exact(t1, y1, z1)
-        self.prev = (t1, y1, z1, f1)
+        self.prev = (t1, y1, z1, d1)
 
 
-def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
+#: most requested times ``t_eval`` a run stores, and most stored values (times x 4 n: the
+#: growth and elastic states, 8 bytes each, 800 MB)
+T_EVAL_MAX = 1_000_000
+STORED_VALUES_MAX = 100_000_000
+
+
+def _check_t_eval(t_eval, t_end: float, n: int) -> np.ndarray | None:
     if t_eval is None:
         return None
+    size = getattr(t_eval, "size", None)
+    if size is None:
+        try:
+            size = len(t_eval)
+        except TypeError:
+            size = 1
+    if isinstance(size, int) and (size > T_EVAL_MAX or 4 * n * size > STORED_VALUES_MAX):
+        raise ParameterError(
+            f"`t_eval` has {size} times; a run stores at most T_EVAL_MAX = {T_EVAL_MAX} "
+            f"and at most {STORED_VALUES_MAX:.0e} values (times x 4 n = {4 * n} per time "
+            f"at n = {n}): {min(T_EVAL_MAX, STORED_VALUES_MAX // (4 * n))} times here")
     try:
         times = np.array(t_eval, dtype=float)
     except (TypeError, ValueError):
@@ -448,10 +474,12 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         exactly the requested times, it is refused.
     t_eval : times at which to store the state (a strictly increasing sequence in
         ``[0, t_end]``), as scipy's ``solve_ivp`` has it; None (the default): the accepted
-        steps, thinned to ``max_records``. The growth state between two accepted steps is the
-        cubic Hermite interpolant of their states and rates, and the elastic state is solved
-        from it. The run stores only the requested times it reached: a run that ends early by
-        a terminal condition stops short of the last ones, and its
+        steps, thinned to ``max_records``. Between two accepted steps the growth and elastic
+        states are the cubic Hermite interpolants of their states and time derivatives
+        (microseconds per time, no solve). At most :data:`T_EVAL_MAX` times (10^6) and
+        :data:`STORED_VALUES_MAX` stored values (10^8: times x 4 ``n``) are accepted. The run
+        stores only the requested times it reached: a run that ends early by a terminal
+        condition stops short of the last ones, and its
         :attr:`~spheroid.result.SpheroidRun.t_final` is the time it ended.
     progress : draw a progress bar on stderr (rate and time left; nothing when stderr is not
         a terminal).
@@ -490,7 +518,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
-    t_eval = _check_t_eval(t_eval, t_end)
+    t_eval = _check_t_eval(t_eval, t_end, grid.n)
     if observe_at is not None and t_eval is not None and t_eval[-1] != observe_at:
         raise ParameterError(f"`t_eval` must end at `observe_at` = {observe_at:g} (the state "
                              f"observed), got {t_eval[-1]:g}")
