@@ -11,8 +11,9 @@ Newton's method on the banded system of :mod:`spheroid.discretization` with
 * convergence declared when every equation's residual is below ``residual_tol`` relative to the
   size of the terms it balances (or, at the round-off floor, when a full Newton step is below
   ``step_tol``);
-* a warm start from the previous solution; from a cold start that fails, continuation in the load
-  from ``p_ext = 0``.
+* a warm start from the previous solution; a cold start from the homogeneous equilibrium under
+  the same load (exact for a uniform growth state: :func:`spheroid.limits.homogeneous_det_a`);
+  if that fails, continuation in the load from ``p_ext = 0`` in steps that halve on failure.
 
 Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
 """
@@ -26,6 +27,7 @@ import numpy as np
 from symbolic.errors import SolverError
 
 from .discretization import Discretization, Linearization
+from .limits import homogeneous_det_a
 
 __all__ = ["Equilibrium", "EquilibriumSolver"]
 
@@ -191,7 +193,7 @@ class EquilibriumSolver:
                     self.total_iterations += eq.iterations
                     return eq
         try:
-            eq = self._newton(y, self.disc.uniform_guess(y))
+            eq = self._newton(y, self._cold_guess(y))
             self.total_iterations += eq.iterations
             return eq
         except SolverError as cold_failure:
@@ -230,21 +232,39 @@ class EquilibriumSolver:
             step *= 2.0  # grow the sub-step again after a success
         return Equilibrium(eq.z, eq.lin, iterations)
 
-    def _continuation(self, y: np.ndarray, cause: SolverError) -> Equilibrium:
-        """Ramp the load from 0 to its value, warm-starting each stage."""
+    def _cold_guess(self, y: np.ndarray) -> np.ndarray:
+        """The uniform state with the homogeneous sphere's ``|A|`` under the current load."""
+        key = (self.disc.params.kappa, self.disc.load)
+        if getattr(self, "_det_a_key", None) != key:
+            self._det_a_key, self._det_a = key, homogeneous_det_a(*key)
+        return self.disc.uniform_guess(y, self._det_a)
+
+    def _continuation(self, y: np.ndarray, cause: SolverError,
+                      max_halvings: int = 20) -> Equilibrium:
+        """Ramp the load from 0 to its value, warm-starting each stage from the last one (or
+        from the homogeneous state under the stage's load, if that does better); a stage that
+        fails is halved, a stage that succeeds doubles the next."""
         target = self.disc.load
-        if target == 0.0:
-            try:
-                return self._newton(y, self.disc.uniform_guess(y))
-            except SolverError as exc:
-                raise SolverError(f"{cause}; the unloaded start also failed: {exc}") from None
-        z, iterations = self.disc.uniform_guess(y), 0
-        saved = self.disc.load
+        saved, done, step, halvings, iterations = target, 0.0, 0.125, 0, 0
         try:
-            for fraction in np.linspace(0.0, 1.0, 11):
-                self.disc.load = fraction * target
-                eq = self._newton(y, z)
-                z, iterations = eq.z, iterations + eq.iterations
+            self.disc.load = 0.0
+            eq = self._newton(y, self.disc.uniform_guess(y))
+            while done < 1.0:
+                step = min(step, 1.0 - done)
+                self.disc.load = (done + step) * target
+                try:
+                    try:
+                        trial = self._newton(y, eq.z)
+                    except SolverError:
+                        trial = self._newton(y, self._cold_guess(y))
+                except SolverError:
+                    halvings += 1
+                    if halvings > max_halvings:
+                        raise
+                    step *= 0.5
+                    continue
+                eq, done, iterations = trial, done + step, iterations + trial.iterations
+                step *= 2.0
         except SolverError as exc:
             raise SolverError(f"{cause}; continuation in the load also failed: {exc}") from None
         finally:

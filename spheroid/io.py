@@ -98,9 +98,9 @@ def _member_header(archive, info):
         try:
             version = npy.read_magic(member)
             if version == (1, 0):
-                shape, fortran, dtype = npy.read_array_header_1_0(member)
+                shape, _, dtype = npy.read_array_header_1_0(member)
             elif version == (2, 0):
-                shape, fortran, dtype = npy.read_array_header_2_0(member)
+                shape, _, dtype = npy.read_array_header_2_0(member)
             else:
                 raise _Refused(f"{info.filename}: .npy version {version} is not read")
         except ValueError as exc:

@@ -16,19 +16,62 @@ import numpy as np
 from symbolic import _generated as gen
 from symbolic.errors import NoEquilibriumError
 
-__all__ = ["sphere_tension_limit", "check_homogeneous_load"]
+__all__ = ["sphere_tension_limit", "homogeneous_det_a", "check_homogeneous_load"]
 
 
-def sphere_tension_limit(kappa: float) -> float:
-    """The largest tension ``p_ext`` the homogeneous sphere carries (``inf`` if unlimited)."""
+def _fold_stretch(kappa: float) -> float:
+    """The stretch ``a > 1`` at which the sphere's load curve folds (``inf``: it does not)."""
     coefficients = np.array([float(c) for c in gen.sphere_fold_polynomial(kappa)])
     coefficients = coefficients[np.flatnonzero(coefficients)[0]:]
     roots = np.roots(coefficients)
     real = roots[np.abs(roots.imag) <= 1e-9 * np.maximum(1.0, np.abs(roots))].real
     folds = real[real > 1.0]
-    if folds.size == 0:
-        return math.inf
-    return float(gen.sphere_pressure(float(folds.min()), kappa))
+    return float(folds.min()) if folds.size else math.inf
+
+
+def sphere_tension_limit(kappa: float) -> float:
+    """The largest tension ``p_ext`` the homogeneous sphere carries (``inf`` if unlimited)."""
+    fold = _fold_stretch(kappa)
+    return math.inf if math.isinf(fold) else float(gen.sphere_pressure(fold, kappa))
+
+
+def homogeneous_det_a(kappa: float, load: float) -> float:
+    """``|A| = a^3`` of the homogeneous sphere under ``p_ext = load`` on its physical branch
+    (``p(a) = load`` with ``a`` continuous from 1 at no load, ``eq:detA-positive-root``), by
+    bisection in ``log a``: ``p`` increases on ``(0, 1]`` and from 1 up to the fold.
+
+    Raises
+    ------
+    NoEquilibriumError
+        naming ``load``, for a tension beyond :func:`sphere_tension_limit`.
+    """
+    if load == 0.0:
+        return 1.0
+    check_homogeneous_load(kappa, load)
+
+    def pressure(log_a: float) -> float:
+        with np.errstate(over="ignore"):
+            return float(gen.sphere_pressure(math.exp(log_a), kappa))
+
+    if load > 0:
+        lo, hi = 0.0, min(1.0, math.log(_fold_stretch(kappa)))
+        while pressure(hi) < load and hi < 200.0:
+            lo, hi = hi, min(2.0 * hi, math.log(_fold_stretch(kappa)))
+            if hi == lo:
+                break
+    else:
+        lo, hi = -1.0, 0.0
+        while pressure(lo) > load and lo > -200.0:
+            lo, hi = 2.0 * lo, lo
+    for _ in range(200):
+        middle = 0.5 * (lo + hi)
+        if middle in (lo, hi):
+            break
+        if pressure(middle) < load:
+            lo = middle
+        else:
+            hi = middle
+    return math.exp(3.0 * 0.5 * (lo + hi))
 
 
 def check_homogeneous_load(kappa: float, load: float) -> None:

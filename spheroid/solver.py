@@ -33,7 +33,6 @@ from symbolic.errors import (
     check_int,
     check_real,
     check_seed,
-    short_repr,
 )
 
 from .dae import BDFDAE
@@ -46,13 +45,14 @@ from .limits import check_homogeneous_load
 from .methods import IMPLICIT_METHODS, METHODS
 from .observers import notify_run
 from .outcome import OutcomeOptions, classify_state
+from .output_times import STORED_VALUES_MAX, T_EVAL_MAX, OutputTimes, check_t_eval
 from .parameters import SpheroidParameters
 from .presets import preset
 from .progress import progress_bar
 from .result import RunStatus, SolverStats
 from .stepping import Stepper
 
-__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate"]
+__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate", "T_EVAL_MAX", "STORED_VALUES_MAX"]
 
 #: model kernels: compiled (ahead-of-time, else numba's just-in-time) if possible, or the numpy
 #: reference (:func:`simulate`)
@@ -334,101 +334,8 @@ class _Records:
             self.z = [self.z[i] for i in keep]
 
 
-class _OutputTimes:
-    """The states at requested times ``t_eval``, between the integrator's accepted steps.
-
-    Over a step from ``(t0, y0, z0)`` to ``(t1, y1, z1)`` the growth state and the elastic
-    state are the cubic Hermite interpolants of the two states and their time derivatives
-    (fourth order in the step): ``dy/dt = F(y)`` and, by the implicit-function theorem on the
-    elastic equations ``E(y, z) = 0``, ``dz/dt = -E_z^{-1} E_y F``. The derivatives cost two
-    elastic solves and two banded solves per step that holds requested times, once; each
-    requested time then costs a few vector operations (no solve), so ``E(y, z)`` vanishes
-    there to the interpolation error, as the growth state is exact to it. A time that is a
-    step's end is that step's state. The rates run on a system of their own: the integration
-    is the same with or without ``t_eval``.
-    """
-
-    def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0,
-                 kernels=None):
-        self.system = GrowthSystem(disc, EquilibriumSolver(disc, kernels=kernels))
-        self.times = t_eval
-        self.next = 0
-        self.t, self.y, self.z = [], [], []
-        self.prev = (t0, y0, z0, None)
-        self._take_exact(t0, y0, z0)
-
-    def _take_exact(self, t, y, z) -> None:
-        while self.next < len(self.times) and self.times[self.next] == t:
-            self._record(t, y, z)
-
-    def _record(self, t, y, z) -> None:
-        self.t.append(float(self.times[self.next]))
-        self.y.append(np.array(y))
-        self.z.append(np.array(z))
-        self.next += 1
-
-    def _derivatives(self, y, z) -> tuple[np.ndarray, np.ndarray]:
-        """``(dy/dt, dz/dt)`` at the equilibrium ``(y, z)``."""
-        system = self.system
-        system.warm_start(y, z)
-        eq = system.equilibrium(y)
-        rates = system.disc.rates(eq.lin)
-        e_y_rates = system.disc.residual_growth_jacobian(eq.lin) @ rates
-        z_rates = -system.solver._solve_banded(system.disc.jacobian_banded(eq.lin), e_y_rates)
-        return rates, z_rates
-
-    def after_step(self, t1: float, y1: np.ndarray, z1: np.ndarray) -> None:
-        t0, y0, z0, d0 = self.prev
-        d1 = None
-        stop = int(np.searchsorted(self.times, t1, side="left"))  # requested times < t1
-        if stop > self.next:
-            d0 = self._derivatives(y0, z0) if d0 is None else d0
-            d1 = self._derivatives(y1, z1)
-            h = t1 - t0
-            s = ((self.times[self.next:stop] - t0) / h)[:, None]
-            s2, s3 = s * s, s * s * s
-            h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, 3 * s2 - 2 * s3, s3 - s2
-            for start, end, rate0, rate1, out in ((y0, y1, d0[0], d1[0], self.y),
-                                                  (z0, z1, d0[1], d1[1], self.z)):
-                block = h00 * start + h10 * h * rate0 + h01 * end + h11 * h * rate1
-                out.extend(block)
-            self.t.extend(float(t) for t in self.times[self.next:stop])
-            self.next = stop
-        self._take_exact(t1, y1, z1)
-        self.prev = (t1, y1, z1, d1)
-
-
-#: most requested times ``t_eval`` a run stores, and most stored values (times x 4 n: the
-#: growth and elastic states, 8 bytes each, 800 MB)
-T_EVAL_MAX = 1_000_000
-STORED_VALUES_MAX = 100_000_000
-
-
-def _check_t_eval(t_eval, t_end: float, n: int) -> np.ndarray | None:
-    if t_eval is None:
-        return None
-    size = getattr(t_eval, "size", None)
-    if size is None:
-        try:
-            size = len(t_eval)
-        except TypeError:
-            size = 1
-    if isinstance(size, int) and (size > T_EVAL_MAX or 4 * n * size > STORED_VALUES_MAX):
-        raise ParameterError(
-            f"`t_eval` has {size} times; a run stores at most T_EVAL_MAX = {T_EVAL_MAX} "
-            f"and at most {STORED_VALUES_MAX:.0e} values (times x 4 n = {4 * n} per time "
-            f"at n = {n}): {min(T_EVAL_MAX, STORED_VALUES_MAX // (4 * n))} times here")
-    try:
-        times = np.array(t_eval, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"`t_eval` must be increasing times in [0, t_end], got "
-                             f"{short_repr(t_eval)}") from None
-    if (times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times))
-            or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end):
-        raise ParameterError(f"`t_eval` must be a non-empty 1-D array of strictly increasing "
-                             f"times in [0, t_end = {t_end:g}], got {short_repr(t_eval)}")
-    return times
-
+#: largest ``log(V/V0)`` a stored state may have (``V/V0`` stays below 1e304)
+_LOG_VOLUME_MAX = 700.0
 
 def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
              t_end: float | None = None, g0: float = 1.0, noise: float = 0.0, seed: int | None = None,
@@ -518,7 +425,7 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     rtol = check_real("rtol", rtol, lower=1e-13, upper=0.1)
     atol = check_real("atol", atol, lower=ATOL_MIN, upper=1.0)
     max_steps = check_int("max_steps", max_steps, lower=1)
-    t_eval = _check_t_eval(t_eval, t_end, grid.n)
+    t_eval = check_t_eval(t_eval, t_end, grid.n)
     if observe_at is not None and t_eval is not None and t_eval[-1] != observe_at:
         raise ParameterError(f"`t_eval` must end at `observe_at` = {observe_at:g} (the state "
                              f"observed), got {t_eval[-1]:g}")
@@ -550,7 +457,8 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
     volume0 = float(np.exp(3.0 * first.z[-1]))
     run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
     records = _Records(max_records, 0.0, y0, first.z)
-    output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z, compiled)
+    output = None if t_eval is None else OutputTimes(
+        GrowthSystem(disc, EquilibriumSolver(disc, kernels=compiled)), t_eval, 0.0, y0, first.z)
     clock = ResorptionClock(0.0, y0[:n] + 2 * y0[n:], math.log(outcome.resorbed_size))
     verdict_outcome, reason, status, steps = None, "", None, 0
     bar = progress_bar(total=t_end, unit="t", enabled=progress)
@@ -571,6 +479,13 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         steps += 1
         stepper = run.stepper
         state = stepper.state()
+        if 3.0 * state[1][-1] - math.log(volume0) > _LOG_VOLUME_MAX:
+            # a huge tension grows the body past the float range in one step: unbounded, and
+            # the state beyond it is not stored
+            verdict_outcome, status = "unbounded", RunStatus.TERMINAL
+            reason = (f"volume rose above {outcome.unbounded_volume:g} V0 within one step, "
+                      f"past e^{_LOG_VOLUME_MAX:g} V0 (the state there is not stored)")
+            break
         clock.update(stepper.t, state[0][:n] + 2 * state[0][n:])
         if output is None:
             records.append(stepper.t, *state)
@@ -579,8 +494,8 @@ def simulate(params: SpheroidParameters | None = None, *, n: int | None = None,
         if stepper.may_be_terminal(volume0, outcome, params.chi):
             rho_edge, rates, log_g = stepper.observed()
             asymptotic = rates - disc.penalty(log_g) - 0.5 * params.chi  # chi h(inf) = -chi/2
-            verdict = classify_state(math.exp(3.0 * rho_edge) / volume0, rates, log_g,
-                                     asymptotic, outcome)
+            log_ratio = min(3.0 * rho_edge - math.log(volume0), _LOG_VOLUME_MAX)
+            verdict = classify_state(math.exp(log_ratio), rates, log_g, asymptotic, outcome)
             verdict_outcome, reason = verdict.outcome, verdict.reason
             status = None if verdict_outcome is None else RunStatus.TERMINAL
         if verdict_outcome is None and stepper.status == "finished":

@@ -7,7 +7,6 @@ and nothing behind. A fuzz property over planted kernel folders."""
 from __future__ import annotations
 
 import glob
-import json
 import os
 import signal
 import stat

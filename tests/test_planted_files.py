@@ -4,7 +4,6 @@ no unbounded memory), rejected as misses and replaced by the next write."""
 
 from __future__ import annotations
 
-import json
 import os
 import threading
 

@@ -107,7 +107,6 @@ def _read_payload(path: str, grid: str):
     """A saved payload (.json) or a checkpoint's rows (.jsonl), checked before rendering."""
     from analysis.studies import tradeoff
     from symbolic.errors import ParameterError
-
     from symbolic.files import read_regular
 
     try:

@@ -116,6 +116,7 @@ from spheroid.parameters import SpheroidParameters
 from spheroid.solver import METHODS, simulate
 from symbolic.errors import (
     ATOL_MIN,
+    MAGNITUDE_MAX,
     N_MAX,
     TOL_RELATIVE_FLOOR,
     ParameterError,
@@ -178,6 +179,12 @@ class BoundaryProblem:
 
     def __post_init__(self):
         self.params(0.0)  # the model's parameters in their valid ranges
+        lines = self.analytic()  # where the search starts: inside the range of mu*
+        if not max(abs(v) for v in lines) <= MAGNITUDE_MAX:
+            raise ParameterError(
+                f"`load` = {self.load:g} (kappa = {self.kappa:g}, chi = {self.chi:g}) puts the "
+                f"boundaries at mu* = {lines[0]:.6g} and {lines[1]:.6g}, outside the valid "
+                f"range |mu*| <= {MAGNITUDE_MAX:g}")
         check_int("n", self.n, lower=8, upper=N_MAX)
         check_real("rtol", self.rtol, lower=1e-13, upper=0.1)
         check_real("atol", self.atol, lower=ATOL_MIN, upper=1.0)

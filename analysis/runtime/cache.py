@@ -35,8 +35,8 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-from symbolic.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
 from symbolic.errors import ParameterError, short_repr
+from symbolic.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
 
 __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",
            "package_version"]
