@@ -20,7 +20,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spheroid import aot, kernel_files
+from spheroid.kernels import aot
+from spheroid.kernels import files as kernel_files
 
 pytest.importorskip("numba")
 
@@ -181,7 +182,8 @@ def test_a_truncated_real_module_does_not_crash_the_process(tmp_path):
     if source is None:
         pytest.skip("no ahead-of-time module built on this machine yet")
     base = tmp_path / "kernels"
-    code = ("import sys; from spheroid import aot, kernel_files; "
+    code = ("import sys; from spheroid.kernels import aot; "
+            "from spheroid.kernels import files as kernel_files; "
             "key = aot.cache_key(); folder = sys.argv[1] + '/' + key; "
             "import os, shutil; os.makedirs(folder, 0o700); os.chmod(sys.argv[1], 0o700); "
             "target = folder + '/' + os.path.basename(sys.argv[2]); "
@@ -199,7 +201,7 @@ def test_a_truncated_real_module_does_not_crash_the_process(tmp_path):
     assert "KernelWarning" in done.stderr and "truncated" in done.stderr
 
 
-_SLEEPER = ("import os, subprocess, sys, time; from spheroid import kernel_files; "
+_SLEEPER = ("import os, subprocess, sys, time; from spheroid.kernels import files as kernel_files; "
             "kernel_files.die_with_parent(int(sys.argv[1])); "
             "child = subprocess.Popen(['sleep', '60']); "
             "open(sys.argv[2], 'w').write(f'{os.getpid()} {child.pid}'); time.sleep(60)")
@@ -223,7 +225,7 @@ def test_an_interrupted_build_leaves_nothing_running_and_nothing_behind(tmp_path
     within 2 s, and the next build removes the temporary folder."""
     base, pids = tmp_path / "kernels", tmp_path / "pids"
     parent_code = (
-        "import sys; from spheroid import aot; "
+        "import sys; from spheroid.kernels import aot; "
         f"aot._compile_command = lambda tmp: [sys.executable, '-c', {_SLEEPER!r}, "
         f"str(__import__('os').getpid()), {str(pids)!r}]; aot.build()")
     parent = subprocess.Popen([sys.executable, "-c", parent_code], cwd=ROOT,

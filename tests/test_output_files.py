@@ -12,7 +12,7 @@ import sys
 import matplotlib.pyplot as plt
 import pytest
 
-from spheroid.result import SpheroidRun
+from spheroid.results.run import SpheroidRun
 from symbolic.errors import OutputError
 from symbolic.files import append_text, atomic_write, save_figure, write_text
 

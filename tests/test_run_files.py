@@ -16,7 +16,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spheroid.result import SpheroidRun
+from spheroid.results.run import SpheroidRun
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
 

@@ -12,9 +12,10 @@ import time
 import numpy as np
 import pytest
 
-from spheroid import elastic, solver
-from spheroid.discretization import Discretization
-from spheroid.scenarios import FIG6
+from spheroid import solver
+from spheroid.model import elastic
+from spheroid.model.discretization import Discretization
+from spheroid.model.scenarios import FIG6
 from spheroid.solver import STORED_VALUES_MAX, T_EVAL_MAX, simulate
 from symbolic.errors import ParameterError
 

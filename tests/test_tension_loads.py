@@ -15,12 +15,12 @@ import pytest
 
 from analysis.cli import main
 from analysis.phase.boundary import BoundaryProblem
-from spheroid.discretization import Discretization, Grid
-from spheroid.elastic import EquilibriumSolver
-from spheroid.initial import initial_growth
-from spheroid.limits import homogeneous_det_a, sphere_tension_limit
-from spheroid.parameters import SpheroidParameters
-from spheroid.result import RunStatus
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.elastic import EquilibriumSolver
+from spheroid.model.initial import initial_growth
+from spheroid.model.limits import homogeneous_det_a, sphere_tension_limit
+from spheroid.model.parameters import SpheroidParameters
+from spheroid.results.run import RunStatus
 from spheroid.solver import simulate
 from symbolic import _generated as gen
 from symbolic.errors import MAGNITUDE_MAX, NoEquilibriumError, ParameterError, SolverError
@@ -67,7 +67,7 @@ def test_the_continuation_in_the_load_reaches_a_tension(noise):
 
 def test_boundary_with_a_load_beyond_the_range_names_the_load(capsys):
     with pytest.raises(ParameterError, match="^`load` = 1e\\+06"):
-        BoundaryProblem(chi=2.0, sigma=0.0, load=1e6, n=16)
+        BoundaryProblem.of(chi=2.0, sigma=0.0, load=1e6, n=16)
     status = main(["boundary", "--load", "1e6", "--sigma", "0", "--chi", "2", "--n", "16",
                    "--json"])
     assert status == 2

@@ -1,4 +1,4 @@
-"""The file format of a saved :class:`spheroid.result.SpheroidRun`: a NumPy ``.npz`` archive.
+"""The file format of a saved :class:`spheroid.results.run.SpheroidRun`: a NumPy ``.npz`` archive.
 
 The format is open and self-describing: any NumPy (``numpy.load``) reads it, no pickle involved
 (``allow_pickle=False`` on both sides). The archive holds
@@ -9,12 +9,12 @@ name                shape, type         meaning
 ``t``               ``(m,)`` float      recorded times
 ``y``               ``(m, 2n)`` float   growth state: ``log gamma_R`` then ``log gamma_theta``
                                         of the ``n`` cells
-``z``               ``(m, 2n)`` float   elastic state of the run (as :mod:`spheroid.elastic`)
+``z``               ``(m, 2n)`` float   elastic state of the run (as :mod:`spheroid.model.elastic`)
 ``metadata``        0-d str             JSON: ``format`` (``"sizecontrol-run"``),
                                         ``version`` (1), ``params``, ``n``, ``method``,
                                         ``rtol``, ``atol``, ``outcome_options``, ``volume0``,
                                         ``outcome``, ``reason``, ``stats``, ``status``
-                                        (:class:`~spheroid.result.RunStatus` as an
+                                        (:class:`~spheroid.results.run.RunStatus` as an
                                         integer), ``t_stop`` (the last two may be absent
                                         and are then derived)
 ==================  ==================  ====================================================
@@ -28,7 +28,7 @@ above, each ``.npy`` header must declare the type and shape above and a data siz
 member's, the members together may not declare more than :data:`MAX_EXPANSION` times the
 file's size (a small file cannot make the reader allocate gigabytes), the arrays must be finite,
 the times non-decreasing, and the metadata a JSON object. Anything else is refused with one
-:class:`~symbolic.errors.ParameterError` naming ``path``; :meth:`spheroid.result.SpheroidRun.load`
+:class:`~symbolic.errors.ParameterError` naming ``path``; :meth:`spheroid.results.run.SpheroidRun.load`
 then checks every metadata field. Writing is atomic (:mod:`symbolic.files`): a failed save keeps
 the previous file.
 """
@@ -212,8 +212,8 @@ def check_metadata(path, arrays: dict, meta: dict) -> None:
     ParameterError
         naming ``path`` and the field at fault.
     """
-    from .methods import METHODS
-    from .outcome import OUTCOMES
+    from ..integrate.methods import METHODS
+    from ..integrate.outcome import OUTCOMES
 
     def refuse(why):
         raise ParameterError(f"`path`: cannot load a run from {path} ({why})")

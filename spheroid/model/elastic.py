@@ -1,9 +1,9 @@
 """Elastic equilibrium of the spheroid for given growth fields (the "spatial problem").
 
-Newton's method on the banded system of :mod:`spheroid.discretization` with
+Newton's method on the banded system of :mod:`spheroid.model.discretization` with
 
 * an analytic banded Jacobian (``O(N)`` per iteration), solved by ``scipy.linalg.solve_banded``
-  or, given compiled kernels (:class:`spheroid.aot.Kernels`), by their banded LU (the algorithm
+  or, given compiled kernels (:class:`spheroid.kernels.aot.Kernels`), by their banded LU (the algorithm
   of LAPACK's, without importing scipy);
 * steps limited to ``max_step`` in the logarithmic unknowns (a step never multiplies a stretch or
   a radius by more than ``e^max_step``) and an Armijo backtracking line search on the scaled
@@ -12,7 +12,7 @@ Newton's method on the banded system of :mod:`spheroid.discretization` with
   size of the terms it balances (or, at the round-off floor, when a full Newton step is below
   ``step_tol``);
 * a warm start from the previous solution; a cold start from the homogeneous equilibrium under
-  the same load (exact for a uniform growth state: :func:`spheroid.limits.homogeneous_det_a`);
+  the same load (exact for a uniform growth state: :func:`spheroid.model.limits.homogeneous_det_a`);
   if that fails, continuation in the load from ``p_ext = 0`` in steps that halve on failure.
 
 Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
@@ -52,7 +52,7 @@ class EquilibriumSolver:
         of the terms of each equation (:meth:`Discretization.residual_and_scale`).
     maxiter : Newton iterations per solve.
     max_step : largest change of any logarithmic unknown in one iteration.
-    kernels : compiled kernels (:class:`spheroid.aot.Kernels`) whose banded LU solves the
+    kernels : compiled kernels (:class:`spheroid.kernels.aot.Kernels`) whose banded LU solves the
         Newton systems; None (the default): ``scipy.linalg.solve_banded``.
     """
 

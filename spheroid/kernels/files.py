@@ -1,6 +1,6 @@
 """The ahead-of-time module on disk: trust, the checksum record, setting aside, the build process.
 
-:mod:`spheroid.aot` loads native code, so what it loads must be what its own build wrote:
+:mod:`spheroid.kernels.aot` loads native code, so what it loads must be what its own build wrote:
 
 * :func:`untrusted` -- the kernels folder, the key's folder and the module file must be owned by
   this user and writable by no one else (:func:`symbolic.files.untrusted_reason`);
@@ -25,6 +25,8 @@ import signal
 import sys
 import time
 
+from .closure import _sha256 as sha256
+
 __all__ = ["RECORD", "sha256", "untrusted", "write_record", "damage", "set_aside",
            "temporary_prefix", "clean_stale", "run_compile", "die_with_parent"]
 
@@ -32,20 +34,6 @@ __all__ = ["RECORD", "sha256", "untrusted", "write_record", "damage", "set_aside
 RECORD = "_sizecontrol_kernels.sha256.json"
 #: largest module file read for its checksum
 MODULE_MAX_BYTES = 256 << 20
-
-
-def sha256():
-    """A new sha256 hash object. The builtin implementation (the one :mod:`hashlib` falls back
-    to) serves: importing hashlib loads OpenSSL, which takes longer than hashing the sources
-    and the module."""
-    try:
-        from _sha2 import sha256 as new  # Python >= 3.12
-    except ImportError:
-        try:
-            from _sha256 import sha256 as new
-        except ImportError:
-            from hashlib import sha256 as new
-    return new()
 
 
 def _digest_of(path: str) -> tuple[int, str]:
