@@ -344,10 +344,12 @@ def test_a_failed_cache_write_warns_once_per_directory(tmp_path, monkeypatch):
     """The same through a failing write (works as root, too)."""
     import analysis.runtime.cache as cache_module
 
-    def fail(*args, **kwargs):
-        raise PermissionError(13, "Permission denied")
+    from symbolic.errors import OutputError
 
-    monkeypatch.setattr(cache_module.tempfile, "NamedTemporaryFile", fail)
+    def fail(path, data):  # what the atomic writer raises when the folder refuses the file
+        raise OutputError(f"cannot write {path} (Permission denied)")
+
+    monkeypatch.setattr(cache_module, "write_bytes", fail)
     monkeypatch.setattr(cache_module, "_WARNED_ROOTS", set())
     import warnings
 

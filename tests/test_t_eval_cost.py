@@ -57,8 +57,8 @@ def test_interpolated_states_are_near_equilibrium_and_near_the_stepped_run():
 
 
 def test_a_requested_time_costs_microseconds():
-    """Measured, loose: 1e5 times add well under a second to a run (about 7 us each on the
-    2-core machine of docs/speed.md; 0.65 ms each before)."""
+    """Measured, with a loose bound (the machine may be loaded): 1e5 requested times add less
+    than 0.1 ms each to a run (a Newton solve each took several times that before)."""
     simulate(n=20, t_end=1.0)
     start = time.perf_counter()
     simulate(n=20, t_end=50.0, t_eval=np.linspace(0.0, 50.0, 1_000))
