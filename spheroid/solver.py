@@ -36,21 +36,21 @@ from symbolic.errors import (
 )
 
 from .integrate.dae import BDFDAE
-from .model.discretization import Discretization, Grid
-from .model.elastic import Equilibrium, EquilibriumSolver
-from .results.horizon import ResorptionClock
-from .model.initial import initial_growth
-from .model.layout import LOWER, UPPER, model_arrays
-from .model.limits import check_homogeneous_load
 from .integrate.methods import IMPLICIT_METHODS, METHODS
 from .integrate.observers import notify_run
 from .integrate.options import KERNELS, RunOptions
 from .integrate.outcome import OutcomeOptions, classify_state
 from .integrate.output_times import STORED_VALUES_MAX, T_EVAL_MAX, OutputTimes, check_t_eval
-from .model.parameters import SpheroidParameters
 from .integrate.progress import progress_bar
-from .results.run import RunStatus, SolverStats
 from .integrate.stepping import Stepper
+from .model.discretization import Discretization, Grid
+from .model.elastic import Equilibrium, EquilibriumSolver
+from .model.initial import initial_growth
+from .model.layout import LOWER, UPPER, model_arrays
+from .model.limits import check_homogeneous_load
+from .model.parameters import SpheroidParameters
+from .results.horizon import ResorptionClock
+from .results.run import RunStatus, SolverStats
 
 __all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate", "simulate_to_outcome",
            "T_EVAL_MAX", "STORED_VALUES_MAX"]

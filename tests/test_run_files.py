@@ -163,7 +163,7 @@ def test_a_small_file_cannot_make_the_reader_allocate(saved, tmp_path):
                          "t.npy" else data)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     assert "declares" in _refused(liar)
-    _, _, arrays, meta = saved
+    meta = saved[3]
     rows = 1 << 20
     bomb = _write(tmp_path / "bomb.npz", {"t": np.zeros(rows), "y": np.zeros((rows, 16)),
                                          "z": np.zeros((rows, 16))}, meta, compress=True)
