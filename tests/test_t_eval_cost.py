@@ -78,3 +78,23 @@ def test_t_eval_above_the_cap_is_refused_before_any_work(monkeypatch, size, n):
     with pytest.raises(ParameterError, match="`t_eval` has .* at most"):
         simulate(n=n, t_end=1.0, t_eval=np.linspace(0.0, 1.0, size))
     assert time.perf_counter() - start < 1.0
+
+
+def test_the_sparse_growth_jacobian_is_the_dense_one(rng):
+    """The interpolation's ``E_y F`` uses the entries of d residual / d y (``O(n)``, where the
+    dense matrix would take 13 GB at n = N_MAX): the same matrix."""
+    from spheroid.model.discretization import Grid
+    from spheroid.model.elastic import EquilibriumSolver
+    from spheroid.model.initial import initial_growth
+
+    grid = Grid(16)
+    disc = Discretization(grid, FIG6.params)
+    lin = EquilibriumSolver(disc).solve(initial_growth(grid, 1.0, 0.3, 2)).lin
+    rows, cols, values = disc.residual_growth_entries(lin)
+    assert len(set(zip(rows.tolist(), cols.tolist()))) == rows.size  # each entry once
+    dense = np.zeros((32, 32))
+    dense[rows, cols] = values
+    np.testing.assert_array_equal(dense, disc.residual_growth_jacobian(lin))
+    v = rng.normal(size=32)
+    np.testing.assert_allclose(np.bincount(rows, weights=values * v[cols], minlength=32),
+                               disc.residual_growth_jacobian(lin) @ v, rtol=1e-14, atol=1e-14)

@@ -55,7 +55,8 @@ class OutputTimes:
         system.warm_start(y, z)
         eq = system.equilibrium(y)
         rates = system.disc.rates(eq.lin)
-        e_y_rates = system.disc.residual_growth_jacobian(eq.lin) @ rates
+        rows, cols, values = system.disc.residual_growth_entries(eq.lin)  # E_y, O(n)
+        e_y_rates = np.bincount(rows, weights=values * rates[cols], minlength=rates.size)
         z_rates = -system.solver._solve_banded(system.disc.jacobian_banded(eq.lin), e_y_rates)
         return rates, z_rates
 

@@ -400,8 +400,15 @@ class Discretization:
 
     def residual_growth_jacobian(self, lin: Linearization) -> np.ndarray:
         """d residual / d y (dense, ``2n x 2n``): how growth moves the equilibrium equations."""
+        out = np.zeros((2 * self.n, 2 * self.n))
+        rows, cols, values = self.residual_growth_entries(lin)
+        out[rows, cols] = values  # one term per entry
+        return out
+
+    def residual_growth_entries(self, lin: Linearization):
+        """``(rows, cols, values)`` of the nonzero entries of d residual / d y (six per cell, each
+        entry once): its products cost ``O(n)`` where the dense matrix costs ``O(n^2)``."""
         n = self.n
-        out = np.zeros((2 * n, 2 * n))
         d, r_sq = lin.hoop_minus_radial, lin.r_sq
         k = np.arange(n)
         rows_force, rows_kin = 2 * k, 2 * k + 1
@@ -409,15 +416,14 @@ class Discretization:
         hoop_db = 2.0 * lin.u * lin.dd_db
         hoop_dv = 2.0 * lin.u * d
         own_db = r_sq * lin.dtr_db + hoop_db  # in the balance of node k
-        out[rows_force, k] += hoop_dv
-        out[rows_force, n + k] += -own_db + 2.0 * hoop_dv
         inner_db = -r_sq[:-1] * lin.dtr_db[1:] + hoop_db[1:]  # cell k in node k-1's balance
-        out[rows_force[:-1], k[1:]] += hoop_dv[1:]
-        out[rows_force[:-1], n + k[1:]] += -inner_db + 2.0 * hoop_dv[1:]
         dkin = -(1.0 - lin.phi) / 3.0
-        out[rows_kin, k] += dkin
-        out[rows_kin, n + k] += 2.0 * dkin
-        return out
+        rows = np.concatenate((rows_force, rows_force, rows_force[:-1], rows_force[:-1],
+                               rows_kin, rows_kin))
+        cols = np.concatenate((k, n + k, k[1:], n + k[1:], k, n + k))
+        values = np.concatenate((hoop_dv, -own_db + 2.0 * hoop_dv, hoop_dv[1:],
+                                 -inner_db + 2.0 * hoop_dv[1:], dkin, 2.0 * dkin))
+        return rows, cols, values
 
     # ------------------------------------------------------------------ gradient regularisation
     def _gradient_operator(self):
