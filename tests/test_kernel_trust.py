@@ -129,7 +129,8 @@ def test_a_build_refuses_an_untrusted_folder(kernels_dir, monkeypatch):
         aot.build()
 
 
-@pytest.mark.parametrize("damage", ["truncated", "no record", "changed", "garbage record"])
+@pytest.mark.parametrize("damage", ["truncated", "no record", "changed", "changed, mtime kept",
+                                    "garbage record"])
 def test_a_damaged_module_is_set_aside_before_import_and_rebuilt(kernels_dir, monkeypatch,
                                                                    damage):
     module = _plant(kernels_dir, b"x" * 4096)
@@ -140,6 +141,10 @@ def test_a_damaged_module_is_set_aside_before_import_and_rebuilt(kernels_dir, mo
         os.remove(module.parent / aot.SIDECAR)
     elif damage == "changed":
         module.write_bytes(b"y" * 4096)
+    elif damage == "changed, mtime kept":  # the change time cannot be set back: still seen
+        before = os.stat(module)
+        module.write_bytes(b"y" * 4096)
+        os.utime(module, ns=(before.st_atime_ns, before.st_mtime_ns))
     else:
         (module.parent / aot.SIDECAR).write_text("[" * 5000)
     imported = []

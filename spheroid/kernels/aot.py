@@ -43,6 +43,9 @@ __all__ = ["Kernels", "KernelWarning", "SIDECAR", "SIGNATURES", "MODULE_NAME", "
 MODULE_NAME = "_sizecontrol_kernels"
 #: the record of a built module's size and sha256, beside it
 SIDECAR = kernel_files.RECORD
+#: part of the key: folders of this layout (module and record) never meet a module built
+#: without a record by an earlier version sharing the cache folder
+_LAYOUT = "recorded-1"
 
 
 class KernelWarning(UserWarning):
@@ -169,7 +172,7 @@ def cache_key() -> str | None:
 
     digest = closure._sha256()
     for part in (*stamp, numpy.__version__, sys.implementation.cache_tag, _extension_suffix(),
-                 sys.platform):
+                 sys.platform, _LAYOUT):
         digest.update(b"\0" + str(part).encode())
     _memo["key_stamp"], _memo["key"] = stamp, digest.hexdigest()[:24]
     return _memo["key"]

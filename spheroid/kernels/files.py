@@ -58,27 +58,43 @@ def untrusted(base: str, folder: str | None = None, path: str | None = None) -> 
     return None
 
 
+def _stamp(module: str) -> list[int]:
+    """Size, modification and change times (ns) and inode of ``module``: a write of any kind
+    changes the change time, which no user but root can set back."""
+    info = os.lstat(module)
+    return [info.st_size, info.st_mtime_ns, info.st_ctime_ns, info.st_ino]
+
+
 def write_record(folder: str, module: str, key: str) -> None:
-    """Record the size and sha256 of ``module`` (built for ``key``) in ``folder``."""
+    """Record the size, sha256 and stamp of ``module`` (built for ``key``) in ``folder``."""
     from symbolic.files import write_text
 
     size, sha = _digest_of(module)
     write_text(os.path.join(folder, RECORD), json.dumps(
-        {"key": key, "file": os.path.basename(module), "size": size, "sha256": sha}))
+        {"key": key, "file": os.path.basename(module), "size": size, "sha256": sha,
+         "stamp": _stamp(module)}))
 
 
 def damage(folder: str, module: str, key: str) -> str | None:
     """None if ``module`` is the file its build recorded (key, name, size, sha256), else why
-    not (one phrase)."""
+    not (one phrase). The sha256 is computed only if the file's stamp (:func:`_stamp`) differs
+    from the recorded one (about 10 ms for the module: every process would pay it)."""
     from symbolic.files import read_regular
 
     try:
         record = json.loads(read_regular(os.path.join(folder, RECORD), max_bytes=4096))
         expected = (record["key"], record["file"], record["size"], record["sha256"])
+        stamp = record.get("stamp")
     except FileNotFoundError:
         return "it has no checksum record"
-    except (OSError, ValueError, KeyError, TypeError, RecursionError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
         return "its checksum record is unreadable"
+    try:
+        if (expected[:2] == (key, os.path.basename(module)) and stamp == _stamp(module)
+                and stamp[0] == expected[2]):
+            return None  # not written since its build recorded it
+    except (OSError, TypeError, IndexError):
+        pass
     try:
         size, sha = _digest_of(module)
     except OSError as exc:
