@@ -52,7 +52,9 @@ def atomic_write(path, mode: str = "wb", *, encoding: str | None = None):
 
     The temporary file ``.tmp-<name>-<random>`` lies in the folder of ``path`` (a rename
     across folders would not be atomic); it gets the permissions a new file gets
-    (``0666 & ~umask``), or those of the file it replaces.
+    (``0666 & ~umask``), or those of the file it replaces. A symbolic link to a file is
+    followed (the file it names is replaced, the link stays); a path that is not a regular
+    file (``/dev/null``, a FIFO, a terminal) is written through, as there is no file to keep.
 
     Raises
     ------
@@ -63,11 +65,21 @@ def atomic_write(path, mode: str = "wb", *, encoding: str | None = None):
     if mode not in ("wb", "w"):
         raise ValueError(f"`mode` must be 'wb' or 'w', got {mode!r}")
     path = os.fspath(path)
-    folder, name = os.path.split(os.path.abspath(path))
     try:
-        permissions = stat.S_IMODE(os.stat(path).st_mode)
+        info = os.stat(path)
     except OSError:
-        permissions = 0o666 & ~_umask()
+        info = None
+    if info is not None and not stat.S_ISREG(info.st_mode):
+        try:
+            with open(path, mode, encoding=encoding) as handle:
+                yield handle
+        except OSError as exc:
+            raise OutputError(f"cannot write {path} ({exc.strerror or exc})") from None
+        return
+    if os.path.islink(path):
+        path = os.path.realpath(path)
+    folder, name = os.path.split(os.path.abspath(path))
+    permissions = 0o666 & ~_umask() if info is None else stat.S_IMODE(info.st_mode)
     temporary = None
     try:
         for _ in range(100):

@@ -126,3 +126,17 @@ def test_deep_json_is_a_clear_error(tmp_path, flag, suffix):
     assert done.returncode == 2, done.stderr
     assert "internal error" not in done.stderr and "RecursionError" in done.stderr
     assert flag.lstrip("-").replace("-", "_") in done.stderr
+
+
+def test_a_link_is_followed_and_a_device_is_written_through(tmp_path):
+    """Replacing ``/dev/null`` (root may) or a user's link by a regular file would be wrong."""
+    target = tmp_path / "real.md"
+    write_text(target, "old")
+    link = tmp_path / "link.md"
+    link.symlink_to(target)
+    write_text(link, "new")
+    assert link.is_symlink() and target.read_text() == "new"
+    write_text("/dev/null", "nothing")
+    assert not os.path.isfile("/dev/null")
+    with pytest.raises(OutputError, match="No space left"):
+        write_text("/dev/full", "x" * 100_000)
