@@ -36,6 +36,7 @@ from spheroid.model.parameters import SpheroidParameters
 from spheroid.integrate.presets import preset
 from spheroid.solver import simulate
 from symbolic.errors import (
+    MAGNITUDE_MAX,
     TOL_RELATIVE_FLOOR,
     ParameterError,
     check_choice,
@@ -90,6 +91,12 @@ class BoundaryProblem:
         check_instance("options", self.options, RunOptions)
         object.__setattr__(self, "params", replace(self.params, mu=0.0))
         object.__setattr__(self, "options", self.options.resolved())
+        lines = self.analytic()  # where the search starts: inside the range of mu*
+        if not max(abs(v) for v in lines) <= MAGNITUDE_MAX:
+            raise ParameterError(
+                f"`load` = {self.load:g} (kappa = {self.kappa:g}, chi = {self.chi:g}) puts the "
+                f"boundaries at mu* = {lines[0]:.6g} and {lines[1]:.6g}, outside the valid "
+                f"range |mu*| <= {MAGNITUDE_MAX:g}")
         resorbed = resorbed_size_for(self.params.necrotic_floor)
         if self.outcome is None:
             object.__setattr__(self, "outcome", self._default_outcome())
