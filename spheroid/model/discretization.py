@@ -287,6 +287,11 @@ class Discretization:
         """d residual / d y (dense, ``2n x 2n``): how growth moves the equilibrium equations."""
         return self._dense(lin, False, True)
 
+    def residual_growth_entries(self, lin: Linearization):
+        """``(rows, cols, values)`` of the entries of d residual / d y within the band (each
+        entry once): its products cost ``O(n)`` where the dense matrix costs ``O(n^2)``."""
+        return self._block(lin, False, True)
+
     # ------------------------------------------------------------------ growth
     def penalty(self, log_g: np.ndarray) -> np.ndarray:
         """``chi h(|G|)`` (the growth penalty of ``eq:full-sphere-gamma-R``)."""
