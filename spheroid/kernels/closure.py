@@ -22,7 +22,10 @@ __all__ = ["ROOT", "KERNEL_MODULES", "sources", "source_key", "kernel", "keyed_c
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 #: the modules whose functions are compiled (their closure is what the kernels read)
 KERNEL_MODULES = ("spheroid.kernels.assembly", "spheroid.kernels.banded",
-                  "spheroid.kernels.dae_compiled", "spheroid.kernels.aot")
+                  "spheroid.kernels.dae_compiled")
+#: files the compiled code depends on without being imported by it: the signatures of the
+#: ahead-of-time build (the build's own imports do not reach the compiled code)
+BUILD_FILES = ("spheroid/kernels/aot.py",)
 _PACKAGES = ("spheroid", "symbolic")
 _IMPORT = re.compile(r"^[ \t]*(?:from[ \t]+(\.*)([\w.]*)[ \t]+import[ \t]+\(?([\w., \t\n]*?)\)?"
                      r"[ \t]*(?:#.*)?$|import[ \t]+([\w.]+))", re.M)
@@ -76,7 +79,8 @@ def sources(modules=KERNEL_MODULES, root: str | None = None) -> list[str]:
         parts = name.split(".")
         todo += [".".join(parts[:i]) for i in range(1, len(parts))]
         todo += sorted(_imports(name, root) - seen)
-    return sorted(os.path.relpath(_path(m, root), root).replace(os.sep, "/") for m in seen)
+    found = {os.path.relpath(_path(m, root), root).replace(os.sep, "/") for m in seen}
+    return sorted(found | set(BUILD_FILES))
 
 
 def _sha256():

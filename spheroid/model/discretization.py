@@ -176,7 +176,7 @@ class Discretization:
         #: floor, so that a cell with ``|G| >= sqrt(g_floor)`` is never damped
         self.floor_width = min(self.FLOOR_WIDTH, -0.5 * self.log_floor)
         self.params = params
-        self.load = params.load if load is None else check_real("load", load)
+        self._load = params.load if load is None else check_real("load", load)
         self.n = grid.n
         self.log_volumes = np.log(grid.volumes)
         self.log_mean_nodes = grid.log_mean_nodes
@@ -187,6 +187,17 @@ class Discretization:
         #: ``(per_cell, par)``: the model as the kernels take it (:func:`~spheroid.model.layout.model_arrays`)
         self.arrays = layout.model_arrays(self)
         self._kernels = kernels
+
+    @property
+    def load(self) -> float:
+        """The load ``p_ext`` (settable: the elastic solver's continuation in the load ramps
+        it; the kernels' parameter vector follows)."""
+        return self._load
+
+    @load.setter
+    def load(self, value: float) -> None:
+        self._load = check_real("load", value)
+        self.arrays[1][layout.P_LOAD] = self._load
 
     @property
     def kernels(self):
