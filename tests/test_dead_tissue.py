@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from analysis.phase.boundary import BoundaryProblem, find_boundary
-from spheroid.discretization import Discretization, Grid
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.model.parameters import SpheroidParameters
 
 
 @pytest.mark.parametrize("kernels", ["numpy", "compiled"])
@@ -25,7 +25,7 @@ def test_a_living_cell_does_not_read_a_dead_neighbour(rng, kernels):
         yy[dead], yy[n + dead] = y_dead_r, y_dead_t
         if kernels == "numpy":
             return disc.rates(disc.linearize(yy, z))
-        compiled = pytest.importorskip("spheroid.compiled")
+        compiled = pytest.importorskip("spheroid.kernels.compiled")
         per_cell, par = compiled.model_arrays(disc)
         phi, scale = np.empty(4 * n), np.empty(4 * n)
         assert compiled.dae_residual(disc.combine(yy, z), per_cell, par, np.empty((n, 12)), phi,
@@ -47,7 +47,7 @@ def test_collapse_line_and_the_outcome_below_do_not_depend_on_the_floor(sigma, c
     completely just below the lowest bracket and 0.1 below it, and keeps living tissue just
     above the highest."""
     tol = 2e-3
-    problems = {floor: BoundaryProblem(chi=chi, sigma=sigma, n=25, growth_gradient=0.1,
+    problems = {floor: BoundaryProblem.of(chi=chi, sigma=sigma, n=25, growth_gradient=0.1,
                                        necrotic_floor=floor) for floor in (1e-12, 1e-9, 1e-6)}
     points = {floor: find_boundary(p, "collapse", tol=tol) for floor, p in problems.items()}
     assert all(p.status == "converged" for p in points.values()), points

@@ -9,9 +9,9 @@ import pytest
 
 import analysis.phase.boundary as boundary
 from analysis.phase.boundary import STRATEGIES, BoundaryProblem, RunRecord, find_boundary
-from spheroid.discretization import Discretization, Grid
-from spheroid.outcome import OutcomeOptions, classify_state
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, Grid
+from spheroid.integrate.outcome import OutcomeOptions, classify_state
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 
 
@@ -25,7 +25,7 @@ def test_survival_line_is_the_unbounded_line_small_grid():
     but the central cell resorbed, so the survival line is the unbounded line; the search says
     so (converged) and its bracket is a verified survival bracket that meets the unbounded
     line's."""
-    problem = BoundaryProblem(chi=0.5, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=0.5, sigma=-0.4, n=8)
     tol = 1e-2
     survival = find_boundary(problem, "survival", tol=tol, check=_survival_check)
     unbounded = find_boundary(problem, "unbounded", tol=tol)
@@ -67,7 +67,7 @@ def test_no_bounded_survivor_gives_the_unbounded_line(monkeypatch, strategy):
     above mu_u = 1.3; the survival search ends on the unbounded line, never runs the
     undecidable line itself twice, and reports why."""
     monkeypatch.setattr(boundary, "classify", _fake_classify(1.3, (9.0, 9.0)))
-    problem = BoundaryProblem(chi=1.0, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=1.0, sigma=-0.4, n=8)
     point = find_boundary(problem, "survival", tol=1e-3, strategy=strategy,
                           check=_survival_check)
     assert point.status == "converged", point.reason
@@ -82,7 +82,7 @@ def test_a_bounded_survivor_below_the_unbounded_line_is_found(monkeypatch, strat
     to the unbounded line 1.3; the survival search goes on below the unbounded line and finds
     0.7."""
     monkeypatch.setattr(boundary, "classify", _fake_classify(1.3, (0.7, 1.3)))
-    problem = BoundaryProblem(chi=1.0, sigma=-0.4, n=8)
+    problem = BoundaryProblem.of(chi=1.0, sigma=-0.4, n=8)
     point = find_boundary(problem, "survival", tol=1e-3, strategy=strategy,
                           check=_survival_check)
     assert point.status == "converged", point.reason
@@ -112,9 +112,9 @@ def test_a_stretched_dead_shell_does_not_block_the_certain_growth_test():
 
 
 def test_the_compiled_pre_test_lets_the_stretched_shell_verdict_through():
-    """:func:`spheroid.dae_compiled._may_be_terminal` must not rule out a verdict that
+    """:func:`spheroid.kernels.dae_compiled._may_be_terminal` must not rule out a verdict that
     :func:`classify_state` reaches: the same state as above in the kernel's layout."""
-    dae_compiled = pytest.importorskip("spheroid.dae_compiled")
+    dae_compiled = pytest.importorskip("spheroid.kernels.dae_compiled")
     n = 6
     x = np.zeros(4 * n)
     phi = np.zeros(4 * n)

@@ -18,7 +18,7 @@ import os
 import re
 import sys
 
-from spheroid.presets import PRESETS
+from spheroid.integrate.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
            "add_cache", "add_workers", "workers", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
@@ -210,7 +210,7 @@ def add_json(p: argparse.ArgumentParser) -> None:
 
 
 def add_accuracy(p: argparse.ArgumentParser, help_text: str) -> None:
-    """``--accuracy``, its choices the presets of :mod:`spheroid.presets`."""
+    """``--accuracy``, its choices the presets of :mod:`spheroid.integrate.presets`."""
     p.add_argument("--accuracy", choices=tuple(PRESETS), default=None, help=help_text)
 
 
@@ -263,38 +263,6 @@ def save_figure(figure, path: str, **savefig) -> None:
 
     figure.savefig(path, dpi=150, **savefig)
     plt.close(figure)
-
-
-def add_model_variants(p, *, core_radius: float = 0.0) -> None:
-    """The flags that choose the model next to the paper's (each default is the paper's model,
-    :class:`spheroid.parameters.SpheroidParameters`): ``--core-radius``, ``--necrotic-floor``,
-    ``--anisotropy`` with ``--ell``, ``--growth-gradient``."""
-    from spheroid.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
-
-    p.add_argument("--core-radius", type=float, default=core_radius,
-                   help="regularisation: switch sigma* off inside this initial radius "
-                   f"(default {core_radius:g}, the paper's model)")
-    p.add_argument("--necrotic-floor", type=float, default=1e-9,
-                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
-                   "volume (default 1e-9, the paper's model)")
-    p.add_argument("--anisotropy", choices=ANISOTROPY_MODELS, default="paper",
-                   help="sigma* uniform (paper, the default) or vanishing at the centre over "
-                   "--ell in the current configuration (current)")
-    p.add_argument("--ell", type=float, default=None, help="length of --anisotropy current "
-                   f"(current radius; default {ELL_DEFAULT:g}); not used by the paper's model")
-    p.add_argument("--growth-gradient", type=float, default=0.0, metavar="ELL_G",
-                   help="the well-posed model: a gradient regularisation of the growth law "
-                   "over this length (initial radius units; 0.1 recommended, default 0, the "
-                   "paper's model; docs/numerics.md)")
-
-
-def model_kwargs(args) -> dict:
-    """The ``SpheroidParameters`` keywords of :func:`add_model_variants`' flags."""
-    if args.ell is not None and args.anisotropy == "paper":
-        raise CommandLineError("argument --ell: only used with --anisotropy current")
-    return {"core_radius": args.core_radius, "necrotic_floor": args.necrotic_floor,
-            "anisotropy": args.anisotropy, "ell": args.ell,
-            "growth_gradient": args.growth_gradient}
 
 
 def flag_lines(flags: dict) -> list[str]:

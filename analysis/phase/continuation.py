@@ -23,7 +23,6 @@ docs/numerics.md, from ``sizecontrol bench continuation``):
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.fold import collapse_fold
@@ -54,7 +53,7 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
     mu_start = lower + 0.5 * (upper - lower) if upper > lower else lower
     # the well-posed model's fold is decided by the witness run, not by eigenvalues
     witnessed = problem.growth_gradient > 0 and not follow_front
-    result = collapse_fold(problem.params(mu_start), problem.n, g0=problem.g0,
+    result = collapse_fold(problem.params_at(mu_start), problem.n, g0=problem.g0,
                            mu_start=mu_start, follow_front=follow_front,
                            stability=not witnessed)
     row = {"chi": problem.chi, "mu_collapse": result.mu_collapse if result.found else None,
@@ -137,7 +136,7 @@ def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | Non
     check_instance("cache", cache, ResultCache, allow_none=True)
     cache = ResultCache(enabled=False) if cache is None else cache
     chis = [float(c) for c in as_chi_array(chi, max_ndim=1).ravel()]
-    tasks = [(replace(problem, chi=c), bool(follow_front), str(cache.root), cache.enabled)
+    tasks = [(problem.varied(chi=c), bool(follow_front), str(cache.root), cache.enabled)
              for c in chis]
     rows = parallel_map(_task, tasks, jobs=jobs, executor=executor, progress=progress,
                         label="continuation")

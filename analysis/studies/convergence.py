@@ -40,12 +40,12 @@ the final growth field re-equilibrated at ``p_ext = 0``, ``SpheroidRun.unloaded`
 edge and in the innermost living cell; Fig. 6D and Table 1), all at the end of the run (a steady
 state, or ``t_end``).
 
-Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.horizon`):
+Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.results.horizon`):
 ``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
 times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
 core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``),
 ``radius`` (the body's current outer radius) and ``necrotic_radius`` (current outer radius of the
-shrinking region around the centre, :func:`spheroid.result.necrotic_radius`; Fig. 8), all
+shrinking region around the centre, :func:`spheroid.results.run.necrotic_radius`; Fig. 8), all
 at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
 (:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
 """
@@ -91,9 +91,9 @@ HORIZON_QUANTITIES = {
 
 
 def _necrotic_radius(profiles) -> float:
-    """The current outer radius of the necrotic core (:func:`spheroid.result.necrotic_radius`,
+    """The current outer radius of the necrotic core (:func:`spheroid.results.run.necrotic_radius`,
     the shrinking region around the centre, with its default threshold)."""
-    from spheroid.result import necrotic_radius
+    from spheroid.results.run import necrotic_radius
 
     return necrotic_radius(profiles)
 
@@ -220,15 +220,17 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
 
     Parameters
     ----------
-    params : :class:`~spheroid.parameters.SpheroidParameters` (default: Fig. 6).
+    params : :class:`~spheroid.model.parameters.SpheroidParameters` (default: Fig. 6).
     n : grid sizes, increasing (at least two; three for an observed order).
     quantities : names from :data:`QUANTITIES`, or :data:`HORIZON_QUANTITIES` with
         ``observe_at`` (default: all).
-    t_end : end time of every long-time run (default 2000); quantities are read at the run's
-        end. Not with ``observe_at``.
+    t_end : end time of every long-time run; quantities are read at the run's end. Not with
+        ``observe_at``. Default: the long-time rule of the boundaries
+        (:func:`spheroid.solver.simulate_to_outcome`): ``RunOptions.t_end``, repeated with 4x
+        the end time up to ``RunOptions.max_t_end`` while the run is undecided.
     observe_at : observation time ``T`` of a finite-horizon study: every run ends at ``T``
         (``simulate(observe_at=T)``) and the quantities are those of its
-        :class:`~spheroid.horizon.HorizonState`.
+        :class:`~spheroid.results.horizon.HorizonState`.
     boundary : with ``observe_at``, also the finite-horizon boundary in ``mu*`` at each grid:
         keyword arguments of :func:`analysis.phase.horizon.find_horizon_boundary` (``tol``,
         ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
@@ -240,7 +242,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         ``mu_collapse``, ... (the midpoint of each verified bracket; an undecided point is not
         finite, hence ``not_converged``). Choose ``line_tol`` well below the differences.
     steady_rate, unbounded_volume : thresholds of the outcome test
-        (:class:`~spheroid.outcome.OutcomeOptions`) for the runs and the lines (None: the
+        (:class:`~spheroid.integrate.outcome.OutcomeOptions`) for the runs and the lines (None: the
         defaults). The default steady threshold ``1e-6`` leaves a steady ``V/V0`` about
         ``1e-6 / lambda`` from the steady state, which is the size of the grid differences of a
         converging model at ``N = 400``; the volume cap ``1e4 V0`` decides ``unbounded``.
@@ -251,8 +253,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
-    from spheroid.parameters import SpheroidParameters
-    from spheroid.solver import simulate
+    from spheroid.model.parameters import SpheroidParameters
+    from spheroid.solver import simulate, simulate_to_outcome
     from symbolic.errors import ParameterError, check_real
 
     grids = tuple(int(k) for k in n)
@@ -268,7 +270,6 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         if boundary is not None:
             raise ParameterError("`boundary` is the finite-horizon boundary: it needs "
                                  "`observe_at`")
-        t_end = 2000.0 if t_end is None else t_end
         table = QUANTITIES
     names = tuple(table) if quantities is None else tuple(quantities)
     unknown = [q for q in names if q not in table]
@@ -296,7 +297,10 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     values = {q: [] for q in names}
     outcomes = []
     for k in grids:
-        if observe_at is None:
+        if observe_at is None and t_end is None:
+            run = simulate_to_outcome(params, n=k, **simulate_options)
+            read = run.profiles()
+        elif observe_at is None:
             run = simulate(params, n=k, t_end=t_end, **simulate_options)
             read = run.profiles()
         else:
@@ -347,8 +351,8 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
     at the top of the floor's damping band (as :func:`spheroid.solver.simulate` chooses it)."""
     if steady_rate is None and unbounded_volume is None:
         return None
-    from spheroid.discretization import resorbed_size_for
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.model.discretization import resorbed_size_for
+    from spheroid.integrate.outcome import OutcomeOptions
 
     chosen = {}
     if steady_rate is not None:
@@ -362,13 +366,9 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
 def _boundary_problem(params, n: int, outcome, solver_rtol):
     """The boundary problem of ``params`` (all but ``mu*``) on ``n`` cells."""
     from analysis.phase.boundary import BoundaryProblem
+    from spheroid.integrate.options import RunOptions
 
-    tolerance = {} if solver_rtol is None else {"rtol": solver_rtol}
-    return BoundaryProblem(**tolerance, chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                           load=params.load, n=n, core_radius=params.core_radius,
-                           anisotropy=params.anisotropy, ell=params.ell,
-                           necrotic_floor=params.necrotic_floor,
-                           growth_gradient=params.growth_gradient, outcome=outcome)
+    return BoundaryProblem(params, RunOptions(n=n, rtol=solver_rtol), outcome=outcome)
 
 
 def _point_summary(point) -> dict:

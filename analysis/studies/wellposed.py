@@ -32,10 +32,15 @@ import numpy as np
 from analysis.phase.boundary import BoundaryProblem, find_boundary
 from analysis.studies.convergence import verdict
 from analysis.studies.tradeoff.numerics import observed_order
-from spheroid.discretization import Discretization, resorbed_size_for
-from spheroid.outcome import OutcomeOptions
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import Discretization, resorbed_size_for
+from spheroid.integrate.outcome import OutcomeOptions
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
+
+def _well_posed(length: float) -> dict:
+    """The model fields of the well-posed model of gradient length ``length``."""
+    return SpheroidParameters().well_posed(length).model_variants()
+
 
 SCENARIOS = {"fig6": dict(sigma=0.15, mu=2.0, chi=6.5), "mu1": dict(sigma=0.15, mu=1.0, chi=6.5),
              "neg": dict(sigma=-0.4, mu=1.0, chi=4.0)}
@@ -48,8 +53,8 @@ MODELS = {
     "current0.1+floor0.3": dict(anisotropy="current", ell=0.1, necrotic_floor=0.3),
     "current0.2+floor0.1": dict(anisotropy="current", ell=0.2, necrotic_floor=0.1),
     "current0.2+floor0.3": dict(anisotropy="current", ell=0.2, necrotic_floor=0.3),
-    **{f"gradient{e}": dict(growth_gradient=e) for e in (0.1, 0.05, 0.02, 0.01, 0.005)},
-    "gradient0.05+floor0.1": dict(growth_gradient=0.05, necrotic_floor=0.1),
+    **{f"gradient{e}": _well_posed(e) for e in (0.1, 0.05, 0.02, 0.01, 0.005)},
+    "gradient0.05+floor0.1": {**_well_posed(0.05), "necrotic_floor": 0.1},
 }
 
 
@@ -106,7 +111,7 @@ def boundary(args) -> None:
         outcome = OutcomeOptions(steady_rate=args.steady_rate,
                                  unbounded_volume=args.unbounded_volume,
                                  resorbed_size=resorbed_size_for(params.necrotic_floor))
-        problem = BoundaryProblem(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
+        problem = BoundaryProblem.of(chi=args.chi, sigma=args.sigma, n=n, outcome=outcome,
                            **MODELS[args.model])
         for side in args.sides:
             point = find_boundary(problem, side, tol=args.tol)

@@ -4,7 +4,7 @@ The discrete spheroid is a semi-explicit index-1 DAE
 
 .. math:: \\dot y = F(y, z), \\qquad 0 = E(y, z),
 
-with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.discretization`). The
+with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.model.discretization`). The
 nested formulation of :mod:`spheroid.solver` solves ``E = 0`` by Newton's method inside every
 evaluation of ``F``; here growth and equilibrium are solved *together*: each BDF step solves
 ``M (x - x_pred + psi) = c Phi(x)`` (``M = diag(1, 0)`` per growth/elastic pair) for the combined
@@ -46,18 +46,20 @@ import numpy as np
 
 from symbolic.errors import SolverError
 
-from .discretization import Discretization, Linearization
+from ..kernels.bdf_constants import (
+    ALPHA,
+    ERROR_CONST,
+    GAMMA,
+    MAX_FACTOR,
+    MAX_ORDER,
+    MIN_FACTOR,
+    NEWTON_MAXITER,
+)
+from ..model.discretization import Discretization, Linearization
 from .stepping import Stepper
 
 __all__ = ["DAEProblem", "SpheroidDAE", "BDFDAE"]
 
-MAX_ORDER = 5
-NEWTON_MAXITER = 6
-MIN_FACTOR, MAX_FACTOR = 0.2, 10.0
-
-_GAMMA = np.concatenate(([0.0], np.cumsum(1.0 / np.arange(1, MAX_ORDER + 1))))
-_ALPHA = _GAMMA.copy()  # plain BDF: alpha_k = gamma_k
-_ERROR_CONST = 1.0 / np.arange(1, MAX_ORDER + 2)
 
 
 def _rescale_matrix(order: int, factor: float) -> np.ndarray:
@@ -134,7 +136,7 @@ class DAEProblem:
 
     def observed(self, point):
         """What the driver's outcome test reads at an :meth:`evaluate` result
-        (:meth:`spheroid.stepping.Stepper.observed`); only the spheroid defines it."""
+        (:meth:`spheroid.integrate.stepping.Stepper.observed`); only the spheroid defines it."""
         raise NotImplementedError(f"{type(self).__name__} defines no observed quantities")
 
 
@@ -185,7 +187,7 @@ class BDFDAE(Stepper):
     Parameters
     ----------
     problem : DAEProblem or Discretization
-        The system; a :class:`~spheroid.discretization.Discretization` is wrapped in
+        The system; a :class:`~spheroid.model.discretization.Discretization` is wrapped in
         :class:`SpheroidDAE`.
     t0 : float
         Initial time.
@@ -373,8 +375,8 @@ class BDFDAE(Stepper):
             t_new = t + h
             x_pred = np.sum(self.differences[: order + 1], axis=0)
             scale = self.atol + self.rtol * np.abs(x_pred)
-            psi = self.differences[1: order + 1].T @ _GAMMA[1: order + 1] / _ALPHA[order]
-            c = h / _ALPHA[order]
+            psi = self.differences[1: order + 1].T @ GAMMA[1: order + 1] / ALPHA[order]
+            c = h / ALPHA[order]
             converged = False
             while not converged:
                 if self._lu is None:
@@ -399,7 +401,7 @@ class BDFDAE(Stepper):
                 self._jac_current = False
                 continue
             scale = self.atol + self.rtol * np.abs(x_new)
-            error = _ERROR_CONST[order] * d
+            error = ERROR_CONST[order] * d
             error_norm = self._norm(error, scale, diff)
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
             if error_norm > 1.0:
@@ -427,9 +429,9 @@ class BDFDAE(Stepper):
         # order selection from the error estimates of orders order-1, order, order+1
         norms = [np.inf, error_norm, np.inf]
         if order > 1:
-            norms[0] = self._norm(_ERROR_CONST[order - 1] * dd[order], scale, diff)
+            norms[0] = self._norm(ERROR_CONST[order - 1] * dd[order], scale, diff)
         if order < MAX_ORDER:
-            norms[2] = self._norm(_ERROR_CONST[order + 1] * dd[order + 2], scale, diff)
+            norms[2] = self._norm(ERROR_CONST[order + 1] * dd[order + 2], scale, diff)
         with np.errstate(divide="ignore"):
             factors = np.array(norms) ** (-1.0 / (order + np.arange(3)))
         delta = int(np.argmax(factors)) - 1
