@@ -39,6 +39,17 @@ sigma* != 0"), only its unbounded line converges.
   at ``chi = 0`` (no mechanical feedback) the runs near the lines are marginal and, for
   ``sigma* = -0.4``, stay undecided (step limit, end time), and for ``sigma* = 0.15`` the
   survival point separates from the collapse point (docs/figures.md).
+* Thin purple, dashed, in (B), paper build only (each length costs the draft build more than
+  the whole of it): the well-posed collapse line for shorter lengths, the family
+  :data:`ELL_FAMILY` (``ell_g`` = 0.05, 0.025: the coupling length halved and quartered), each
+  by fold continuation with its witness run (:func:`analysis.phase.continuation.
+  continuation_point`) on ``N = max(50, 10/ell_g)``; dotted next to each, the derived law
+  ``mu*_c(ell) = mu*_c(0.1) + B ln(0.1/ell)`` with the closed-form ``B = 3 sigma*/(1 - sigma*)``
+  (:mod:`symbolic.ell_law`). The family shows that the collapse line is a law of the length, not
+  a numerical limit: it moves right by a constant step per halving (smaller than the law's; docs/
+  numerics.md, "The collapse line as a law of ell"); where a length leaves no size-control band
+  (``chi = 2`` at ``ell_g = 0.025``: collapse up to 1.908, unbounded growth from 1.918) its line
+  has no point. Not drawn in (C): for ``sigma* < 0`` there is no such law.
 * Dashed grey: the analytic ``sigma* = 0`` lines of panel (A), as in the paper's caption.
 
 Choices, where the caption is silent or where the paper's model forces one:
@@ -97,13 +108,17 @@ from symbolic.errors import check_int
 
 from ._common import WELL_POSED_COLOR, WELL_POSED_GRIDS, check_quality, new_figure, save
 
-__all__ = ["SIGMAS", "MARK", "SETTINGS", "GROWTH_GRADIENT", "WellPosedLines", "SigmaPanel",
+__all__ = ["SIGMAS", "MARK", "SETTINGS", "GROWTH_GRADIENT", "ELL_FAMILY", "EllFamily",
+           "WellPosedLines", "SigmaPanel",
            "Fig7Data", "compute", "plot"]
 
 SIGMAS = FIG7_SIGMAS
 #: the black dot of the caption: (mu*, chi)
 MARK = FIG7_MARK
 KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
+#: shorter gradient lengths whose collapse lines are drawn thin in (B) of the paper build,
+#: with the ell-law
+ELL_FAMILY = (0.05, 0.025)
 #: the sweeps: the paper quality bisects on the grid and bracket width of the ``default`` preset
 #: (an ``accurate`` sweep at N = 200 would take hours); the draft is a coarser sketch than any
 #: preset (N = 16, four chi, bracket 0.05)
@@ -116,7 +131,7 @@ SETTINGS = {
               "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100,
               "wellposed_n": WELL_POSED_GRIDS["paper"],
               "wellposed_chi": (0.5,) + tuple(float(c) for c in range(1, 11)),
-              "wellposed_tol": 1e-4},
+              "wellposed_tol": 1e-4, "ell_family": ELL_FAMILY},
 }
 #: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
 #: (:class:`~spheroid.model.parameters.SpheroidParameters` ``growth_gradient``)
@@ -147,6 +162,39 @@ class WellPosedLines:
 
 
 @dataclass(frozen=True, eq=False)
+class EllFamily:
+    """The well-posed collapse line at shorter lengths (:data:`ELL_FAMILY`), by fold
+    continuation with a witness run: ``mu_collapse[i, k]`` at ``ells[i]``, ``chi[k]`` (NaN where
+    the fold was not confirmed), on ``n[i]`` cells; ``slope`` the closed-form ``B`` of the
+    ell-law."""
+
+    ells: tuple
+    n: tuple
+    chi: np.ndarray
+    mu_collapse: np.ndarray
+    slope: float
+
+
+def _family(sigma: float, settings: dict, cache: ResultCache) -> EllFamily | None:
+    """:class:`EllFamily` for ``sigma* > 0`` (None otherwise: no ln law there)."""
+    from analysis.phase.continuation import continuation_rows
+    from analysis.studies.ell_law import grid_for, law_slope
+
+    ells = tuple(settings.get("ell_family", ()))
+    if sigma <= 0 or not ells:
+        return None
+    chi = np.array(settings["wellposed_chi"], float)
+    values = np.full((len(ells), len(chi)), np.nan)
+    for i, ell in enumerate(ells):
+        problem = BoundaryProblem.of(chi=float(chi[0]), sigma=sigma, kappa=KAPPA, load=LOAD,
+                                     n=grid_for(ell), growth_gradient=ell)
+        for k, row in enumerate(continuation_rows(problem, chi, cache=cache)):
+            if row["status"] in ("fold", "fold_collapse"):
+                values[i, k] = row["mu_collapse"]
+    return EllFamily(ells, tuple(grid_for(e) for e in ells), chi, values, law_slope(sigma))
+
+
+@dataclass(frozen=True, eq=False)
 class SigmaPanel:
     """Numeric boundaries for one ``sigma*`` and the residual stress at the marked point."""
 
@@ -168,6 +216,8 @@ class SigmaPanel:
     #: side -> why the paper model's line at ``n`` is not grid-converged (None: it converges),
     #: from :func:`spheroid.results.grid_dependence.line_grid_dependence`
     grid_dependent: dict
+    #: the well-posed collapse line at shorter lengths (None for ``sigma* <= 0``)
+    family: EllFamily | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -298,6 +348,8 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
                 for f in (f for group in futures.values() for f in group):
                     f.cancel()
                 raise
+    panels = tuple(replace(panel, family=_family(panel.sigma, settings, cache))
+                   for panel in panels)
     return Fig7Data(analytic.chi, analytic.mu_collapse, analytic.mu_unbounded, panels,
                     time.perf_counter() - start)
 
@@ -373,6 +425,26 @@ def _draw_wellposed(ax, lines: WellPosedLines) -> None:
             color="#3b1a56", bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
 
 
+def _draw_family(ax, panel: SigmaPanel) -> None:
+    """The family of shorter lengths (thin dashed) and the ell-law from the bold line (dotted)."""
+    family, lines = panel.family, panel.wellposed
+    if family is None:
+        return
+    ok = lines.converged
+    base = dict(zip(lines.chi[ok], lines.mu_collapse[1, ok]))
+    dashes = ((0, (6, 2)), (0, (2, 1.5)))
+    for i, ell in enumerate(family.ells):
+        have = np.isfinite(family.mu_collapse[i])
+        ax.plot(family.mu_collapse[i, have], family.chi[have], linestyle=dashes[i % 2],
+                color=WELL_POSED_COLOR, lw=1.3,
+                label=rf"well-posed collapse, $\ell_g$ = {ell:g} (N = {family.n[i]})")
+        chi = [c for c in family.chi if c in base]
+        law = [base[c] + family.slope * np.log(lines.growth_gradient / ell) for c in chi]
+        ax.plot(law, chi, ":", color="0.25", lw=1.0,
+                label=(rf"ell-law from $\ell_g$ = {lines.growth_gradient:g} to 0.05, 0.025: "
+                       rf"B = 3$\hat\sigma^*$/(1-$\hat\sigma^*$)") if i == 0 else None)
+
+
 def plot(data: Fig7Data, path):
     """Three region diagrams with residual-stress insets; writes PNG and PDF."""
     fig = new_figure((13.5, 5.2))
@@ -395,6 +467,7 @@ def plot(data: Fig7Data, path):
         ax.plot(collapse, chi, "--", color="0.3", lw=0.9, label=r"$\hat\sigma^*=0$ (analytic)")
         ax.plot(unbounded, chi, "--", color="0.3", lw=0.9)
         _draw_wellposed(ax, panel.wellposed)
+        _draw_family(ax, panel)
         ax.set_title(rf"{letter}   $\hat\sigma^*={panel.sigma:g}$ (regions: paper model, "
                      rf"N = {panel.n})", fontsize=10, loc="left")
         _draw_undecided(ax, panel)

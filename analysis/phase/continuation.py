@@ -50,12 +50,17 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
     the fold stays a ``local_fold`` (the paper's model: a resorbed core and the body goes on).
     """
     lower, upper = problem.analytic()
-    mu_start = lower + 0.5 * (upper - lower) if upper > lower else lower
     # the well-posed model's fold is decided by the witness run, not by eigenvalues
     witnessed = problem.growth_gradient > 0 and not follow_front
-    result = collapse_fold(problem.params_at(mu_start), problem.n, g0=problem.g0,
-                           mu_start=mu_start, follow_front=follow_front,
-                           stability=not witnessed)
+    # the start must be size-controlled: the middle of the sigma* = 0 interval, or higher where
+    # the collapse line lies above it (the well-posed model at a short length)
+    for share in (0.5, 0.75, 0.9, 0.97):
+        mu_start = lower + share * (upper - lower) if upper > lower else lower
+        result = collapse_fold(problem.params_at(mu_start), problem.n, g0=problem.g0,
+                               mu_start=mu_start, follow_front=follow_front,
+                               stability=not witnessed)
+        if result.status != "no_steady_start" or "'collapse'" not in result.message:
+            break
     row = {"chi": problem.chi, "mu_collapse": result.mu_collapse if result.found else None,
            "mu_unbounded": None, "status": result.status, "kind": result.kind,
            "mu_first_fold": result.mu_fold, "message": result.message,
