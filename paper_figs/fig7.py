@@ -11,8 +11,8 @@ collapse lines for ``sigma* != 0``: its collapse fronts are placed by the grid
 (:func:`spheroid.results.grid_dependence.line_grid_dependence`; docs/numerics.md, "Phase boundaries with
 sigma* != 0"), only its unbounded line converges.
 
-* The regions, coloured as in the paper, and the thin black lines with dots: the paper's model
-  (``growth_gradient = 0``), boundaries found by bisection on the long-time outcome of the full
+* The regions, coloured as in the paper, and the thin black lines with dots: the paper's model,
+  boundaries found by bisection on the long-time outcome of the full
   spheroid (:mod:`analysis.phase.boundary`) at one grid ``N`` (the paper's likely resolution);
   the lines that are not grid-converged (collapse, dash-dotted; survival, dotted) are labelled
   "grid-dependent", the unbounded line (solid) "grid-converged":
@@ -25,7 +25,7 @@ sigma* != 0"), only its unbounded line converges.
   * yellow, right of the solid line: unbounded growth.
 
 * Bold purple: the well-posed model, the same model with the gradient regularisation of the
-  growth law (``growth_gradient = ell_g =`` :data:`GROWTH_GRADIENT`; docs/numerics.md, "The
+  growth law (gradient length ``ell_g =`` :data:`GROWTH_GRADIENT`; docs/numerics.md, "The
   well-posed model: a gradient regularisation of the growth law"), whose collapse, survival and
   unbounded lines converge at second order. Its collapse and unbounded lines are computed on two
   grids, both resolving ``ell_g`` by at least
@@ -101,6 +101,7 @@ from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import process_pool
 from spheroid.results.grid_dependence import line_grid_dependence
 from spheroid.model.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
+from spheroid.integrate.options import RunOptions
 from spheroid.integrate.presets import preset
 from spheroid.model.scenarios import FIG6, FIG7_MARK, FIG7_SIGMAS
 from spheroid.solver import simulate
@@ -134,16 +135,21 @@ SETTINGS = {
               "wellposed_tol": 1e-4, "ell_family": ELL_FAMILY},
 }
 #: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
-#: (:class:`~spheroid.model.parameters.SpheroidParameters` ``growth_gradient``)
+#: (:meth:`~spheroid.model.parameters.SpheroidParameters.well_posed`)
 GROWTH_GRADIENT = GROWTH_GRADIENT_WELL_POSED
+
+
+def _point(chi: float, sigma: float) -> SpheroidParameters:
+    """The paper model's point of a panel at ``chi`` (``mu*`` is the one varied)."""
+    return SpheroidParameters(chi=chi, sigma=sigma, kappa=KAPPA, load=LOAD)
 
 
 @dataclass(frozen=True, eq=False)
 class WellPosedLines:
-    """Collapse and unbounded lines of the well-posed model (``growth_gradient`` > 0) on two
+    """Collapse and unbounded lines of the well-posed model of gradient length ``length`` on two
     grids: rows of ``mu_collapse`` and ``mu_unbounded`` are ``n[0]`` and ``n[1]``."""
 
-    growth_gradient: float
+    length: float
     n: tuple[int, int]
     tol: float
     chi: np.ndarray
@@ -186,8 +192,8 @@ def _family(sigma: float, settings: dict, cache: ResultCache) -> EllFamily | Non
     chi = np.array(settings["wellposed_chi"], float)
     values = np.full((len(ells), len(chi)), np.nan)
     for i, ell in enumerate(ells):
-        problem = BoundaryProblem.of(chi=float(chi[0]), sigma=sigma, kappa=KAPPA, load=LOAD,
-                                     n=grid_for(ell), growth_gradient=ell)
+        problem = BoundaryProblem(_point(float(chi[0]), sigma).well_posed(ell),
+                                  RunOptions(n=grid_for(ell)))
         for k, row in enumerate(continuation_rows(problem, chi, cache=cache)):
             if row["status"] in ("fold", "fold_collapse"):
                 values[i, k] = row["mu_collapse"]
@@ -252,8 +258,8 @@ def _wellposed_task(args) -> tuple[dict, dict]:
 
 def _wellposed_tasks(sigma: float, settings: dict, cache: ResultCache) -> list[tuple]:
     coarse_n, fine_n = settings["wellposed_n"]
-    return [(BoundaryProblem.of(chi=chi, sigma=sigma, kappa=KAPPA, load=LOAD, n=coarse_n,
-                             growth_gradient=GROWTH_GRADIENT), fine_n, side,
+    return [(BoundaryProblem(_point(chi, sigma).well_posed(GROWTH_GRADIENT),
+                             RunOptions(n=coarse_n)), fine_n, side,
              float(settings["wellposed_tol"]), str(cache.root), cache.enabled)
             for chi in settings["wellposed_chi"] for side in ("collapse", "unbounded")]
 
@@ -415,7 +421,7 @@ def _draw_wellposed(ax, lines: WellPosedLines) -> None:
                          alpha=0.5, lw=1.2, edgecolor=WELL_POSED_COLOR,
                          label=None if k else f"well-posed: band N = {coarse} vs {fine}")
         ax.plot(b, c, "-", color=WELL_POSED_COLOR, lw=2.4, solid_capstyle="round",
-                label=(rf"well-posed model ($\ell_g$ = {lines.growth_gradient:g}), N = {fine}: "
+                label=(rf"well-posed model ($\ell_g$ = {lines.length:g}), N = {fine}: "
                        "collapse, unbounded") if not k else None)
     text = (rf"well-posed, N = {coarse} vs {fine}:" "\n"
             rf"collapse $|\Delta\hat\mu^*| \leq$ {lines.difference('collapse'):.1e}" "\n"
@@ -439,9 +445,9 @@ def _draw_family(ax, panel: SigmaPanel) -> None:
                 color=WELL_POSED_COLOR, lw=1.3,
                 label=rf"well-posed collapse, $\ell_g$ = {ell:g} (N = {family.n[i]})")
         chi = [c for c in family.chi if c in base]
-        law = [base[c] + family.slope * np.log(lines.growth_gradient / ell) for c in chi]
+        law = [base[c] + family.slope * np.log(lines.length / ell) for c in chi]
         ax.plot(law, chi, ":", color="0.25", lw=1.0,
-                label=(rf"ell-law from $\ell_g$ = {lines.growth_gradient:g} to 0.05, 0.025: "
+                label=(rf"ell-law from $\ell_g$ = {lines.length:g} to 0.05, 0.025: "
                        rf"B = 3$\hat\sigma^*$/(1-$\hat\sigma^*$)") if i == 0 else None)
 
 

@@ -358,9 +358,9 @@ def test_fig7_wellposed_lines_agree_on_two_grids(data7):
 
     for panel in data7.panels:
         lines = panel.wellposed
-        assert lines.growth_gradient == fig7.GROWTH_GRADIENT > 0
+        assert lines.length == fig7.GROWTH_GRADIENT > 0
         assert lines.n == fig7.SETTINGS["draft"]["wellposed_n"]
-        assert min(lines.n) * lines.growth_gradient >= RESOLVED_CELLS
+        assert min(lines.n) * lines.length >= RESOLVED_CELLS
         assert lines.grid_dependent == {"collapse": None, "unbounded": None}
         assert lines.mu_collapse.shape == lines.mu_unbounded.shape == (2, len(lines.chi))
         assert lines.converged.all()

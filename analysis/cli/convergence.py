@@ -107,7 +107,7 @@ def _ell_trend(args, params) -> None:
                         cache=ResultCache(args.cache_dir, enabled=not args.no_cache))
 
     def table(p):
-        lines = [f"collapse line over growth_gradient: chi={p['chi']:g} sigma={p['sigma']:g} "
+        lines = [f"collapse line over the well-posed length ell: chi={p['chi']:g} sigma={p['sigma']:g} "
                  f"kappa={p['kappa']:g} p_ext={p['load']:g}, N = max(50, 10/ell), tol "
                  f"{p['tol']:g}", f"{'ell':>9} {'N':>6} {'mu_collapse':>14}"]
         for r in p["lines"]:
@@ -164,7 +164,7 @@ def register(sub) -> None:
                    "the differences between grids)")
     p.add_argument("--lengths", type=positive, nargs="+", default=None, metavar="ELL",
                    help="instead: the collapse line of the well-posed model at each of these "
-                   "growth_gradient lengths (N = max(50, 10/ell)), with its law A + B ln(1/ell) "
+                   "lengths ell (N = max(50, 10/ell)), with its law A + B ln(1/ell) "
                    "(closed-form and fitted B) and the residuals")
     p.add_argument("--steady-rate", type=positive, default=None,
                    help="steady-state threshold of the outcome test (default 1e-6; a converging "

@@ -49,7 +49,7 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
     """
     lower, upper = problem.analytic()
     # the well-posed model's fold is decided by the witness run, not by eigenvalues
-    witnessed = problem.growth_gradient > 0 and not follow_front
+    witnessed = problem.params.is_well_posed and not follow_front
     # the start must be size-controlled: the middle of the sigma* = 0 interval, or higher where
     # the collapse line lies above it (the well-posed model at a short length)
     for share in (0.5, 0.75, 0.9, 0.97):

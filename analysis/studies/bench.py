@@ -170,8 +170,8 @@ def bench_presets(repeat: int = 3, out: str | None = None) -> dict:
     ``N = 100, 200, 400``: the edge hoop stress of the paper model (its volume has no clean limit,
     the resorbed core changes with N) and the volume ratio of the regularised model."""
     from analysis.studies.tradeoff import richardson
-    from spheroid.model.parameters import SpheroidParameters
     from spheroid.integrate.presets import PRESETS
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate
 
     workloads = {"fig6": (SpheroidParameters(), "hoop_stress_edge"),
@@ -284,7 +284,7 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
 
 
 def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: int = 100,
-               growth_gradient: float = 0.1, tol: float = 1e-3) -> dict:
+               length: float = 0.1, tol: float = 1e-3) -> dict:
     """The well-posed model's collapse line by fold continuation with its witness run
     (:func:`analysis.phase.continuation.continuation_point`) against the secant search at
     ``tol`` (:func:`analysis.phase.boundary.find_boundary`), per point: wall and CPU seconds
@@ -292,6 +292,8 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
     ``tol``). No cache: every point is computed."""
     from analysis.phase.boundary import BoundaryProblem, find_boundary
     from analysis.phase.continuation import continuation_point
+    from spheroid.integrate.options import RunOptions
+    from spheroid.model.parameters import SpheroidParameters
 
     def timed(fn):
         wall, cpu, out = [], [], []
@@ -304,8 +306,8 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
 
     rows = []
     for c in chi:
-        problem = BoundaryProblem.of(chi=float(c), sigma=sigma, n=n,
-                                  growth_gradient=growth_gradient)
+        problem = BoundaryProblem(SpheroidParameters(chi=float(c), sigma=sigma).well_posed(length),
+                                  RunOptions(n=n))
         fold, fold_wall, fold_cpu = timed(lambda: continuation_point(problem))
         point, sec_wall, sec_cpu = timed(lambda: find_boundary(problem, "collapse", tol=tol))
         difference = (None if fold["mu_collapse"] is None or point.mu is None
@@ -318,7 +320,7 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
                      "difference": difference, "speedup_cpu": sec_cpu / max(fold_cpu, 1e-9),
                      "speedup_wall": sec_wall / max(fold_wall, 1e-9)})
     return {"benchmark": "fold", "repeat": repeat, "sigma": sigma, "n": n,
-            "growth_gradient": growth_gradient, "tol": tol, "rows": rows,
+            "length": length, "tol": tol, "rows": rows,
             "goals": {"speedup": 10.0, "difference": tol}}
 
 

@@ -1,4 +1,4 @@
-"""The collapse line of the well-posed model as a law of its length ``ell = growth_gradient``.
+"""The collapse line of the well-posed model as a law of its length ``ell``.
 
     python -m analysis.studies.ell_law [--out docs/numerics.md] [--tol 5e-4] [--save FILE]
     python -m analysis.studies.ell_law --rows FILE [--out docs/numerics.md]
@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.phase.boundary import BoundaryProblem, find_boundary
+from spheroid.integrate.options import RunOptions
+from spheroid.model.parameters import SpheroidParameters
 from symbolic.ell_law import law_slope
 
 __all__ = ["POINTS", "ELLS", "grid_for", "LawFit", "fit_law", "collapse_lines", "table",
@@ -83,8 +85,9 @@ def collapse_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4) ->
     rows = []
     for ell in ells:
         n = grid_for(ell)
-        point = find_boundary(BoundaryProblem.of(chi=chi, sigma=sigma, n=n, growth_gradient=ell),
-                              "collapse", tol=tol)
+        problem = BoundaryProblem(SpheroidParameters(chi=chi, sigma=sigma).well_posed(ell),
+                                  RunOptions(n=n))
+        point = find_boundary(problem, "collapse", tol=tol)
         rows.append({"sigma": sigma, "chi": chi, "ell": ell, "n": n, "status": point.status,
                      "mu": point.mu, "bracket": list(point.bracket), "runs": point.runs,
                      "seconds": point.seconds})
@@ -92,7 +95,7 @@ def collapse_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4) ->
 
 
 def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
-    """The collapse line of ``params`` (all but ``mu*`` and ``growth_gradient``) at each length
+    """The collapse line of ``params`` (all but ``mu*`` and the well-posed length) at each length
     of ``lengths`` on ``grid_for(ell)`` cells, with both laws (:func:`fit_law`) fitted to the
     lines with ``ell <= FIT_ELL_MAX``: the JSON of ``sizecontrol convergence --lengths``."""
     from symbolic.errors import ParameterError, check_real
@@ -104,9 +107,7 @@ def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
     rows = []
     for ell in ells:
         n = grid_for(ell)
-        problem = BoundaryProblem.of(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                                  load=params.load, n=n, necrotic_floor=params.necrotic_floor,
-                                  growth_gradient=ell)
+        problem = BoundaryProblem(params.well_posed(ell), RunOptions(n=n))
         point = find_boundary(problem, "collapse", tol=tol, cache=cache)
         rows.append({"ell": ell, "n": n, "status": point.status, "mu": point.mu,
                      "bracket": list(point.bracket), "runs": point.runs})
@@ -126,8 +127,8 @@ def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
 
 def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02,
                    tol: float = 1e-3) -> dict:
-    """The length ``ell`` at which the size-control band of ``params`` (all but ``mu*`` and
-    ``growth_gradient``) closes, by bisection in ``log ell`` between a length where it is
+    """The length ``ell`` at which the size-control band of ``params`` (all but ``mu*`` and the
+    well-posed length) closes, by bisection in ``log ell`` between a length where it is
     ``closed`` and one where it is open (``open_``), on ``grid_for(ell)`` cells, each step both
     lines and :func:`analysis.phase.sweep.band_closed`; stops when the two lengths differ by a
     factor ``1 + rel_tol``. Returns the bracket and every step."""
@@ -136,8 +137,7 @@ def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02
     steps = []
 
     def is_closed(ell):
-        problem = BoundaryProblem.of(chi=params.chi, sigma=params.sigma, kappa=params.kappa,
-                                  load=params.load, n=grid_for(ell), growth_gradient=ell)
+        problem = BoundaryProblem(params.well_posed(ell), RunOptions(n=grid_for(ell)))
         sweep = boundary_sweep(problem, [params.chi], tol=tol, strategy="secant")
         row = sweep.rows()[0]
         steps.append({"ell": ell, "n": problem.n, "band": row["band"],
