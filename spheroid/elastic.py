@@ -11,8 +11,19 @@ Newton's method on the banded system of :mod:`spheroid.discretization` with
 * convergence declared when every equation's residual is below ``residual_tol`` relative to the
   size of the terms it balances (or, at the round-off floor, when a full Newton step is below
   ``step_tol``);
-* a warm start from the previous solution; from a cold start that fails, continuation in the load
-  from ``p_ext = 0``.
+* a warm start from the previous solution; if it fails, the straight growth path from the
+  state of the warm start, and past a fold of the branch it follows, a relaxation of the nodes
+  (an overdamped gradient flow of the discrete elastic energy) to the state the body snaps to;
+  from a cold start that fails, continuation in the load from ``p_ext = 0``.
+
+Folds. The discrete energy ``Pi`` of :mod:`spheroid.discretization` is bounded below and grows
+without bound as any stretch tends to 0 or infinity (``W >= 0``, and ``-p_ext r_N^3/3 >= 0`` in
+compression), so every growth state has an equilibrium, a minimiser of ``Pi``. A branch of
+equilibria followed in time can still end at a fold (a saddle-node: the Jacobian becomes
+singular): a resorbed core whose radial force ``r^2 T_R`` on the living shell has passed its
+largest value snaps to a far more compressed state (docs/stability_map.md, "Folds of the
+elastic equilibrium"). Newton's method from the old branch cannot reach that state; the
+relaxation can.
 
 Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
 """
@@ -89,28 +100,36 @@ class EquilibriumSolver:
         self.kernels.band_solve(lu, piv, lower, upper, out)
         return out
 
-    def _evaluate(self, y, z):
+    def _evaluate(self, y, z, drag=None):
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             lin = self.disc.linearize(y, z)
             res, scale = self.disc.residual_and_scale(lin)
+        if drag is not None:  # the pseudo-time term of _relax on the force rows
+            weight, anchor = drag
+            res = res.copy()
+            res[0::2] += weight * (z[1::2] - anchor)
         if not (np.all(np.isfinite(res)) and np.all(np.isfinite(scale))):
             return None, None, None
         return lin, res, scale
 
-    def _newton(self, y: np.ndarray, z: np.ndarray) -> Equilibrium:
-        lin, res, scale = self._evaluate(y, z)
+    def _newton(self, y: np.ndarray, z: np.ndarray, drag=None, maxiter: int | None = None,
+                backtracks: int = 40) -> Equilibrium:
+        maxiter = self.maxiter if maxiter is None else maxiter
+        lin, res, scale = self._evaluate(y, z, drag)
         if lin is None:
             raise SolverError("elastic solve: the starting state has a non-finite residual")
-        for iteration in range(self.maxiter + 1):
+        for iteration in range(maxiter + 1):
             relative = np.abs(res / scale)
             if float(np.max(relative)) <= self.residual_tol:
                 return Equilibrium(z, lin, iteration)
-            if iteration == self.maxiter:
+            if iteration == maxiter:
                 break
             # the merit uses the term sizes of the current iterate for current and trial states
             merit = float(np.dot(relative, relative))
             with np.errstate(over="ignore", invalid="ignore"):
                 ab = self.disc.jacobian_banded(lin)
+            if drag is not None:  # d(force_j)/d(rho_j): band row UPPER - 1
+                ab[self.disc.UPPER - 1, 1::2] += drag[0]
             if not np.all(np.isfinite(ab)):
                 raise SolverError("elastic solve: the Jacobian overflowed (a cell is stretched or "
                                   "crushed beyond floating-point range)")
@@ -121,7 +140,7 @@ class EquilibriumSolver:
             biggest = float(np.max(np.abs(step)))
             if biggest <= self.step_tol:
                 # the residual is at its round-off floor: accept this last step
-                lin_t, res_t, scale_t = self._evaluate(y, z + step)
+                lin_t, res_t, scale_t = self._evaluate(y, z + step, drag)
                 if lin_t is not None and np.max(np.abs(res_t / scale_t)) <= 1e3 * self.residual_tol:
                     return Equilibrium(z + step, lin_t, iteration + 1)
                 raise SolverError(
@@ -131,9 +150,9 @@ class EquilibriumSolver:
                 step *= self.max_step / biggest
             # Armijo backtracking on the scaled residual
             lam = 1.0
-            for _ in range(40):
+            for _ in range(backtracks):
                 trial = z + lam * step
-                lin_t, res_t, scale_t = self._evaluate(y, trial)
+                lin_t, res_t, scale_t = self._evaluate(y, trial, drag)
                 if lin_t is not None:
                     scaled = res_t / scale
                     merit_t = float(np.dot(scaled, scaled))
@@ -145,7 +164,7 @@ class EquilibriumSolver:
                                   f"(relative residual {np.max(relative):.3g}); the growth state "
                                   "may have no elastic equilibrium")
             z, lin, res, scale = trial, lin_t, res_t, scale_t
-        raise SolverError(f"elastic solve: no convergence in {self.maxiter} Newton iterations "
+        raise SolverError(f"elastic solve: no convergence in {maxiter} Newton iterations "
                           f"(relative residual {np.max(np.abs(res / scale)):.3g}); try a smaller "
                           "time step or a finer grid")
 
@@ -163,14 +182,14 @@ class EquilibriumSolver:
         z0 : warm start, the equilibrium of the growth state ``y_ref``.
         y_ref : growth state of ``z0``; if the warm start fails, the solver follows the straight
             path from ``y_ref`` to ``y`` in up to ``2^max_halvings`` sub-steps (the equilibrium
-            depends continuously on the growth state, so short sub-steps always converge where an
-            equilibrium exists).
+            depends continuously on the growth state along a branch), and if that fails too (the
+            branch folds on the way), relaxes the elastic state from ``z0`` (:meth:`_relax`).
 
         Raises
         ------
         SolverError
-            if Newton's method fails from the warm start, along the growth path, from a cold
-            start and along a continuation in the load.
+            if Newton's method fails from the warm start, along the growth path and in the
+            relaxation, or from a cold start and along a continuation in the load.
         """
         self.solves += 1
         if guess is not None:
@@ -187,7 +206,10 @@ class EquilibriumSolver:
                 return eq
             except SolverError as warm_failure:
                 if y_ref is not None:
-                    eq = self._growth_path(y_ref, y, z0, warm_failure)
+                    try:
+                        eq = self._growth_path(y_ref, y, z0, warm_failure)
+                    except SolverError as path_failure:
+                        eq = self._relax(y, z0, path_failure)
                     self.total_iterations += eq.iterations
                     return eq
         try:
@@ -198,6 +220,48 @@ class EquilibriumSolver:
             eq = self._from_uniform(y, cold_failure)
             self.total_iterations += eq.iterations
             return eq
+
+    def _relax(self, y: np.ndarray, z_start: np.ndarray, cause: SolverError,
+                max_steps: int = 200) -> Equilibrium:
+        """Pseudo-transient relaxation of the nodes from ``z_start`` to an equilibrium of ``y``.
+
+        Each pseudo-time step solves the force balances with a drag on the node radii,
+        ``E_j(z) + (S_j / tau) (rho_j - rho_j^old) = 0`` (``S_j`` the size of the terms of
+        balance ``j``, :meth:`Discretization.residual_and_scale`), by Newton's method from the
+        previous step; ``tau`` grows after a success and shrinks after a failure. Since
+        ``E_j = dPi/dr_j`` (the discrete energy of :mod:`spheroid.discretization`), this is the
+        implicit Euler scheme of an overdamped gradient flow of the elastic energy: it descends
+        to a local minimum, so past a fold of the branch it was following it finds the state
+        the body snaps to.
+        """
+        z, iterations, tau = np.array(z_start, dtype=float), 0, None
+        for _ in range(max_steps):
+            lin, res, scale = self._evaluate(y, z)
+            if lin is None:
+                break
+            relative = float(np.max(np.abs(res / scale)))
+            if relative <= self.residual_tol:
+                return Equilibrium(z, lin, iterations)
+            if tau is None:  # the first step moves the nodes by about a tenth in log r
+                tau = 0.1 / relative
+            if tau >= 1e6:  # the drag hardly matters any more: plain Newton finishes
+                try:
+                    eq = self._newton(y, z)
+                    return Equilibrium(eq.z, eq.lin, iterations + eq.iterations)
+                except SolverError:
+                    tau = 1e2
+            try:
+                eq = self._newton(y, z, (scale[0::2] / tau, z[1::2].copy()), maxiter=10,
+                                  backtracks=8)
+            except SolverError:
+                tau *= 0.25
+                if tau < 1e-12:
+                    break
+                continue
+            z, iterations = eq.z, iterations + eq.iterations
+            tau *= 2.0
+        raise SolverError(f"{cause}; relaxing the elastic state from the last equilibrium "
+                          f"(a gradient flow of the elastic energy) found no equilibrium either")
 
     def _from_uniform(self, y: np.ndarray, cause: SolverError) -> Equilibrium:
         """Cold start for a strongly non-uniform growth state (a resorbed core, say): solve the
@@ -217,7 +281,7 @@ class EquilibriumSolver:
             step = min(step, 1.0 - done)
             target = y_ref + (done + step) * (y - y_ref)
             try:
-                eq = self._newton(target, z)
+                eq = self._newton(target, z, maxiter=25, backtracks=12)
             except SolverError:
                 halvings += 1
                 if halvings > max_halvings:

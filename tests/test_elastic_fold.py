@@ -1,0 +1,119 @@
+"""A fold of the elastic equilibrium and the state the body snaps to.
+
+At ``kappa = 1000, sigma* = 0.6`` (Fig. 6 otherwise, N = 25) the branch of equilibria that the
+run follows ends at ``t* = 6.1012``: a resorbed core (13 cells at the resorption floor,
+``|A| = 0.27``) is pressed by the living shell, the Jacobian of the force balances becomes
+singular, and past ``t*`` Newton's method from the branch fails. The equilibrium exists (the
+discrete energy is coercive); it is the core crushed to ``|A| ~ 1e-6`` with the shell unchanged.
+These tests check that the solver finds it, and check it independently: plain Newton from a
+start with a crushed core (no relaxation) converges to the same state, which is a strict local
+minimum of the discrete energy (positive definite Hessian).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from spheroid.discretization import LOG3, Discretization, Grid
+from spheroid.elastic import EquilibriumSolver
+from spheroid.parameters import SpheroidParameters
+from spheroid.solver import simulate
+from symbolic import _generated as gen
+from symbolic.errors import SolverError
+
+PARAMS = SpheroidParameters(sigma=0.6, kappa=1000.0)
+N = 25
+#: just before the fold (the run of the stability map detours at t = 6.10122)
+T_BRANCH_END = 6.1012
+
+
+@pytest.fixture(scope="module")
+def fold():
+    """``(disc, y, z, y_past)``: the last state on the branch and a growth state past the fold."""
+    run = simulate(PARAMS, n=N, t_end=T_BRANCH_END)
+    assert run.stats.fallback_at is None and run.t_final == pytest.approx(T_BRANCH_END)
+    disc = Discretization(Grid(N), PARAMS)
+    y, z = run.y[-1], run.z[-1]
+    rates = disc.rates(disc.linearize(y, z))
+    return disc, y, z, y + 1e-4 * rates
+
+
+def _smallest_singular_value(disc, y, z):
+    lin = disc.linearize(y, z)
+    _, scale = disc.residual_and_scale(lin)
+    return np.linalg.svd(disc.jacobian_dense(lin) / scale[:, None], compute_uv=False)[-1]
+
+
+def _z_from_q(disc, y, q):
+    """The elastic state with ``log|A| = q``: node radii from the kinematic recurrence."""
+    log_v = q + y[: disc.n] + 2.0 * y[disc.n:] + disc.log_volumes
+    z = np.empty(2 * disc.n)
+    z[0::2], z[1::2] = q, np.logaddexp.accumulate(LOG3 + log_v) / 3.0
+    return z
+
+
+def _energy(disc, y, q):
+    """The discrete energy ``Pi`` of :mod:`spheroid.discretization` from the generated ``W_el``."""
+    lin = disc.linearize(y, _z_from_q(disc, y, q))
+    w = gen.cell_elastic_energy(lin.q, lin.b, disc.params.kappa)
+    return float(np.sum(w * np.exp(lin.log_g + disc.log_volumes))
+                 - disc.load * math.exp(3.0 * lin.rho[-1]) / 3.0)
+
+
+def _energy_gradient(disc, y, q):
+    """``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2`` (``E_j = dPi/dr_j``, the force balances)."""
+    lin = disc.linearize(y, _z_from_q(disc, y, q))
+    force = disc.residual(lin)[0::2] / lin.r_sq
+    return np.exp(lin.log_v) * np.cumsum(force[::-1])[::-1]
+
+
+def test_the_branch_ends_at_a_fold(fold):
+    """The smallest singular value of the scaled Jacobian falls by more than 100 (measured: 600)
+    between t = 6.0 and t*, and Newton from the branch fails just past it."""
+    disc, y, z, y_past = fold
+    earlier = simulate(PARAMS, n=N, t_end=6.0)
+    assert _smallest_singular_value(disc, y, z) < 1e-2 * _smallest_singular_value(
+        disc, earlier.y[-1], earlier.z[-1])
+    with pytest.raises(SolverError):
+        EquilibriumSolver(disc)._newton(y_past, z)
+
+
+def test_force_balances_are_the_energy_gradient(fold, rng):
+    """The relaxation descends the energy only if ``E_j = dPi/dr_j``: check the chain rule
+    against central differences of ``Pi`` at a perturbed shell state."""
+    disc, y, z, _ = fold
+    q = z[0::2] + 0.01 * rng.standard_normal(N)
+    shell = np.arange(13, N)  # the living cells: the core's energy is below round-off of Pi
+    step = 1e-6
+    numeric = [(_energy(disc, y, q + step * e) - _energy(disc, y, q - step * e)) / (2 * step)
+               for e in np.eye(N)[shell]]
+    np.testing.assert_allclose(_energy_gradient(disc, y, q)[shell], numeric, rtol=1e-6)
+
+
+def test_solver_finds_the_snapped_state_and_it_is_a_stable_equilibrium(fold):
+    disc, y, z, y_past = fold
+    solver = EquilibriumSolver(disc)
+    snapped = solver.solve(y_past, z, y)
+    lin = snapped.lin
+    res, scale = disc.residual_and_scale(lin)
+    assert np.max(np.abs(res / scale)) <= solver.residual_tol
+    core = lin.log_g < math.log(1e-6)
+    assert core.sum() == 13 and np.all(lin.q[core] < -10)  # the core is crushed ...
+    np.testing.assert_allclose(lin.q[~core], z[0::2][~core], atol=1e-5)  # ... the shell is not
+    # independent route: plain Newton from a crushed core converges to the same state
+    start = z[0::2].copy()
+    start[core] = -20.0
+    direct = EquilibriumSolver(disc)._newton(y_past, _z_from_q(disc, y_past, start))
+    np.testing.assert_allclose(direct.z, snapped.z, atol=1e-8)
+    # a strict local minimum: the energy Hessian (differences of the exact gradient) is
+    # positive definite, in the scaling of each cell's mass
+    q = snapped.z[0::2]
+    step = 1e-6
+    hess = np.array([(_energy_gradient(disc, y_past, q + step * e)
+                      - _energy_gradient(disc, y_past, q - step * e)) / (2 * step)
+                     for e in np.eye(N)]).T
+    mass = np.sqrt(np.exp(lin.log_g + disc.log_volumes))
+    scaled = hess / np.outer(mass, mass)
+    eigenvalues = np.linalg.eigvalsh(0.5 * (scaled + scaled.T))
+    assert eigenvalues.min() > 1e-6 * eigenvalues.max()
