@@ -222,7 +222,7 @@ class EquilibriumSolver:
             return eq
 
     def _relax(self, y: np.ndarray, z_start: np.ndarray, cause: SolverError,
-                max_steps: int = 200) -> Equilibrium:
+                max_steps: int = 2000) -> Equilibrium:
         """Pseudo-transient relaxation of the nodes from ``z_start`` to an equilibrium of ``y``.
 
         Each pseudo-time step solves the force balances with a drag on the node radii,
@@ -251,8 +251,8 @@ class EquilibriumSolver:
                 except SolverError:
                     tau = 1e2
             try:
-                eq = self._newton(y, z, (scale[0::2] / tau, z[1::2].copy()), maxiter=10,
-                                  backtracks=8)
+                eq = self._newton(y, z, (scale[0::2] / tau, z[1::2].copy()), maxiter=8,
+                                  backtracks=4)
             except SolverError:
                 tau *= 0.25
                 if tau < 1e-12:
