@@ -1,5 +1,5 @@
-"""Stability map at the extremes: every cell ends with a classified outcome or
-a clear project error, never a NaN; far-collapse cells collapse and far-unbounded cells grow
+"""Stability map at the extremes: every cell ends decided, or undecided or a project error only
+where it is meant to, never a NaN; far-collapse cells collapse and far-unbounded cells grow
 without bound; bad input names the argument. The whole quick map runs behind ``slow``."""
 
 import dataclasses
@@ -22,6 +22,7 @@ from analysis.phase.stability_map import (
     run_cell,
     stability_map,
     tension_limit,
+    wellposed_n,
 )
 from analysis.runtime.cache import ResultCache
 from spheroid.solver import simulate
@@ -49,8 +50,10 @@ def _assert_clean(result):
     assert result["resorbed_region"] in ("none", "core", "shell", "all", "mixed")
 
 
-#: a representative subset: the base point, the far corners, the edges of every axis, the
-#: tension limit, a coarse grid and an end time too short to decide (about 10 s in total)
+#: a representative subset: the base point, the far corners, the edges of every axis and of the
+#: valid ranges, the tension limit, a coarse grid, an end time too short to decide, the
+#: well-posed model, a high resorption floor and a cell that used to end in a solver failure
+#: (a fold of the elastic equilibrium)
 SUBSET = [
     make_cell("one-at-a-time", "base (Fig. 6)"),
     *[make_cell("corners", f"kappa = {k:g}, sigma = {s:g}", position=p, kappa=k, sigma=s)
@@ -68,14 +71,24 @@ SUBSET = [
               position="inside", chi=0.0, load=-10.0, kappa=1e3, sigma=0.6),
     make_cell("grid", "N = 8", n=8),
     make_cell("end time", "t_end = 1", t_end=1.0, expect=("undecided",)),
+    make_cell("range edges", "kappa = 1e4, sigma = -0.6", kappa=1e4, sigma=-0.6),
+    make_cell("range edges", "mu = -1e6", mu=-1e6, expect=("collapse",)),
+    make_cell("range edges", "mu = 1e6", mu=1e6, expect=("unbounded",)),
+    make_cell("range edges", "t_end = 1e6", t_end=1e6),
+    make_cell("tension limit", "0.99 x limit", kappa=1e-3, load=0.99 * tension_limit(1e-3)),
+    make_cell("well-posed model", "ell = 0.4", growth_gradient=0.4, n=wellposed_n(0.4)),
+    make_cell("resorption floor", "floor = 0.1, kappa = 1000, sigma = 0.6",
+              necrotic_floor=0.1, kappa=1e3, sigma=0.6),
 ]
 
 
 @pytest.mark.parametrize("cell", SUBSET, ids=[f"{c.group}: {c.label}" for c in SUBSET])
-def test_cell_ends_classified_or_with_a_project_error(cell):
+def test_cell_ends_decided_unless_meant_otherwise(cell):
     result = run_cell(cell)
     _assert_clean(result)
     assert result["expected"] is not False, (result["outcome"], result["reason"])
+    if not cell.expect:
+        assert result["decided"], result["reason"]
     assert result["cell"] == cell.as_dict()
 
 
@@ -191,13 +204,19 @@ def test_map_summary_markdown_and_cache(tmp_path):
 
 def test_quick_map_covers_the_edges():
     cells = quick_map()
-    assert len(cells) < 100 and len({c.key()["mu"] for c in cells}) > 10
-    assert min(c.kappa for c in cells if c.group != "tension limit") == 1e-2
-    assert max(c.kappa for c in cells) == 1e3
+    assert len(cells) < 130 and len({c.key()["mu"] for c in cells}) > 10
+    assert {min(c.kappa for c in cells), max(c.kappa for c in cells)} == {1e-3, 1e4}
     assert {min(c.chi for c in cells), max(c.chi for c in cells)} == {0.0, 100.0}
-    assert {min(c.sigma for c in cells), max(c.sigma for c in cells)} == {-0.5, 0.6}
+    assert {min(c.sigma for c in cells), max(c.sigma for c in cells)} == {-0.6, 0.6}
+    assert {min(c.mu for c in cells), max(c.mu for c in cells)} == {-1e6, 1e6}
     assert min(c.load for c in cells) == -10.0
+    assert max(c.t_end for c in cells) == 1e6 and max(c.n for c in cells) == 1600
     assert any(c.expect == ("error",) and c.load > tension_limit(c.kappa) for c in cells)
+    assert any(0.98 * tension_limit(c.kappa) < c.load < tension_limit(c.kappa) for c in cells)
+    wellposed = [c for c in cells if c.growth_gradient > 0]
+    assert {c.growth_gradient for c in wellposed} == {0.4, 0.1, 0.025}
+    assert all(c.n * c.growth_gradient >= 10 for c in wellposed)
+    assert {c.necrotic_floor for c in cells} == {1e-9, 1e-6, 1e-3, 1e-1}
     far = [c for c in cells if "far_" in c.label]
     assert far and all(c.expect in (("collapse",), ("unbounded",)) for c in far)
     base = cells[0]
@@ -207,7 +226,8 @@ def test_quick_map_covers_the_edges():
 
 @pytest.mark.parametrize("kwargs, name", [
     ({"kappa": -1.0}, "`kappa`"),
-    ({"kappa": -1.0}, "`kappa`"),
+    ({"growth_gradient": -0.1}, "`growth_gradient`"),
+    ({"necrotic_floor": 0.0}, "`necrotic_floor`"),
     ({"chi": -0.1}, "`chi`"),
     ({"mu": float("nan")}, "`mu`"),
     ({"sigma": float("inf")}, "`sigma`"),
@@ -247,19 +267,16 @@ def test_cli_bad_jobs_is_one_line(capsys):
 
 @pytest.mark.slow
 def test_quick_map_is_clean(tmp_path):
-    """The whole default map (30-60 s on 2 cores): every cell classified or a project error,
-    all finite, every expectation met."""
+    """The whole default map (under a minute on 2 quiet cores): every cell decided unless it is
+    meant to end undecided or in a project error, all finite, every expectation met."""
     result = stability_map(quick_map(), jobs=2)
     for r in result.results:
         _assert_clean(r)
     s = result.summary()
     assert s["non_finite"] == [] and s["unexpected"] == [], s
-    # the only cells left undecided without being meant to: the known failure region of stiff,
-    # strongly anisotropic bodies (docs/stability_map.md, "Failures")
+    assert "solver failure" not in s["undecided_by_reason"], s
     for r in result.results:
-        c = r["cell"]
-        if not r["decided"] and not c["expect"]:
-            assert c["kappa"] >= 100 and c["sigma"] >= 0.3, (c, r["reason"])
+        assert r["decided"] or r["cell"]["expect"], (r["cell"], r["reason"])
 
 
 @pytest.mark.slow

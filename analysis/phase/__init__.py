@@ -8,8 +8,10 @@
 * :mod:`analysis.phase.fold` -- the collapse fold of the steady branch in ``mu*``, found by
   continuation and confirmed or bypassed by time integration;
 * :mod:`analysis.phase.continuation` -- boundaries from that fold, as rows like a bisection's;
-* :mod:`analysis.phase.stability_map` -- runs at the extremes of the parameters, each of which
-  must end classified and finite.
+* :mod:`analysis.phase.stability_cells` -- the cells of the stability map (parameters, grid,
+  end time) and the quick and full maps;
+* :mod:`analysis.phase.stability_map` -- runs those cells, each of which must end decided (or
+  undecided for a documented reason), finite and in time.
 """
 
 #: the searches of a boundary point's verified bracket (:func:`analysis.phase.boundary.find_boundary`):
