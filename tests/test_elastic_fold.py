@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 
+from analysis.studies.elastic_folds import first_fold, former_failures
 from spheroid.discretization import LOG3, Discretization, Grid
 from spheroid.elastic import EquilibriumSolver
 from spheroid.parameters import SpheroidParameters
@@ -117,3 +118,21 @@ def test_solver_finds_the_snapped_state_and_it_is_a_stable_equilibrium(fold):
     scaled = hess / np.outer(mass, mass)
     eigenvalues = np.linalg.eigvalsh(0.5 * (scaled + scaled.T))
     assert eigenvalues.min() > 1e-6 * eigenvalues.max()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, params", former_failures(), ids=[n for n, _ in former_failures()])
+def test_each_former_solver_failure_is_a_fold_past_which_the_body_snaps(name, params):
+    """The seven cells of the stability map that ended in a solver failure: each run is decided;
+    its first detour is a fold (the singular value falls by more than 5), Newton from the
+    branch fails past it, the solver's state past it is reached by plain Newton from an
+    independent start and is a strict local minimum of the energy; the living cells barely move
+    (docs/stability_map.md, "Folds of the elastic equilibrium")."""
+    fold = first_fold(params)
+    assert fold["outcome"] in ("collapse", "size_control", "unbounded"), fold["reason"]
+    assert fold["fold"] and fold["branch_ends"]
+    assert fold["singular_value"] < 0.2 * fold["singular_value_earlier"]
+    assert fold["newton_fails_past_it"]
+    assert True in fold["independent_starts"] and False not in fold["independent_starts"]
+    assert fold["hessian_ratio"] > 0
+    assert fold["max_dq_living"] < 1e-3 and abs(fold["volume_jump"]) < 1e-2

@@ -14,6 +14,9 @@
   (``python -m analysis.studies.wellposed``, docs/wellposed_study.md);
 * :mod:`analysis.studies.gradient_speed` -- the cost of the gradient regularisation in the
   compiled kernels (``python -m analysis.studies.gradient_speed``, docs/gradient_kernels.md);
+* :mod:`analysis.studies.elastic_folds` -- folds of the elastic equilibrium in a run and an
+  independent check of the state the body snaps to (``python -m analysis.studies.elastic_folds``,
+  docs/stability_map.md);
 * :mod:`analysis.studies.tradeoff` -- accuracy against cost over grid size, tolerance and
   integrator on the :data:`WORKLOADS` (``sizecontrol tradeoff``).
 
