@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from analysis.studies.elastic_folds import first_fold, former_failures
-from spheroid.discretization import LOG3, Discretization, Grid
-from spheroid.elastic import EquilibriumSolver
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import LOG3, Discretization, Grid
+from spheroid.model.elastic import EquilibriumSolver
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic import _generated as gen
 from symbolic.errors import SolverError
@@ -55,7 +55,7 @@ def _z_from_q(disc, y, q):
 
 
 def _energy(disc, y, q):
-    """The discrete energy ``Pi`` of :mod:`spheroid.discretization` from the generated ``W_el``."""
+    """The discrete energy ``Pi`` of :mod:`spheroid.model.discretization` from the generated ``W_el``."""
     lin = disc.linearize(y, _z_from_q(disc, y, q))
     w = gen.cell_elastic_energy(lin.q, lin.b, disc.params.kappa)
     return float(np.sum(w * np.exp(lin.log_g + disc.log_volumes))

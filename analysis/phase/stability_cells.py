@@ -43,11 +43,11 @@ from analysis.reduced.equilibria import sphere_branch_interval
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
 from analysis.runtime.fingerprint import code_fingerprint
-from spheroid.discretization import Grid
-from spheroid.outcome import OUTCOMES
-from spheroid.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
-from spheroid.presets import preset
-from spheroid.scenarios import FIG6
+from spheroid.integrate.outcome import OUTCOMES
+from spheroid.integrate.presets import preset
+from spheroid.model.discretization import Grid
+from spheroid.model.parameters import GROWTH_GRADIENT_WELL_POSED, SpheroidParameters
+from spheroid.model.scenarios import FIG6
 from symbolic.errors import (
     KAPPA_MAX_FULL,
     KAPPA_MAX_REDUCED,
@@ -116,14 +116,14 @@ class MapCell:
     Parameters
     ----------
     mu, chi, sigma, kappa, load : physical parameters (``load`` is ``p_ext``), validated as in
-        :class:`spheroid.parameters.SpheroidParameters`.
+        :class:`spheroid.model.parameters.SpheroidParameters`.
     growth_gradient : the length of the well-posed model (0: the paper's local growth law).
     necrotic_floor : the resorption floor ``|G|_min`` (default ``1e-9``, the paper model's).
     n : grid cells (``>= 8``).
     t_end : end time of the run (it stops earlier at a decided outcome).
     max_steps : step limit, the wall-clock guard (default, or None: :func:`step_budget`).
     group, label : where the cell belongs in the map and what it varies (descriptive only).
-    accuracy : the tolerance preset of the run (:mod:`spheroid.presets`: ``rtol``, ``atol`` and
+    accuracy : the tolerance preset of the run (:mod:`spheroid.integrate.presets`: ``rtol``, ``atol`` and
         the steady-state threshold; the cell's ``n`` overrides the preset's grid).
     expect : the statuses (:data:`STATUSES`) the cell is expected to end with; empty: no
         expectation.

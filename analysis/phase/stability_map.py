@@ -154,7 +154,7 @@ def run_cell(cell: MapCell) -> dict:
     Returns
     -------
     dict
-        ``cell`` (its fields), ``outcome`` (an outcome of :data:`spheroid.outcome.OUTCOMES`, or
+        ``cell`` (its fields), ``outcome`` (an outcome of :data:`spheroid.integrate.outcome.OUTCOMES`, or
         ``"error"`` for a :class:`~symbolic.errors.SizeControlError`, whose message is in
         ``reason`` and ``error``, its class in ``error_type``), ``decided`` (outcome is
         ``collapse``, ``size_control`` or ``unbounded``), ``reason``, ``t_final``, ``seconds``

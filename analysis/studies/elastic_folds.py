@@ -3,7 +3,7 @@
 A run of :func:`spheroid.solver.simulate` follows a branch of elastic equilibria ``z(y)``. Where
 the branch folds (a saddle-node: the Jacobian of the force balances becomes singular), BDF-DAE's
 step collapses, the run detours on the nested formulation (``run.stats.fallback_at``) and the
-elastic solve relaxes to the state the body snaps to (:meth:`spheroid.elastic.EquilibriumSolver._relax`).
+elastic solve relaxes to the state the body snaps to (:meth:`spheroid.model.elastic.EquilibriumSolver._relax`).
 :func:`first_fold` examines the first such point of a run:
 
 * the branch: the smallest singular value of the row-scaled Jacobian at the last state on it
@@ -14,7 +14,7 @@ elastic solve relaxes to the state the body snaps to (:meth:`spheroid.elastic.Eq
   relaxation, no growth path) from starts with the resorbed cells' ``log|A|`` set to
   ``-20, -10, -5, -2, 0``;
 * whether that state is a strict local minimum of the discrete energy ``Pi``
-  (:mod:`spheroid.discretization`): the smallest eigenvalue of the mass-scaled Hessian of ``Pi``
+  (:mod:`spheroid.model.discretization`): the smallest eigenvalue of the mass-scaled Hessian of ``Pi``
   in ``q = log|A|`` (central differences of the exact gradient
   ``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2``) over its largest;
 * what moved: the largest change of ``log|A|`` in the resorbed and in the living cells, and of
@@ -31,9 +31,9 @@ import math
 
 import numpy as np
 
-from spheroid.discretization import LOG3, Discretization, Grid
-from spheroid.elastic import EquilibriumSolver
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.discretization import LOG3, Discretization, Grid
+from spheroid.model.elastic import EquilibriumSolver
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import SolverError
 
