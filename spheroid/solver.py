@@ -38,7 +38,7 @@ from symbolic.errors import (
 
 from .integrate.dae import BDFDAE
 from .model.discretization import Discretization, Grid
-from .model.elastic import Equilibrium, EquilibriumSolver
+from .model.elastic import Equilibrium, EquilibriumSolver, TensionLimitPassed
 from .results.horizon import ResorptionClock
 from .model.initial import initial_growth
 from .model.layout import LOWER, UPPER, model_arrays
@@ -294,6 +294,8 @@ class _Integration:
                 detour = _NestedStepper("BDF", self.system, stepper.t, stepper.y, self.t_end,
                                         self.rtol, self.atol, first_step=_DETOUR_FIRST_STEP,
                                         banded=self.compiled)
+            except TensionLimitPassed:
+                raise
             except SolverError as detour_failure:
                 raise SolverError(f"{exc}; stepping over it failed: {detour_failure}") from None
             self._replace(detour)
@@ -537,7 +539,9 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
             if raise_on_failure:
                 bar.close()
                 raise
-            verdict_outcome, reason = "undecided", f"solver failure: {exc}"
+            kind = ("tension limit passed" if isinstance(exc, TensionLimitPassed)
+                    else "solver failure")
+            verdict_outcome, reason = "undecided", f"{kind}: {exc}"
             status = RunStatus.SOLVER_FAILURE
             break
         steps += 1

@@ -75,7 +75,8 @@ SUBSET = [
     make_cell("range edges", "mu = -1e6", mu=-1e6, expect=("collapse",)),
     make_cell("range edges", "mu = 1e6", mu=1e6, expect=("unbounded",)),
     make_cell("range edges", "t_end = 1e6", t_end=1e6),
-    make_cell("tension limit", "0.99 x limit", kappa=1e-3, load=0.99 * tension_limit(1e-3)),
+    make_cell("tension limit", "0.99 x limit", kappa=1e-3, load=0.99 * tension_limit(1e-3),
+              sigma=0.0),
     make_cell("well-posed model", "ell = 0.4", growth_gradient=0.4, n=wellposed_n(0.4)),
     make_cell("resorption floor", "floor = 0.1, kappa = 1000, sigma = 0.6",
               necrotic_floor=0.1, kappa=1e3, sigma=0.6),
@@ -126,6 +127,18 @@ def test_tension_beyond_the_limit_is_one_clear_project_error():
     assert result["error_type"] in ("SolverError", "NoEquilibriumError")
     assert "equilibrium" in result["error"]
     assert result["seconds"] < 10  # fails fast, no hang
+
+
+def test_a_body_that_passes_the_tension_limit_as_it_grows_says_so():
+    """kappa = 1e-3, 0.99 x the limit, sigma* = 0.15: the edge cell is carried past the fold of
+    the homogeneous sphere's load curve (|A| = 5.43) and the body snaps to an inflated state
+    (the far root of the load curve, |A| = 227 for the homogeneous sphere): the run ends
+    undecided with that reason, not a solver failure."""
+    limit = tension_limit(1e-3)
+    result = run_cell(make_cell("tension limit", "", kappa=1e-3, load=0.99 * limit))
+    assert result["outcome"] == "undecided"
+    assert sm.reason_kind(result["reason"]) == "tension limit passed", result["reason"]
+    assert "beyond the fold |A| = 5.427" in result["reason"]
 
 
 def test_simulate_names_the_tension_limit():

@@ -279,14 +279,19 @@ def _stiff_anisotropic(n: int) -> list[MapCell]:
 
 
 def _tension_edge(*, full: bool = False) -> list[MapCell]:
+    """``kappa = 1e-3``: tensions up to the limit of the homogeneous sphere and beyond it. With
+    ``sigma* = 0.15`` and 0.99 x the limit the edge cell passes the fold of the load curve as it
+    grows: the run ends ``undecided``, "tension limit passed" (docs/stability_map.md)."""
     kappa = 1e-3
     limit = tension_limit(kappa)
     group = "tension limit"
-    shares = (0.9, 0.99) if not full else (0.5, 0.9, 0.99)
-    cells = [make_cell(group, f"kappa = 1e-3, p_ext = 0.9 x limit ({0.9 * limit:.4g})",
-                       kappa=kappa, load=0.9 * limit, sigma=0.0)]
-    cells += [make_cell(group, f"kappa = 1e-3, p_ext = {share:g} x limit, sigma = 0.15",
-                        kappa=kappa, load=share * limit) for share in shares]
+    cells = [make_cell(group, f"kappa = 1e-3, p_ext = {share:g} x limit ({share * limit:.4g})",
+                       kappa=kappa, load=share * limit, sigma=0.0)
+             for share in ((0.9, 0.99) if not full else (0.5, 0.9, 0.99))]
+    cells.append(make_cell(group, "kappa = 1e-3, p_ext = 0.9 x limit, sigma = 0.15",
+                           kappa=kappa, load=0.9 * limit))
+    cells.append(make_cell(group, "kappa = 1e-3, p_ext = 0.99 x limit, sigma = 0.15",
+                           kappa=kappa, load=0.99 * limit, expect=("undecided",)))
     cells.append(make_cell(group, f"kappa = 1e-3, p_ext = 1.1 x limit ({1.1 * limit:.4g})",
                            kappa=kappa, load=1.1 * limit, expect=("error",)))
     return cells

@@ -87,8 +87,10 @@ __all__ = [
 ]
 
 #: the documented reasons for a run to end undecided (:func:`spheroid.solver.simulate`): it
-#: reached its end time, its step limit, or the observation time of a finite-horizon run
-UNDECIDED_REASONS = ("end time", "step limit", "observation time")
+#: reached its end time, its step limit, or the observation time of a finite-horizon run, or
+#: under tension its equilibrium left the physical branch
+#: (:class:`spheroid.model.elastic.TensionLimitPassed`)
+UNDECIDED_REASONS = ("end time", "step limit", "observation time", "tension limit passed")
 
 _NUMBERS = ("t_final", "volume_ratio", "resorbed_fraction", "resorbed_core_radius",
             "hoop_stress_edge", "radial_stress_centre", "min_det_g", "max_det_g")
@@ -332,9 +334,8 @@ def _name(result: dict) -> str:
 
 
 def reason_kind(reason: str) -> str:
-    """The kind of an undecided run's reason: ``"end time"``, ``"step limit"``,
-    ``"observation time"`` (the documented ones, :data:`UNDECIDED_REASONS`), ``"solver
-    failure"``, or the reason itself."""
+    """The kind of an undecided run's reason: one of :data:`UNDECIDED_REASONS` (the documented
+    ones), ``"solver failure"``, or the reason itself."""
     for prefix in UNDECIDED_REASONS + ("solver failure",):
         if reason.startswith(prefix):
             return prefix

@@ -30,6 +30,7 @@ Failure is never silent: :class:`~symbolic.errors.SolverError` says what happene
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +39,14 @@ from symbolic.errors import SolverError
 
 from .discretization import Discretization, Linearization
 
-__all__ = ["Equilibrium", "EquilibriumSolver"]
+__all__ = ["Equilibrium", "EquilibriumSolver", "TensionLimitPassed"]
+
+
+class TensionLimitPassed(SolverError):
+    """The branch of equilibria folded under tension and the body snapped off the physical
+    branch: a cell is stretched beyond the fold of the homogeneous sphere's load curve
+    (:func:`spheroid.model.limits.sphere_fold_stretch`), where a tension beyond the limit load has
+    no equilibrium on the physical branch."""
 
 
 @dataclass
@@ -76,6 +84,7 @@ class EquilibriumSolver:
         self.max_step = max_step
         self.total_iterations = 0
         self.solves = 0
+        self._fold_log_det = None  # log|A| at the fold of the sphere's load curve
 
     # ------------------------------------------------------------------ internals
     def _solve_banded(self, ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -241,15 +250,17 @@ class EquilibriumSolver:
                 break
             relative = float(np.max(np.abs(res / scale)))
             if relative <= self.residual_tol:
-                return Equilibrium(z, lin, iterations)
+                return self._on_physical_branch(Equilibrium(z, lin, iterations), z_start)
             if tau is None:  # the first step moves the nodes by about a tenth in log r
                 tau = 0.1 / relative
             if tau >= 1e6:  # the drag hardly matters any more: plain Newton finishes
                 try:
                     eq = self._newton(y, z)
-                    return Equilibrium(eq.z, eq.lin, iterations + eq.iterations)
                 except SolverError:
                     tau = 1e2
+                else:
+                    return self._on_physical_branch(
+                        Equilibrium(eq.z, eq.lin, iterations + eq.iterations), z_start)
             try:
                 eq = self._newton(y, z, (scale[0::2] / tau, z[1::2].copy()), maxiter=8,
                                   backtracks=4)
@@ -262,6 +273,26 @@ class EquilibriumSolver:
             tau *= 2.0
         raise SolverError(f"{cause}; relaxing the elastic state from the last equilibrium "
                           f"(a gradient flow of the elastic energy) found no equilibrium either")
+
+    def _on_physical_branch(self, eq: Equilibrium, z_start: np.ndarray) -> Equilibrium:
+        """``eq``, unless the body snapped to it in tension past the fold of the homogeneous
+        sphere's load curve (then :class:`TensionLimitPassed`)."""
+        if self.disc.load <= 0:
+            return eq
+        if self._fold_log_det is None:
+            from .limits import sphere_fold_stretch
+
+            self._fold_log_det = 3.0 * math.log(sphere_fold_stretch(self.disc.params.kappa))
+        worst = int(np.argmax(eq.lin.q))
+        if eq.lin.q[worst] <= self._fold_log_det:
+            return eq
+        raise TensionLimitPassed(
+            f"under the tension p_ext = {self.disc.load:g} the equilibrium folded and the body "
+            f"snapped off its physical branch: cell {worst + 1} has |A| = "
+            f"{math.exp(eq.lin.q[worst]):.4g}, beyond the fold |A| = "
+            f"{math.exp(self._fold_log_det):.4g} of the homogeneous sphere (kappa = "
+            f"{self.disc.params.kappa:g}), and the volume jumps by a factor "
+            f"{math.exp(3.0 * (eq.z[-1] - z_start[-1])):.3g}")
 
     def _from_uniform(self, y: np.ndarray, cause: SolverError) -> Equilibrium:
         """Cold start for a strongly non-uniform growth state (a resorbed core, say): solve the

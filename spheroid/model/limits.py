@@ -16,19 +16,24 @@ import numpy as np
 from symbolic import _generated as gen
 from symbolic.errors import NoEquilibriumError
 
-__all__ = ["sphere_tension_limit", "check_homogeneous_load"]
+__all__ = ["sphere_fold_stretch", "sphere_tension_limit", "check_homogeneous_load"]
 
 
-def sphere_tension_limit(kappa: float) -> float:
-    """The largest tension ``p_ext`` the homogeneous sphere carries (``inf`` if unlimited)."""
+def sphere_fold_stretch(kappa: float) -> float:
+    """The stretch ``a`` at the fold of the homogeneous sphere's load curve in tension, where
+    its physical branch ends (``inf`` if it has none, ``kappa >= 4/729``)."""
     coefficients = np.array([float(c) for c in gen.sphere_fold_polynomial(kappa)])
     coefficients = coefficients[np.flatnonzero(coefficients)[0]:]
     roots = np.roots(coefficients)
     real = roots[np.abs(roots.imag) <= 1e-9 * np.maximum(1.0, np.abs(roots))].real
     folds = real[real > 1.0]
-    if folds.size == 0:
-        return math.inf
-    return float(gen.sphere_pressure(float(folds.min()), kappa))
+    return float(folds.min()) if folds.size else math.inf
+
+
+def sphere_tension_limit(kappa: float) -> float:
+    """The largest tension ``p_ext`` the homogeneous sphere carries (``inf`` if unlimited)."""
+    fold = sphere_fold_stretch(kappa)
+    return math.inf if math.isinf(fold) else float(gen.sphere_pressure(fold, kappa))
 
 
 def check_homogeneous_load(kappa: float, load: float) -> None:
