@@ -297,13 +297,16 @@ def _tension_edge(*, full: bool = False) -> list[MapCell]:
     return cells
 
 
-def _range_edges() -> list[MapCell]:
+def _range_edges(*, full: bool = False) -> list[MapCell]:
     """The edges of the valid ranges (:data:`symbolic.errors.VALID_RANGES`) and of the box
-    ``sigma*`` in ``[-0.6, 0.6]``, ``kappa`` in ``[1e-3, KAPPA_MAX_FULL]``."""
+    ``sigma*`` in ``[-0.6, 0.6]``, ``kappa`` in ``[1e-3, KAPPA_MAX_FULL]``; the quick map leaves
+    out ``kappa = 1e4, sigma* = 0.6`` (its folds make it the slowest cell: 33 s on a loaded
+    machine; ``kappa = 1e3, sigma* = 0.6`` is in the stiff x anisotropic set)."""
     group = "range edges"
+    corners = [(1e-3, 0.15), (1e-3, 0.6), (KAPPA_MAX_FULL, 0.15), (KAPPA_MAX_FULL, -0.6),
+               (1.0, -0.6)] + ([(KAPPA_MAX_FULL, 0.6)] if full else [])
     cells = [make_cell(group, f"kappa = {k:g}, sigma = {s:g}", kappa=k, sigma=s)
-             for k, s in ((1e-3, 0.15), (1e-3, 0.6), (KAPPA_MAX_FULL, 0.15),
-                          (KAPPA_MAX_FULL, -0.6), (KAPPA_MAX_FULL, 0.6), (1.0, -0.6))]
+             for k, s in corners]
     cells += [make_cell(group, f"mu = {sign * MAGNITUDE_MAX:g}", mu=sign * MAGNITUDE_MAX,
                         expect=(outcome,))
               for sign, outcome in ((-1.0, "collapse"), (1.0, "unbounded"))]
@@ -331,14 +334,15 @@ def _wellposed(ells) -> list[MapCell]:
                                               {"kappa": 1e3, "sigma": 0.6}))]
 
 
-def _floors(floors) -> list[MapCell]:
+def _floors(floors, stiff_floors) -> list[MapCell]:
     """Resorption floors from the paper model's ``1e-9`` to a necrotic core that keeps 10 % of
-    its volume, at the base point and at the stiff, strongly anisotropic corner."""
+    its volume, at the base point (``floors``) and at the stiff, strongly anisotropic corner
+    (``stiff_floors``)."""
     group = "resorption floor"
-    return [make_cell(group, f"floor = {floor:g}{where}", necrotic_floor=floor, **changes)
-            for floor in floors
-            for where, changes in (("", {}), (", kappa = 1000, sigma = 0.6",
-                                              {"kappa": 1e3, "sigma": 0.6}))]
+    cells = [make_cell(group, f"floor = {floor:g}", necrotic_floor=floor) for floor in floors]
+    cells += [make_cell(group, f"floor = {floor:g}, kappa = 1000, sigma = 0.6",
+                        necrotic_floor=floor, kappa=1e3, sigma=0.6) for floor in stiff_floors]
+    return cells
 
 
 def _grid_and_time(ns, t_ends) -> list[MapCell]:
@@ -354,7 +358,7 @@ def quick_map() -> list[MapCell]:
             + _stiff_anisotropic(BASE_N) + _tension_edge()
             + _grid_and_time((8, 50, 100), (1.0, 100.0))
             + _range_edges() + _wellposed((0.4, GROWTH_GRADIENT_WELL_POSED, 0.025))
-            + _floors((1e-6, 1e-3, 1e-1))
+            + _floors((1e-6, 1e-3, 1e-1), (1e-3, 1e-1))
             + [make_cell("grid", "N = 1600, sigma = 0", n=1600, sigma=0.0)])
 
 
@@ -364,10 +368,10 @@ def full_map() -> list[MapCell]:
     cells = (_one_at_a_time(BASE_N, full=True) + _corners(BASE_N) + _load_chi_corners(BASE_N)
              + _stiff_anisotropic(BASE_N) + _tension_edge(full=True)
              + _grid_and_time((8, 16, 50, 100, 200, 400), (1.0, 100.0))
-             + _range_edges()
+             + _range_edges(full=True)
              + _wellposed((0.4, 0.2, GROWTH_GRADIENT_WELL_POSED, 0.05, 0.025, 0.0125, 0.00625,
                            0.005))
-             + _floors((1e-6, 1e-4, 1e-3, 1e-2, 1e-1))
+             + _floors((1e-6, 1e-4, 1e-3, 1e-2, 1e-1), (1e-6, 1e-4, 1e-3, 1e-2, 1e-1))
              + [make_cell("grid", "N = 1600, sigma = 0", n=1600, sigma=0.0),
                 make_cell("grid", "N = 1600, well-posed ell = 0.1", n=1600,
                           growth_gradient=GROWTH_GRADIENT_WELL_POSED)])

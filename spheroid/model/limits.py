@@ -16,7 +16,7 @@ import numpy as np
 from symbolic import _generated as gen
 from symbolic.errors import NoEquilibriumError
 
-__all__ = ["sphere_fold_stretch", "sphere_tension_limit", "check_homogeneous_load"]
+__all__ = ["check_homogeneous_load", "sphere_fold_stretch", "sphere_tension_limit"]
 
 
 def sphere_fold_stretch(kappa: float) -> float:
