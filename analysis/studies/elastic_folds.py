@@ -17,6 +17,8 @@ elastic solve relaxes to the state the body snaps to (:meth:`spheroid.model.elas
   (:mod:`spheroid.model.discretization`): the smallest eigenvalue of the mass-scaled Hessian of ``Pi``
   in ``q = log|A|`` (central differences of the exact gradient
   ``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2``) over its largest;
+* under tension, whether the state past the fold is off the physical branch
+  (:class:`~spheroid.model.elastic.TensionLimitPassed`; then only that is reported);
 * what moved: the largest change of ``log|A|`` in the resorbed and in the living cells, and of
   ``V/V0``.
 
@@ -32,7 +34,7 @@ import math
 import numpy as np
 
 from spheroid.model.discretization import LOG3, Discretization, Grid
-from spheroid.model.elastic import EquilibriumSolver
+from spheroid.model.elastic import EquilibriumSolver, TensionLimitPassed
 from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import SolverError
@@ -99,7 +101,12 @@ def first_fold(params: SpheroidParameters, n: int = 25, t_end: float = 1e4) -> d
     except SolverError:
         newton_fails = True
     solver = EquilibriumSolver(disc)
-    snapped = solver.solve(y_past, z, y)
+    try:
+        snapped = solver.solve(y_past, z, y)
+    except TensionLimitPassed as exc:  # the state past the fold is off the physical branch
+        out.update(t_fold=t_star, branch_ends=branch.stats.fallback_at is None,
+                   newton_fails_past_it=newton_fails, tension_limit_passed=str(exc))
+        return out
     resorbed = snapped.lin.log_g < math.log(disc.resorbed_size)
     agree = []
     for start in CORE_STARTS:
@@ -155,6 +162,9 @@ def _main() -> None:
     mark = {True: "same", False: "other", None: "none"}
     for name, params in former_failures():
         f = first_fold(params)
+        if "tension_limit_passed" in f:
+            print(f"| {name} | {f['outcome']} | {f['t_fold']:.6g} | {f['tension_limit_passed']} |")
+            continue
         if not f["fold"] or not f["branch_ends"]:
             print(f"| {name} | {f['outcome']} | no fold | | | | | | | |")
             continue
