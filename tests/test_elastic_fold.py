@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.studies.elastic_folds import first_fold, former_failures
+from analysis.studies.elastic_folds import energy_gradient, first_fold, former_failures
 from spheroid.model.discretization import LOG3, Discretization, Grid
 from spheroid.model.elastic import EquilibriumSolver
 from spheroid.model.parameters import SpheroidParameters
@@ -62,13 +62,6 @@ def _energy(disc, y, q):
                  - disc.load * math.exp(3.0 * lin.rho[-1]) / 3.0)
 
 
-def _energy_gradient(disc, y, q):
-    """``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2`` (``E_j = dPi/dr_j``, the force balances)."""
-    lin = disc.linearize(y, _z_from_q(disc, y, q))
-    force = disc.residual(lin)[0::2] / lin.r_sq
-    return np.exp(lin.log_v) * np.cumsum(force[::-1])[::-1]
-
-
 def test_the_branch_ends_at_a_fold(fold):
     """The smallest singular value of the scaled Jacobian falls by more than 100 (measured: 600)
     between t = 6.0 and t*, and Newton from the branch fails just past it."""
@@ -80,7 +73,7 @@ def test_the_branch_ends_at_a_fold(fold):
         EquilibriumSolver(disc)._newton(y_past, z)
 
 
-def test_force_balances_are_the_energy_gradient(fold, rng):
+def test_force_balances_are_theenergy_gradient(fold, rng):
     """The relaxation descends the energy only if ``E_j = dPi/dr_j``: check the chain rule
     against central differences of ``Pi`` at a perturbed shell state."""
     disc, y, z, _ = fold
@@ -89,7 +82,7 @@ def test_force_balances_are_the_energy_gradient(fold, rng):
     step = 1e-6
     numeric = [(_energy(disc, y, q + step * e) - _energy(disc, y, q - step * e)) / (2 * step)
                for e in np.eye(N)[shell]]
-    np.testing.assert_allclose(_energy_gradient(disc, y, q)[shell], numeric, rtol=1e-6)
+    np.testing.assert_allclose(energy_gradient(disc, y, q)[shell], numeric, rtol=1e-6)
 
 
 def test_solver_finds_the_snapped_state_and_it_is_a_stable_equilibrium(fold):
@@ -111,8 +104,8 @@ def test_solver_finds_the_snapped_state_and_it_is_a_stable_equilibrium(fold):
     # positive definite, in the scaling of each cell's mass
     q = snapped.z[0::2]
     step = 1e-6
-    hess = np.array([(_energy_gradient(disc, y_past, q + step * e)
-                      - _energy_gradient(disc, y_past, q - step * e)) / (2 * step)
+    hess = np.array([(energy_gradient(disc, y_past, q + step * e)
+                      - energy_gradient(disc, y_past, q - step * e)) / (2 * step)
                      for e in np.eye(N)]).T
     mass = np.sqrt(np.exp(lin.log_g + disc.log_volumes))
     scaled = hess / np.outer(mass, mass)

@@ -61,7 +61,7 @@ def _check(cell):
         assert math.isfinite(result[name]), name
 
 
-@settings(max_examples=4, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(cells(n_max=30, max_steps=1500))
 def test_every_run_in_the_box_ends_decided_or_for_a_documented_reason(cell):
     _check(cell)

@@ -3,7 +3,8 @@
 A run of :func:`spheroid.solver.simulate` follows a branch of elastic equilibria ``z(y)``. Where
 the branch folds (a saddle-node: the Jacobian of the force balances becomes singular), BDF-DAE's
 step collapses, the run detours on the nested formulation (``run.stats.fallback_at``) and the
-elastic solve relaxes to the state the body snaps to (:meth:`spheroid.model.elastic.EquilibriumSolver._relax`).
+elastic solve relaxes to the state the body snaps to
+(:meth:`spheroid.model.elastic.EquilibriumSolver._relax`).
 :func:`first_fold` examines the first such point of a run:
 
 * the branch: the smallest singular value of the row-scaled Jacobian at the last state on it
@@ -14,8 +15,8 @@ elastic solve relaxes to the state the body snaps to (:meth:`spheroid.model.elas
   relaxation, no growth path) from starts with the resorbed cells' ``log|A|`` set to
   ``-20, -10, -5, -2, 0``;
 * whether that state is a strict local minimum of the discrete energy ``Pi``
-  (:mod:`spheroid.model.discretization`): the smallest eigenvalue of the mass-scaled Hessian of ``Pi``
-  in ``q = log|A|`` (central differences of the exact gradient
+  (:mod:`spheroid.model.discretization`): the smallest eigenvalue of the mass-scaled Hessian of
+  ``Pi`` in ``q = log|A|`` (central differences of the exact gradient
   ``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2``) over its largest;
 * under tension, whether the state past the fold is off the physical branch
   (:class:`~spheroid.model.elastic.TensionLimitPassed`; then only that is reported);
@@ -70,8 +71,9 @@ def _smallest_singular_value(disc, y, z) -> float:
 
 def _hessian_ratio(disc, y, q, step: float = 1e-6) -> float:
     n = disc.n
-    hess = np.array([(energy_gradient(disc, y, q + step * e) - energy_gradient(disc, y, q - step * e))
-                     / (2 * step) for e in np.eye(n)]).T
+    hess = np.array([(energy_gradient(disc, y, q + step * e)
+                      - energy_gradient(disc, y, q - step * e)) / (2 * step)
+                     for e in np.eye(n)]).T
     mass = np.sqrt(np.exp(y[:n] + 2.0 * y[n:] + disc.log_volumes))
     scaled = hess / np.outer(mass, mass)
     eig = np.linalg.eigvalsh(0.5 * (scaled + scaled.T))

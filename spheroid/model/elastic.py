@@ -16,14 +16,15 @@ Newton's method on the banded system of :mod:`spheroid.model.discretization` wit
   (an overdamped gradient flow of the discrete elastic energy) to the state the body snaps to;
   from a cold start that fails, continuation in the load from ``p_ext = 0``.
 
-Folds. The discrete energy ``Pi`` of :mod:`spheroid.discretization` is bounded below and grows
-without bound as any stretch tends to 0 or infinity (``W >= 0``, and ``-p_ext r_N^3/3 >= 0`` in
-compression), so every growth state has an equilibrium, a minimiser of ``Pi``. A branch of
-equilibria followed in time can still end at a fold (a saddle-node: the Jacobian becomes
-singular): a resorbed core whose radial force ``r^2 T_R`` on the living shell has passed its
-largest value snaps to a far more compressed state (docs/stability_map.md, "Folds of the
-elastic equilibrium"). Newton's method from the old branch cannot reach that state; the
-relaxation can.
+Folds. The discrete energy ``Pi`` of :mod:`spheroid.model.discretization` is bounded below and
+grows without bound as any stretch tends to 0 or infinity (``W >= 0``, and
+``-p_ext r_N^3/3 >= 0`` in compression), so every growth state has an equilibrium, a minimiser
+of ``Pi``. A branch of equilibria followed in time can still end at a fold (a saddle-node: the
+Jacobian becomes singular): a resorbed core whose radial force ``r^2 T_R`` on the living shell
+is not monotone in its volume snaps, crushed further or released (docs/stability_map.md, "Folds
+of the elastic equilibrium"). Newton's method from the old branch cannot reach that state; the
+relaxation can. Under a tension near its limit the state so reached can lie beyond the fold of
+the homogeneous sphere's load curve, off the physical branch: :class:`TensionLimitPassed`.
 
 Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
 """
@@ -238,8 +239,8 @@ class EquilibriumSolver:
         ``E_j(z) + (S_j / tau) (rho_j - rho_j^old) = 0`` (``S_j`` the size of the terms of
         balance ``j``, :meth:`Discretization.residual_and_scale`), by Newton's method from the
         previous step; ``tau`` grows after a success and shrinks after a failure. Since
-        ``E_j = dPi/dr_j`` (the discrete energy of :mod:`spheroid.discretization`), this is the
-        implicit Euler scheme of an overdamped gradient flow of the elastic energy: it descends
+        ``E_j = dPi/dr_j`` (the discrete energy of :mod:`spheroid.model.discretization`), this
+        is the implicit Euler scheme of an overdamped gradient flow of the elastic energy: it descends
         to a local minimum, so past a fold of the branch it was following it finds the state
         the body snaps to.
         """
