@@ -129,3 +129,17 @@ def test_each_former_solver_failure_is_a_fold_past_which_the_body_snaps(name, pa
     assert True in fold["independent_starts"] and False not in fold["independent_starts"]
     assert fold["hessian_ratio"] > 0
     assert fold["max_dq_living"] < 1e-3 and abs(fold["volume_jump"]) < 1e-2
+
+
+@pytest.mark.slow
+def test_a_tension_near_its_limit_snaps_to_the_far_branch():
+    """kappa = 1e-3, 0.99 x the tension limit, sigma* = 0.15: past the fold the relaxation ends
+    on the far branch of the load curve (the edge cell within a factor 2 of the homogeneous
+    sphere's far root, far beyond its fold), a local minimum of the energy; the run says
+    "tension limit passed"."""
+    _, params = former_failures(new_cells=True)[0]
+    fold = first_fold(params)
+    assert fold["outcome"] == "undecided" and "tension limit passed" in fold["reason"]
+    near, far = fold["homogeneous_roots"]
+    assert near < 5.427 < 0.5 * far < fold["max_det_a"] < 2.0 * far
+    assert fold["hessian_ratio"] > 0 and fold["newton_fails_past_it"]

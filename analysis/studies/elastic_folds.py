@@ -23,9 +23,9 @@ elastic solve relaxes to the state the body snaps to
 * what moved: the largest change of ``log|A|`` in the resorbed and in the living cells, and of
   ``V/V0``.
 
-``python -m analysis.studies.elastic_folds`` prints the table for the seven cells of the stability
-map that used to end in a solver failure (docs/stability_map.md, "Folds of the elastic
-equilibrium").
+``python -m analysis.studies.elastic_folds`` prints the tables for the seven cells of the
+stability map that used to end in a solver failure and for the four new cells that failed
+with the old solver too (docs/stability_map.md, "Folds of the elastic equilibrium").
 """
 
 from __future__ import annotations
@@ -80,6 +80,24 @@ def _hessian_ratio(disc, y, q, step: float = 1e-6) -> float:
     return float(eig.min() / eig.max())
 
 
+def _homogeneous_roots(kappa: float, load: float) -> tuple[float, float]:
+    """``|A|`` of the homogeneous sphere at ``p_ext = load``: the root on the physical branch
+    (below the fold of the load curve) and the far root beyond it (``eq:detA-positive-root``)."""
+    from scipy.optimize import brentq
+
+    from spheroid.model.limits import sphere_fold_stretch
+    from symbolic import _generated as gen
+
+    fold = sphere_fold_stretch(kappa)
+    f = lambda a: gen.sphere_pressure(a, kappa) - load
+    # beyond the fold the load falls to a minimum below ``load`` and rises again for good
+    grid = fold * 2.0 ** (np.arange(1, 400) / 8.0)
+    values = np.array([f(a) for a in grid])
+    below = int(np.argmax(values < 0))
+    above = below + int(np.argmax(values[below:] > 0))
+    return brentq(f, 1.0, fold) ** 3, brentq(f, grid[above - 1], grid[above]) ** 3
+
+
 def first_fold(params: SpheroidParameters, n: int = 25, t_end: float = 1e4) -> dict:
     """The first fold of the run at ``params`` on ``n`` cells (module docstring), as plain data;
     ``{"fold": False, ...}`` if the run meets none."""
@@ -107,7 +125,11 @@ def first_fold(params: SpheroidParameters, n: int = 25, t_end: float = 1e4) -> d
         snapped = solver.solve(y_past, z, y)
     except TensionLimitPassed as exc:  # the state past the fold is off the physical branch
         out.update(t_fold=t_star, branch_ends=branch.stats.fallback_at is None,
-                   newton_fails_past_it=newton_fails, tension_limit_passed=str(exc))
+                   newton_fails_past_it=newton_fails, tension_limit_passed=str(exc),
+                   max_det_a=float(np.exp(np.max(exc.state.lin.q))),
+                   volume_jump=float(math.expm1(3.0 * (exc.state.z[-1] - z[-1]))),
+                   homogeneous_roots=_homogeneous_roots(params.kappa, disc.load),
+                   hessian_ratio=_hessian_ratio(disc, y_past, exc.state.z[0::2]))
         return out
     resorbed = snapped.lin.log_g < math.log(disc.resorbed_size)
     agree = []
@@ -135,9 +157,10 @@ def first_fold(params: SpheroidParameters, n: int = 25, t_end: float = 1e4) -> d
     return out
 
 
-def former_failures() -> list[tuple[str, SpheroidParameters]]:
+def former_failures(*, new_cells: bool = False) -> list[tuple[str, SpheroidParameters]]:
     """The seven cells of the quick stability map that ended in a solver failure before the
-    relaxation past folds (N = 25; docs/stability_map.md)."""
+    relaxation past folds (N = 25; docs/stability_map.md); with ``new_cells``, the four cells
+    added to the map since that failed too."""
     from analysis.phase.stability_cells import place_mu
 
     base = {"mu": 2.0, "chi": 6.5, "sigma": 0.15, "kappa": 1.0, "load": -1.0}
@@ -153,19 +176,39 @@ def former_failures() -> list[tuple[str, SpheroidParameters]]:
              ("chi 0, p_ext 0.3, kappa 1000, sigma* 0.6",
               {"chi": 0.0, "load": 0.3, "kappa": 1e3, "sigma": 0.6,
                "mu": place_mu("inside", 0.0, 1e3, 0.3)})]
+    if new_cells:
+        from analysis.phase.stability_cells import tension_limit
+
+        cases = [("kappa 1e-3, p_ext 0.99 x limit, sigma* 0.15",
+                  {"kappa": 1e-3, "load": 0.99 * tension_limit(1e-3)}),
+                 ("kappa 1e4, sigma* 0.15", {"kappa": 1e4}),
+                 ("kappa 1e4, sigma* 0.6", {"kappa": 1e4, "sigma": 0.6}),
+                 ("floor 1e-6, kappa 1000, sigma* 0.6",
+                  {"kappa": 1e3, "sigma": 0.6, "necrotic_floor": 1e-6})]
     return [(name, SpheroidParameters(**{**base, **changes})) for name, changes in cases]
 
 
 def _main() -> None:
+    for new_cells in (False, True):
+        _table(former_failures(new_cells=new_cells))
+        print()
+
+
+def _table(cells) -> None:
     print("| cell | outcome | t* | s_min at t* / at 0.98 t* | Newton past t* | resorbed cells: "
           "log\\|A\\| before -> after | max change of log\\|A\\| in living cells | V jump | "
           "independent starts -20/-10/-5/-2/0 | Hessian min/max |")
     print("|" + "---|" * 10)
     mark = {True: "same", False: "other", None: "none"}
-    for name, params in former_failures():
+    for name, params in cells:
         f = first_fold(params)
         if "tension_limit_passed" in f:
-            print(f"| {name} | {f['outcome']} | {f['t_fold']:.6g} | {f['tension_limit_passed']} |")
+            near, far = f["homogeneous_roots"]
+            print(f"| {name} | undecided (tension limit passed) | {f['t_fold']:.6g} | | "
+                  f"{'fails' if f['newton_fails_past_it'] else 'converges'} | none resorbed; "
+                  f"largest \\|A\\| after: {f['max_det_a']:.4g} (homogeneous sphere at this "
+                  f"load: {near:.3g} on the physical branch, {far:.4g} on the far one) | | "
+                  f"{f['volume_jump']:.3g} | | {f['hessian_ratio']:.2g} |", flush=True)
             continue
         if not f["fold"] or not f["branch_ends"]:
             print(f"| {name} | {f['outcome']} | no fold | | | | | | | |")

@@ -47,7 +47,11 @@ class TensionLimitPassed(SolverError):
     """The branch of equilibria folded under tension and the body snapped off the physical
     branch: a cell is stretched beyond the fold of the homogeneous sphere's load curve
     (:func:`spheroid.model.limits.sphere_fold_stretch`), where a tension beyond the limit load has
-    no equilibrium on the physical branch."""
+    no equilibrium on the physical branch. ``state`` is the :class:`Equilibrium` it snapped to."""
+
+    def __init__(self, message: str, state: Equilibrium | None = None):
+        super().__init__(message)
+        self.state = state
 
 
 @dataclass
@@ -293,7 +297,7 @@ class EquilibriumSolver:
             f"{math.exp(eq.lin.q[worst]):.4g}, beyond the fold |A| = "
             f"{math.exp(self._fold_log_det):.4g} of the homogeneous sphere (kappa = "
             f"{self.disc.params.kappa:g}), and the volume jumps by a factor "
-            f"{math.exp(3.0 * (eq.z[-1] - z_start[-1])):.3g}")
+            f"{math.exp(3.0 * (eq.z[-1] - z_start[-1])):.3g}", eq)
 
     def _from_uniform(self, y: np.ndarray, cause: SolverError) -> Equilibrium:
         """Cold start for a strongly non-uniform growth state (a resorbed core, say): solve the
