@@ -120,7 +120,14 @@ class Linearization:
         """``log|G| = lR + 2 lT`` per cell."""
         return self.l_r + 2.0 * self.l_t
 
+    @property
+    def log_v(self) -> np.ndarray:
+        """``log v_k = log(|A| |G| V0)``, the log current volume of each cell (over ``4 pi``)."""
+        return self.q + self.log_g + self.disc.log_volumes
+
     b = _column(layout.C_B, "``log alpha_theta`` per cell.")
+    u = _column(layout.C_U, "``v_k / (r_{k-1} + r_k)`` per cell.")
+    r_sq = _column(layout.C_R_SQ, "``r_k^2``, the square of the outer node's radius.")
     t_r = _column(layout.C_T_R, "Radial Cauchy stress per cell.")
     t_theta = _column(layout.C_T_T, "Hoop Cauchy stress per cell.")
     m_r = _column(layout.C_M_R, "Mechanical part of ``d lR/dt``.")
