@@ -443,7 +443,7 @@ def cell_calls(draw):
     which = draw(st.sampled_from(["MapCell", "make_cell", "place_mu", "analytic_boundaries",
                                   "tension_limit", "step_budget"]))
     if which == "MapCell":
-        return smap.MapCell, kwargs
+        return smap.MapCell.of, kwargs
     if which == "make_cell":
         kwargs.pop("mu")
         kwargs.setdefault("group", "")
@@ -509,7 +509,8 @@ REFUSALS = [  # (call, the argument its message must name); each raised another 
     (lambda: simulate(n=8, t_end=0.01, accuracy=[]), "accuracy"),
     (lambda: ReducedModel(np.zeros(2)), "model"),
     (lambda: SpheroidParameters(anisotropy=np.zeros(2)), "anisotropy"),
-    (lambda: smap.MapCell(0.0, 1.0, 0.0, 1.0, -1.0, accuracy={}), "accuracy"),
+    (lambda: smap.MapCell.of(mu=0.0, chi=1.0, sigma=0.0, kappa=1.0, load=-1.0, accuracy={}),
+     "accuracy"),
     (lambda: smap.step_budget(10**400), "n"),
     (lambda: smap.tension_limit(1e230), "kappa"),
     (lambda: trajectories("sphere", 1.0, 0.0), "model"),

@@ -77,7 +77,7 @@ SUBSET = [
     make_cell("range edges", "t_end = 1e6", t_end=1e6),
     make_cell("tension limit", "0.99 x limit", kappa=1e-3, load=0.99 * tension_limit(1e-3),
               sigma=0.0),
-    make_cell("well-posed model", "ell = 0.4", growth_gradient=0.4, n=wellposed_n(0.4)),
+    make_cell("well-posed model", "ell = 0.4", length=0.4, n=wellposed_n(0.4)),
     make_cell("resorption floor", "floor = 0.1, kappa = 1000, sigma = 0.6",
               necrotic_floor=0.1, kappa=1e3, sigma=0.6),
 ]
@@ -145,7 +145,7 @@ def test_simulate_names_the_tension_limit():
     """A tension beyond the homogeneous sphere's limit: one clear error naming `load`, with the
     limit the analytic layer reports."""
     limit = tension_limit(1e-3)
-    params = make_cell("", "", kappa=1e-3, load=1.1 * limit).params()
+    params = make_cell("", "", kappa=1e-3, load=1.1 * limit).params
     with pytest.raises(NoEquilibriumError, match=f"`load`.*limit load is {limit:.6g}"):
         simulate(params, n=25, t_end=10.0)
 
@@ -177,7 +177,7 @@ def test_only_project_errors_become_error_cells(monkeypatch):
 
 
 def test_a_non_finite_number_is_reported_as_a_failure(monkeypatch):
-    real = simulate(make_cell("", "").params(), n=8, t_end=0.5)
+    real = simulate(make_cell("", "").params, n=8, t_end=0.5)
     z = real.z.copy()
     z[0, 0] = np.nan
     broken = dataclasses.replace(real, z=z)
@@ -255,7 +255,7 @@ def test_quick_map_covers_the_edges():
 def test_bad_cell_names_the_argument(kwargs, name):
     values = {**BASE, **kwargs}
     with pytest.raises(ParameterError, match=name):
-        MapCell(**values)
+        MapCell.of(**values)
 
 
 def test_bad_map_input_names_the_argument():

@@ -46,7 +46,7 @@ def cells(draw, *, n_max: int, max_steps: int):
     ell = draw(st.one_of(st.just(0.0), st.floats(10.0 / n, 0.4))) if n >= 25 else 0.0
     floor = 10.0 ** draw(st.floats(-9.0, -1.0))
     t_end = 10.0 ** draw(st.floats(0.0, 6.0))
-    return MapCell(mu=mu, chi=chi, sigma=sigma, kappa=kappa, load=load, growth_gradient=ell,
+    return MapCell.of(mu=mu, chi=chi, sigma=sigma, kappa=kappa, load=load, growth_gradient=ell,
                    necrotic_floor=floor, n=n, t_end=t_end, max_steps=max_steps)
 
 
@@ -76,7 +76,7 @@ def test_every_run_in_the_box_ends_decided_or_for_a_documented_reason_wide(cell)
 
 def test_a_tension_beyond_the_limit_is_refused_before_any_step():
     kappa = 1e-3
-    result = run_cell(MapCell(mu=2.0, chi=6.5, sigma=0.15, kappa=kappa,
+    result = run_cell(MapCell.of(mu=2.0, chi=6.5, sigma=0.15, kappa=kappa,
                               load=1.01 * tension_limit(kappa)))
     assert result["outcome"] == "error" and result["error_type"] == "NoEquilibriumError"
     assert "`load`" in result["error"] and result["steps"] is None

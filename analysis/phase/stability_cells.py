@@ -37,7 +37,7 @@ below and just above that limit, and the cell above it must end in a project err
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields, replace
 
 from analysis.reduced.equilibria import sphere_branch_interval
 from analysis.reduced.model import ReducedModel
@@ -55,6 +55,7 @@ from symbolic.errors import (
     N_MAX,
     ParameterError,
     check_choice,
+    check_instance,
     check_int,
     check_real,
 )
@@ -93,9 +94,9 @@ STEPS_PER_CELL = 100
 #: the base point: the paper's Fig. 6 scenario at N = 25
 BASE = {name: getattr(FIG6.params, name) for name in ("mu", "chi", "sigma", "kappa", "load")}
 BASE_N = 25
-#: the fields of a cell that are parameters of the model (:class:`SpheroidParameters`)
-_PHYSICAL = ("mu", "chi", "sigma", "kappa", "load", "growth_gradient", "necrotic_floor")
-#: cells per length of the well-posed model: a grid resolves ``growth_gradient`` with N ell >= 10
+#: the parameters of the model (:class:`SpheroidParameters`), which a cell holds whole
+_PHYSICAL = tuple(f.name for f in fields(SpheroidParameters))
+#: cells per length of the well-posed model: a grid resolves its length ``ell`` with N ell >= 10
 CELLS_PER_LENGTH = 10
 #: distance in mu* of the "far" and the "near" cells from the analytic sigma* = 0 boundaries
 FAR = 5.0
@@ -115,10 +116,9 @@ class MapCell:
 
     Parameters
     ----------
-    mu, chi, sigma, kappa, load : physical parameters (``load`` is ``p_ext``), validated as in
-        :class:`spheroid.model.parameters.SpheroidParameters`.
-    growth_gradient : the length of the well-posed model (0: the paper's local growth law).
-    necrotic_floor : the resorption floor ``|G|_min`` (default ``1e-9``, the paper model's).
+    params : the model and its point (:class:`spheroid.model.parameters.SpheroidParameters`);
+        its fields read as attributes of the cell (``cell.kappa``). :meth:`of` builds a cell
+        from the fields of both as keywords.
     n : grid cells (``>= 8``).
     t_end : end time of the run (it stops earlier at a decided outcome).
     max_steps : step limit, the wall-clock guard (default, or None: :func:`step_budget`).
@@ -129,13 +129,7 @@ class MapCell:
         expectation.
     """
 
-    mu: float
-    chi: float
-    sigma: float
-    kappa: float
-    load: float
-    growth_gradient: float = 0.0
-    necrotic_floor: float = 1e-9
+    params: SpheroidParameters
     n: int = BASE_N
     t_end: float = 1e4
     max_steps: int | None = None
@@ -145,9 +139,7 @@ class MapCell:
     accuracy: str = "default"
 
     def __post_init__(self):
-        params = self.params()
-        for name in _PHYSICAL:
-            object.__setattr__(self, name, getattr(params, name))
+        check_instance("params", self.params, SpheroidParameters)
         object.__setattr__(self, "n", Grid(self.n).n)
         object.__setattr__(self, "t_end", check_real("t_end", self.t_end, lower=0.0,
                                                      lower_open=True))
@@ -163,19 +155,28 @@ class MapCell:
         object.__setattr__(self, "expect", expect)
         preset(self.accuracy)  # validates the name
 
-    def params(self) -> SpheroidParameters:
-        return SpheroidParameters(**{name: getattr(self, name) for name in _PHYSICAL})
+    @classmethod
+    def of(cls, **values) -> "MapCell":
+        """A cell from keywords: the fields of ``SpheroidParameters`` go to ``params``, the
+        others are the cell's."""
+        physics = {k: values.pop(k) for k in list(values) if k in _PHYSICAL}
+        return cls(SpheroidParameters(**physics), **values)
+
+    def __getattr__(self, name):
+        if name in _PHYSICAL:
+            return getattr(self.params, name)
+        raise AttributeError(f"'MapCell' object has no attribute {name!r}")
 
     def key(self) -> dict:
         """The cache key: everything that determines the run, and the solver's fingerprint."""
-        return {**{name: getattr(self, name) for name in _PHYSICAL}, "n": self.n,
+        return {**asdict(self.params), "n": self.n,
                 "t_end": self.t_end, "max_steps": self.max_steps, "method": "BDF-DAE",
                 "accuracy": self.accuracy, "format": _FORMAT,
                 "fingerprint": code_fingerprint("analysis.phase.stability_map")}
 
     def as_dict(self) -> dict:
         return {"group": self.group, "label": self.label,
-                **{name: getattr(self, name) for name in _PHYSICAL}, "n": self.n,
+                **asdict(self.params), "n": self.n,
                 "t_end": self.t_end, "max_steps": self.max_steps, "expect": list(self.expect),
                 "accuracy": self.accuracy}
 
@@ -224,16 +225,19 @@ _EXPECT = {"far_below": ("collapse",), "far_above": ("unbounded",)}
 
 
 def make_cell(group: str, label: str, *, position: str | None = None, expect=None,
-              **changes) -> MapCell:
+              length: float | None = None, **changes) -> MapCell:
     """A cell at the base point with ``changes``; ``position`` places ``mu*`` (then the far
-    positions set the expected outcome, unless ``expect`` is given)."""
+    positions set the expected outcome, unless ``expect`` is given); ``length``: the
+    well-posed model of that length (:meth:`SpheroidParameters.well_posed`)."""
     values = {**BASE, "n": BASE_N, **changes}
     if position is not None:
         values["mu"] = place_mu(position, values["chi"], values["kappa"], values["load"])
         label = f"{label}, mu {position}" if label else f"mu {position}"
         if expect is None:
             expect = _EXPECT.get(position, ())
-    return MapCell(group=group, label=label, expect=() if expect is None else expect, **values)
+    cell = MapCell.of(group=group, label=label, expect=() if expect is None else expect,
+                      **values)
+    return cell if length is None else replace(cell, params=cell.params.well_posed(length))
 
 
 def _one_at_a_time(n: int, *, full: bool) -> list[MapCell]:
@@ -324,10 +328,10 @@ def wellposed_n(ell: float) -> int:
 
 
 def _wellposed(ells) -> list[MapCell]:
-    """The well-posed model (``growth_gradient = ell``, N ell >= 10) at the base point and at
+    """The well-posed model (length ``ell``, N ell >= 10) at the base point and at
     the stiff, strongly anisotropic corner where the paper's model folds."""
     group = "well-posed model"
-    return [make_cell(group, f"ell = {ell:g}{where}", growth_gradient=ell, n=wellposed_n(ell),
+    return [make_cell(group, f"ell = {ell:g}{where}", length=ell, n=wellposed_n(ell),
                       **changes)
             for ell in ells
             for where, changes in (("", {}), (", kappa = 1000, sigma = 0.6",
@@ -374,7 +378,7 @@ def full_map() -> list[MapCell]:
              + _floors((1e-6, 1e-4, 1e-3, 1e-2, 1e-1), (1e-6, 1e-4, 1e-3, 1e-2, 1e-1))
              + [make_cell("grid", "N = 1600, sigma = 0", n=1600, sigma=0.0),
                 make_cell("grid", "N = 1600, well-posed ell = 0.1", n=1600,
-                          growth_gradient=GROWTH_GRADIENT_WELL_POSED)])
+                          length=GROWTH_GRADIENT_WELL_POSED)])
     cells += _one_at_a_time(100, full=False) + _corners(100) + _stiff_anisotropic(100)
     cells += _one_at_a_time(400, full=False) + _corners(400)
     return cells

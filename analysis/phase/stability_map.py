@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -55,6 +55,7 @@ from analysis.phase.stability_cells import (
 )
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
+from spheroid.model.parameters import SpheroidParameters
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError, SizeControlError
 
@@ -108,7 +109,7 @@ def _compute(cell: MapCell) -> dict:
     out = {"status": None, "reason": "", "error": None, "error_type": None, "steps": None,
            "fallback_at": None, "resorbed_region": None}
     try:
-        run = simulate(cell.params(), n=cell.n, t_end=cell.t_end, max_steps=cell.max_steps,
+        run = simulate(cell.params, n=cell.n, t_end=cell.t_end, max_steps=cell.max_steps,
                        accuracy=cell.accuracy)
         final = run.profiles()
     except SizeControlError as exc:  # only the project's own errors; anything else is a bug
@@ -239,8 +240,8 @@ class StabilityMap:
         return not s["non_finite"] and not s["unexpected"]
 
     #: the columns of :meth:`to_records` and :meth:`table`: the cell's fields, then its result
-    COLUMNS = ("group", "label", "mu", "chi", "sigma", "kappa", "load", "growth_gradient",
-               "necrotic_floor", "n", "t_end", "max_steps", "accuracy", "expect", "outcome", "decided", "expected", "reason",
+    COLUMNS = ("group", "label", *(f.name for f in fields(SpheroidParameters)), "n", "t_end",
+               "max_steps", "accuracy", "expect", "outcome", "decided", "expected", "reason",
                "error_type") + _NUMBERS + ("resorbed_region", "steps", "fallback_at",
                                            "seconds", "finite", "nonfinite", "cached")
 
