@@ -81,17 +81,21 @@ def new_figure(figsize):
     return fig
 
 
-def save(fig, path) -> list[Path]:
+def save(fig, path, params=None) -> list[Path]:
     """Write ``<path>.png`` (``DPI``) and ``<path>.pdf``; ``path`` is a stem (a ``.png`` or
-    ``.pdf`` suffix is dropped). Creates the directory. Returns ``[png, pdf]``."""
+    ``.pdf`` suffix is dropped). Creates the directory. Returns ``[png, pdf]``. Both files'
+    metadata carry the figure's name as title, the package version and, with ``params``, the
+    model (:func:`spheroid.provenance.figure_metadata`)."""
+    from spheroid.provenance import figure_metadata
+
     stem = Path(path)
     if stem.suffix.lower() in (".png", ".pdf"):
         stem = stem.with_suffix("")
     stem.parent.mkdir(parents=True, exist_ok=True)
     png = stem.parent / f"{stem.name}.png"
     pdf = stem.parent / f"{stem.name}.pdf"
-    fig.savefig(png, dpi=DPI)
-    fig.savefig(pdf)
+    fig.savefig(png, dpi=DPI, metadata=figure_metadata(stem.name, params, "png"))
+    fig.savefig(pdf, metadata=figure_metadata(stem.name, params, "pdf"))
     return [png, pdf]
 
 

@@ -1,16 +1,19 @@
 """The progress bar of every long computation: a run's time, a sweep's items.
 
-One implementation, :func:`progress_bar`, on tqdm: rate and time left, redrawn at most ten times
-a second, and silent when stderr is not a terminal (a log file or a pipe gets no ``\\r``
-lines). :func:`spheroid.solver.simulate` advances it in simulated time, and
+One implementation, :func:`progress_bar`, on ``tqdm.auto``: rate and time left, redrawn at most
+ten times a second, in a terminal (text on stderr) and in a Jupyter notebook (a widget where
+ipywidgets is installed, else text). It is silent where no one watches: when stderr is neither a
+terminal nor a notebook's (a log file or a pipe gets no ``\\r`` lines), and under pytest.
+:func:`spheroid.solver.simulate` advances it in simulated time, and
 :func:`analysis.runtime.parallel.parallel_map` in finished items.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 
-__all__ = ["progress_bar", "ProgressBar"]
+__all__ = ["progress_bar", "ProgressBar", "watched"]
 
 
 class ProgressBar:
@@ -21,7 +24,8 @@ class ProgressBar:
     total : the value at the end (items, or the end time).
     unit : what is counted (``"it"``, ``"t"``).
     label : text before the bar.
-    enabled : draw at all; a bar is drawn only if this is true and stderr is a terminal.
+    enabled : draw at all; a bar is drawn only if this is true and someone watches
+        (:func:`watched`).
     """
 
     def __init__(self, total: float, *, unit: str = "it", label: str = "",
@@ -30,10 +34,8 @@ class ProgressBar:
         self.value = 0 if integral else 0.0
         self._integral = integral
         self._bar = None
-        if enabled and _stderr_is_terminal():
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=int(total) if integral else float(total), unit=unit,
+        if enabled and watched():
+            self._bar = _tqdm()(total=int(total) if integral else float(total), unit=unit,
                              desc=label or None, file=sys.stderr, mininterval=0.1,
                              dynamic_ncols=True, leave=True,
                              bar_format=None if integral else
@@ -66,9 +68,42 @@ class ProgressBar:
 
 def progress_bar(total: float, *, unit: str = "it", label: str = "",
                  enabled: bool = True) -> ProgressBar:
-    """A :class:`ProgressBar` on stderr (nothing when ``enabled`` is false or stderr is not a
-    terminal)."""
+    """A :class:`ProgressBar` on stderr (nothing when ``enabled`` is false or no one watches,
+    :func:`watched`)."""
     return ProgressBar(total, unit=unit, label=label, enabled=enabled)
+
+
+def watched() -> bool:
+    """Whether a bar is shown: stderr is a terminal or the process is a Jupyter kernel, and
+    the process is not under pytest (``PYTEST_CURRENT_TEST``)."""
+    return not _silenced() and (_stderr_is_terminal() or _in_notebook())
+
+
+def _silenced() -> bool:
+    return "PYTEST_CURRENT_TEST" in os.environ
+
+
+def _in_notebook() -> bool:
+    """Whether this process is a Jupyter (IPython) kernel, without importing IPython."""
+    ipython = sys.modules.get("IPython")
+    if ipython is None or "ipykernel" not in sys.modules:
+        return False
+    try:
+        shell = ipython.get_ipython()
+    except Exception:  # an IPython without a running shell
+        return False
+    return shell is not None and type(shell).__name__ == "ZMQInteractiveShell"
+
+
+def _tqdm():
+    """``tqdm.auto.tqdm``: the notebook widget in Jupyter (where ipywidgets is installed; else
+    text, without tqdm's warning about it), the text bar elsewhere."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from tqdm.auto import tqdm
+    return tqdm
 
 
 def _stderr_is_terminal() -> bool:

@@ -246,10 +246,14 @@ class SpheroidRun:
 
     # ------------------------------------------------------------------ basics
     def save(self, path) -> str:
-        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`); returns it."""
+        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`, with the
+        provenance of :func:`spheroid.provenance.provenance` under ``"provenance"``); returns
+        it."""
         from .io import write_archive
+        from .provenance import provenance
 
         metadata = {"params": asdict(self.params), "n": self.grid.n, "method": self.method,
+                    "provenance": provenance(self.params),
                     "rtol": self.rtol, "atol": self.atol,
                     "outcome_options": asdict(self.outcome_options), "volume0": self.volume0,
                     "outcome": self.outcome, "reason": self.reason, "stats": asdict(self.stats),
@@ -416,18 +420,19 @@ class SpheroidRun:
         return MaterialPoints(*material_paths(self, count, seed))
 
     # ------------------------------------------------------------------ export
-    #: fields of :meth:`to_xarray` over ``(t, cell)``: name -> (Profiles attribute, long name,
-    #: units); the model is non-dimensional (shear modulus 1, lengths in the initial radius,
-    #: time of the growth law)
+    #: fields of :meth:`to_xarray` over ``(t, cell)``: name -> (long name, units). Each name is
+    #: the :class:`Profiles` attribute of the field, so profiles, the dataset and its tables
+    #: (``to_dataframe()``) name a field alike; the model is non-dimensional (shear modulus 1,
+    #: lengths in the initial radius, time of the growth law)
     FIELDS = {
-        "r": ("r", "current radius of the cell centroid", "initial radius"),
-        "T_R": ("t_r", "radial Cauchy stress", "shear modulus"),
-        "T_theta": ("t_theta", "hoop Cauchy stress", "shear modulus"),
-        "det_G": ("det_g", "growth |G|", "1"),
-        "det_A": ("det_a", "elastic volume change |A|", "1"),
-        "alpha_R": ("alpha_r", "radial elastic stretch", "1"),
-        "alpha_theta": ("alpha_theta", "hoop elastic stretch", "1"),
-        "growth_rate": ("growth_rate", "d log|G| / dt", "1 / time"),
+        "r": ("current radius of the cell centroid", "initial radius"),
+        "t_r": ("radial Cauchy stress T_R", "shear modulus"),
+        "t_theta": ("hoop Cauchy stress T_theta", "shear modulus"),
+        "det_g": ("growth |G|", "1"),
+        "det_a": ("elastic volume change |A|", "1"),
+        "alpha_r": ("radial elastic stretch alpha_R", "1"),
+        "alpha_theta": ("hoop elastic stretch alpha_theta", "1"),
+        "growth_rate": ("d log|G| / dt", "1 / time"),
     }
 
     def to_xarray(self):
@@ -435,12 +440,15 @@ class SpheroidRun:
 
         Dimensions ``t`` (the recorded times) and ``cell`` (0 at the centre); coordinates
         ``t``, ``cell`` and ``R`` (initial radius of the cell centroids, over ``cell``). Data
-        variables over ``(t, cell)``: the growth state ``log_gamma_R``, ``log_gamma_theta``
-        and the profiles of :data:`FIELDS` (:meth:`profiles` at every recorded time); over
-        ``t``: ``volume_ratio`` and ``radius`` (the current edge radius). Every variable has
+        variables over ``(t, cell)``: the growth state ``log_gamma_r``, ``log_gamma_theta``
+        and the profiles of :data:`FIELDS` (:meth:`profiles` at every recorded time, under the
+        names of the :class:`Profiles` attributes: ``t_r``, ``det_g``, ...); over ``t``:
+        ``volume_ratio`` and ``radius`` (the current edge radius). Every variable has
         ``long_name`` and ``units`` attributes (non-dimensional: ``units`` names the scale);
-        the dataset's attributes hold the parameters, ``n``, ``method``, ``rtol``, ``atol``,
-        ``outcome``, ``status``, ``message``, ``t_final`` and ``volume0``.
+        the dataset's attributes hold the parameters (``param_mu``, ...), ``n``, ``method``,
+        ``rtol``, ``atol``, ``outcome``, ``status``, ``message``, ``t_final``, ``volume0`` and
+        the provenance (``sizecontrol_version``, ``model``:
+        :func:`spheroid.provenance.provenance`).
 
         Needs xarray (the ``xarray`` extra); ``to_xarray().to_dataframe()`` is the tidy table
         and ``to_netcdf(path)`` a netCDF file.
@@ -455,6 +463,18 @@ class SpheroidRun:
         return to_xarray(self)
 
     # ------------------------------------------------------------------ summaries
+    def __repr__(self) -> str:
+        """A few lines: parameters, model, grid, outcome and size (not the arrays)."""
+        from .display import run_text
+
+        return run_text(self)
+
+    def _repr_html_(self) -> str:
+        """The summary as a small HTML table (Jupyter)."""
+        from .display import run_html
+
+        return run_html(self)
+
     def as_dict(self) -> dict:
         """The JSON form of ``sizecontrol simulate`` (docs/design.md); a finite-horizon run
         (``observe_at``) has its :meth:`horizon` state under ``"horizon"`` too."""
@@ -486,7 +506,11 @@ class SpheroidRun:
     def plot(self, axes=None, *, snapshots: int = 5):
         """Four panels as in the paper's Fig. 6: volume, |G| and |A|, stresses, unloaded stresses.
 
-        Returns the array of Axes.
+        The profiles are drawn at ``snapshots`` recorded times spaced logarithmically
+        (:func:`spheroid.run_views.snapshot_indices`), not at equal times: the transient of the
+        first time unit shows as well as the final state.
+        The figure's title names the parameters and the model
+        (:func:`spheroid.provenance.model_label`). Returns the array of Axes.
         """
         from .run_views import plot
 

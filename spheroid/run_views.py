@@ -13,8 +13,9 @@ from dataclasses import asdict
 import numpy as np
 
 from .discretization import LOG3
+from .provenance import model_label, provenance
 
-__all__ = ["material_paths", "to_xarray", "plot"]
+__all__ = ["material_paths", "to_xarray", "plot", "snapshot_indices"]
 
 
 def material_paths(run, count: int, seed: int):
@@ -53,14 +54,13 @@ def to_xarray(run):
         return np.array([getattr(p, attribute) for p in profiles],
                         dtype=float).reshape(len(profiles), n)
 
-    data = {"log_gamma_R": (("t", "cell"), run.y[:, :n],
+    data = {"log_gamma_r": (("t", "cell"), run.y[:, :n],
                             {"long_name": "log of the radial growth gamma_R", "units": "1"}),
             "log_gamma_theta": (("t", "cell"), run.y[:, n:],
                                 {"long_name": "log of the hoop growth gamma_theta",
                                  "units": "1"})}
-    for name, (attribute, long_name, units) in run.FIELDS.items():
-        data[name] = (("t", "cell"), over(attribute), {"long_name": long_name,
-                                                       "units": units})
+    for name, (long_name, units) in run.FIELDS.items():
+        data[name] = (("t", "cell"), over(name), {"long_name": long_name, "units": units})
     data["volume_ratio"] = ("t", np.asarray(run.volume_ratio, dtype=float),
                             {"long_name": "current volume over initial volume",
                              "units": "1"})
@@ -77,8 +77,11 @@ def to_xarray(run):
              "outcome": run.outcome, "status": int(run.status),
              "status_name": run.status.name, "message": run.reason,
              "t_final": run.t_final, "volume0": run.volume0,
-             "model": "growing spheroid with an energetic cost of growth "
+             "title": "growing spheroid with an energetic cost of growth "
                       "(non-dimensional: shear modulus 1)"}
+    origin = provenance(run.params)
+    attrs["sizecontrol_version"] = origin["version"]
+    attrs["model"] = origin["model"]
     attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in attrs.items()
              if v is not None}
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -94,21 +97,22 @@ def plot(run, axes=None, snapshots: int = 5):
     axes[0].plot(run.t, run.volume_ratio, "k-")
     axes[0].set_xlabel(r"$\hat t$")
     axes[0].set_ylabel(r"$V/V_0$")
-    # snapshots evenly spaced in time; resorbed cells (crushed remnants) are not drawn
-    wanted = np.linspace(run.t[0], run.t[-1], snapshots)
-    picks = np.unique(np.clip(np.searchsorted(run.t, wanted), 0, len(run.t) - 1))
+    # resorbed cells (crushed remnants) are not drawn
+    picks = snapshot_indices(run.t, snapshots)
     colors = plt.cm.viridis(np.linspace(0, 1, len(picks)))
     for color, i in zip(colors, picks):
         p = run.profiles(i)
         keep = p.living
         label = f"t = {run.t[i]:.3g}"
+        axes[0].plot([run.t[i]], [run.volume_ratio[i]], "o", color=color, ms=4)
         axes[1].plot(p.r[keep], p.det_g[keep], "-", color=color, label=label)
         axes[1].plot(p.r[keep], p.det_a[keep], "--", color=color)
         axes[2].plot(p.r[keep], p.t_r[keep], "-", color=color, label=label)
         axes[2].plot(p.r[keep], p.t_theta[keep], "--", color=color)
     axes[1].set_xlabel(r"$\hat r$")
     axes[1].set_ylabel(r"$|\mathbb{G}|$ (solid), $|\mathbb{A}|$ (dashed)")
-    axes[1].legend(fontsize=7)
+    axes[1].legend(fontsize=7, loc="best", title="snapshots (dots in the volume panel)",
+                   title_fontsize=7)
     axes[2].set_xlabel(r"$\hat r$")
     axes[2].set_ylabel(r"$\hat T_R$ (solid), $\hat T_\theta$ (dashed)")
     unloaded = run.unloaded()
@@ -119,4 +123,31 @@ def plot(run, axes=None, snapshots: int = 5):
     axes[3].set_xlabel(r"$\hat r$")
     axes[3].set_ylabel("residual stress (unloaded)")
     axes[3].legend(fontsize=7)
+    p = run.params
+    axes[0].figure.suptitle(rf"$\hat\mu^*={p.mu:g}$, $\hat\chi={p.chi:g}$, "
+                            rf"$\hat\sigma^*={p.sigma:g}$, $\hat\kappa={p.kappa:g}$, "
+                            rf"$\hat p_{{ext}}={p.load:g}$; {model_label(p)}, N = {run.n}: "
+                            f"{run.outcome}", fontsize=9)
     return axes
+
+
+#: the first snapshot after the start, as a share of the run's duration (log spacing)
+FIRST_SNAPSHOT = 1e-3
+
+
+def snapshot_indices(t, count: int) -> np.ndarray:
+    """Indices of about ``count`` recorded times ``t``: the first, then times spaced
+    logarithmically from :data:`FIRST_SNAPSHOT` of the duration (or the first step, if later)
+    to the last. A growing spheroid changes fast in its transient and slowly near its final
+    state, so these fall where the state changes; equal times would all miss the transient.
+    Increasing, no repeats."""
+    t = np.asarray(t, dtype=float)
+    if len(t) <= count:
+        return np.arange(len(t))
+    span = t[-1] - t[0]
+    if not span > 0:
+        return np.array([0, len(t) - 1])
+    first = max(t[1] - t[0], FIRST_SNAPSHOT * span)
+    wanted = t[0] + np.geomspace(first, span, count - 1)
+    picks = np.clip(np.searchsorted(t, wanted), 0, len(t) - 1)
+    return np.unique(np.concatenate(([0], picks, [len(t) - 1])))

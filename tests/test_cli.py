@@ -20,7 +20,7 @@ def test_regions_json_contract(capsys):
                            "--chi", "0", "1", "5", "--json")
     assert status == 0 and err == ""
     payload = json.loads(out)
-    assert set(payload) == {"model", "c_hat", "rows"}
+    assert set(payload) == {"model", "c_hat", "rows", "provenance"}
     assert payload["model"] == "bar"
     assert [row["chi"] for row in payload["rows"]] == [0.0, 1.0, 5.0]
     for row in payload["rows"]:
@@ -32,7 +32,7 @@ def test_fixed_points_json_contract(capsys):
     status, out, _ = run(capsys, "fixed-points", "--model", "sphere", "--kappa", "1", "--load",
                          "-1", "--chi", "6.5", "--mu", "2", "--json")
     payload = json.loads(out)
-    assert status == 0 and set(payload) == {"regime", "fixed_points", "final_size"}
+    assert status == 0 and set(payload) == {"regime", "fixed_points", "final_size", "provenance"}
     assert payload["regime"] == "size_control"
     assert [fp["stable"] for fp in payload["fixed_points"]] == [True, False, True]
     assert payload["final_size"] == payload["fixed_points"][-1]["g"]

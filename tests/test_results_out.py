@@ -65,12 +65,12 @@ def test_status_says_why_the_run_stopped(fig6_run):
 def test_to_xarray_has_named_dimensions_coordinates_and_units(fig6_run, tmp_path):
     ds = fig6_run.to_xarray()
     assert dict(ds.sizes) == {"t": len(fig6_run.t), "cell": 12}
-    assert ds["T_theta"].dims == ("t", "cell") and ds["volume_ratio"].dims == ("t",)
+    assert ds["t_theta"].dims == ("t", "cell") and ds["volume_ratio"].dims == ("t",)
     np.testing.assert_array_equal(ds["t"].values, fig6_run.t)
     np.testing.assert_array_equal(ds["R"].values, fig6_run.grid.centroids)
-    np.testing.assert_array_equal(ds["log_gamma_R"].values, fig6_run.y[:, :12])
+    np.testing.assert_array_equal(ds["log_gamma_r"].values, fig6_run.y[:, :12])
     final = fig6_run.profiles()
-    np.testing.assert_array_equal(ds["T_theta"].isel(t=-1).values, final.t_theta)
+    np.testing.assert_array_equal(ds["t_theta"].isel(t=-1).values, final.t_theta)
     assert all("units" in ds[name].attrs for name in ds.data_vars)
     assert ds.attrs["param_chi"] == FIG6.params.chi and ds.attrs["status_name"] == "END_TIME"
     path = tmp_path / "run.nc"
@@ -78,7 +78,7 @@ def test_to_xarray_has_named_dimensions_coordinates_and_units(fig6_run, tmp_path
     # a plain session that knows nothing of sizecontrol opens it with named dimensions
     script = ("import json, sys, xarray as xr\n"
               "ds = xr.open_dataset(sys.argv[1])\n"
-              "print(json.dumps({'dims': dict(ds['T_R'].sizes), 'units': ds['r'].attrs['units'],"
+              "print(json.dumps({'dims': dict(ds['t_r'].sizes), 'units': ds['r'].attrs['units'],"
               " 'R': ds['R'].dims[0], 'outcome': ds.attrs['outcome']}))\n")
     done = subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True,
                           text=True, timeout=60, check=True)

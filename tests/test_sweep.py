@@ -111,10 +111,12 @@ def test_fn_must_be_callable():
 
 @pytest.fixture
 def terminal(monkeypatch):
-    """stderr taken for a terminal (capsys's is not one)."""
+    """stderr taken for a terminal (capsys's is not one), outside pytest (bars are silent
+    under pytest)."""
     import spheroid.progress
 
     monkeypatch.setattr(spheroid.progress, "_stderr_is_terminal", lambda: True)
+    monkeypatch.setattr(spheroid.progress, "_silenced", lambda: False)
 
 
 @pytest.mark.parametrize("mode", ["serial", "threads"])

@@ -49,7 +49,7 @@ if (_multiprocessing is not None and _multiprocessing.parent_process() is not No
     # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-from ._common import CommandLineError, Parser, error_argument  # noqa: E402
+from ._common import CommandLineError, Parser, add_version, error_argument  # noqa: E402
 
 __all__ = ["main", "build_parser", "GROUPS"]
 
@@ -58,23 +58,36 @@ __all__ = ["main", "build_parser", "GROUPS"]
 GROUPS = {"reduced": ("regions", "fixed-points", "diagrams"), "simulate": ("simulate",),
           "phase": ("boundary", "stability-map"), "figures": ("figures",),
           "studies": ("bench", "tradeoff"), "convergence": ("convergence",)}
+_COMMANDS = frozenset(command for commands in GROUPS.values() for command in commands)
 
 
 def build_parser(command: str | None = None) -> Parser:
     """The parser of ``sizecontrol``: with every subcommand, or, when ``command`` is one of
     :data:`GROUPS`, with the subcommands of its group only (the other groups' modules are not
     imported)."""
-    parser = Parser(prog="sizecontrol", description="The ``sizecontrol`` command line.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    parser = Parser(prog="sizecontrol", description="Collapse, size control or unbounded growth "
+                    "of a growing tissue with an energetic cost of growth (Erlich & Recho): "
+                    "the reduced models, the full spheroid, its phase boundaries and the "
+                    "paper's figures. Every command takes --json.")
+    add_version(parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser,
+                                metavar="COMMAND")
     groups = [name for name, commands in GROUPS.items() if command in commands] or list(GROUPS)
     for name in groups:
         importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
-def _fail(message: str, status: int, as_json: bool) -> int:
-    """Print the error line on stderr (and its JSON object on stdout with ``--json``)."""
+def _fail(message: str, status: int, as_json: bool, prog: str | None = None) -> int:
+    """Print the error line on stderr (and its JSON object on stdout with ``--json``).
+
+    One style for every error, whoever found it (the parser, a handler, the library):
+    ``error: sizecontrol COMMAND: what is wrong``, naming the flag (``argument --mu: ...``) or
+    the argument in backticks (```mu` must be ...``); ``prog=None`` (an interruption) prints
+    the message alone."""
     message = " ".join(str(message).split())  # one line, whatever the exception carried
+    if prog is not None and not message.startswith("sizecontrol"):
+        message = f"{prog}: {message}"
     if as_json:
         print(json.dumps({"error": message, "argument": error_argument(message)}), flush=True)
     print(f"error: {message}", file=sys.stderr, flush=True)
@@ -110,6 +123,7 @@ def main(argv=None) -> int:
     debug = bool(os.environ.get("SIZECONTROL_DEBUG"))
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
+    prog = "sizecontrol" + (f" {argv[0]}" if argv and argv[0] in _COMMANDS else "")
     previous = signal.getsignal(signal.SIGINT)
     previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
     if previous is signal.default_int_handler:  # leave a handler installed by the caller alone
@@ -126,15 +140,15 @@ def main(argv=None) -> int:
             args = build_parser(argv[0] if argv else None).parse_args(argv)
             args.handler(args)
     except CommandLineError as exc:
-        return _fail(str(exc), 2, as_json)
+        return _fail(str(exc), 2, as_json, prog)
     except ParameterError as exc:
         if debug:
             raise
-        return _fail(str(exc), 2, as_json)
+        return _fail(str(exc), 2, as_json, prog)
     except SizeControlError as exc:
         if debug:
             raise
-        return _fail(str(exc), 1, as_json)
+        return _fail(str(exc), 1, as_json, prog)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, as_json)
     except BrokenPipeError:
@@ -145,7 +159,7 @@ def main(argv=None) -> int:
         if debug:
             raise
         return _fail(f"internal error ({type(exc).__name__}: {exc}); rerun with "
-                     "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json)
+                     "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json, prog)
     finally:
         if signal.getsignal(signal.SIGINT) is _interrupt:
             signal.signal(signal.SIGINT, previous)

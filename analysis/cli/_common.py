@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -21,8 +22,9 @@ import sys
 from spheroid.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
-           "add_cache", "add_workers", "workers", "save_figure", "count", "positive", "output_file", "output_folder", "FIGURE_EXTENSIONS",
-           "error_argument"]
+           "add_cache", "add_workers", "workers", "save_figure", "count", "positive",
+           "output_file", "output_folder", "FIGURE_EXTENSIONS", "error_argument", "add_version",
+           "number_or_range", "Concatenate", "add_csv", "write_csv", "RANGE_MAX"]
 
 #: file extensions of ``--plot`` (formats of matplotlib's Agg, PDF, SVG and PS backends)
 FIGURE_EXTENSIONS = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
@@ -32,18 +34,32 @@ class CommandLineError(Exception):
     """Bad usage detected by the parser; carries one line."""
 
 
+#: a range ``START:STOP:STEP`` of :func:`number_or_range` (three numbers in any notation)
+_RANGE = re.compile(r"^\s*([^:\s]+)\s*:\s*([^:\s]+)\s*:\s*([^:\s]+)\s*$")
+#: the most values a range may give
+RANGE_MAX = 10_000
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
 class _NumberMatcher:
     """Stands in for argparse's negative-number pattern: any token that ``float()`` reads
-    (``-1e-3``, ``-inf``, ``-.5``) is a value. argparse's own pattern knows only ``-1`` and
-    ``-1.5`` and takes ``-1e-3`` for an unknown flag."""
+    (``-1e-3``, ``-inf``, ``-.5``), or a range ``START:STOP:STEP`` of such numbers, is a value.
+    argparse's own pattern knows only ``-1`` and ``-1.5`` and takes ``-1e-3`` for an unknown
+    flag."""
 
     @staticmethod
     def match(token: str) -> bool:
-        try:
-            float(token)
-        except ValueError:
-            return False
-        return True
+        if _is_number(token):
+            return True
+        found = _RANGE.match(token)
+        return bool(found) and all(_is_number(part) for part in found.groups())
 
 
 def _terminal_columns() -> int:
@@ -70,17 +86,99 @@ class _Formatter(argparse.HelpFormatter):
         super().__init__(prog, indent_increment, max_help_position, width)
 
 
+def _suggestion(word: str, candidates) -> str:
+    """`` (did you mean X?)`` for the closest of ``candidates`` to ``word`` (difflib), or ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
 class Parser(argparse.ArgumentParser):
-    """An :class:`argparse.ArgumentParser` whose errors are one line (no usage block) and that
-    reads every number, negative ones in any notation included, as a value."""
+    """An :class:`argparse.ArgumentParser` for people: errors are one line (no usage block),
+    every number (negative ones in any notation, ranges ``START:STOP:STEP``) is a value, flags
+    are never abbreviated (``--sig`` is not ``--sigma``), a flag given twice is an error, and an
+    unknown command, choice or flag is answered with the closest known one (``did you mean``)."""
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("formatter_class", _Formatter)
+        kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NumberMatcher()
 
     def error(self, message):
-        raise CommandLineError(f"{self.prog}: {message}")
+        raise CommandLineError(f"{self.prog}: {self._with_suggestion(message)}")
+
+    def parse_known_args(self, args=None, namespace=None):
+        args = sys.argv[1:] if args is None else list(args)
+        self._refuse_repeated_flags(args)
+        namespace, extras = super().parse_known_args(args, namespace)
+        if extras and not any(isinstance(a, argparse._SubParsersAction) for a in self._actions):
+            # a (sub)command's own leftovers: name them here, with this command's flags
+            self.error(self._unrecognized(extras))
+        return namespace, extras
+
+    def _flag(self, token: str):
+        """The action of ``token`` if it is one of this parser's flags (``--mu`` or
+        ``--mu=1``), else None."""
+        if not token.startswith("-") or self._negative_number_matcher.match(token):
+            return None
+        return self._option_string_actions.get(token.split("=", 1)[0])
+
+    def _refuse_repeated_flags(self, args) -> None:
+        """A flag given twice is an error (argparse would keep the last value silently)."""
+        seen = {}
+        commands = any(isinstance(a, argparse._SubParsersAction) for a in self._actions)
+        for token in args:
+            if token == "--" or (commands and not token.startswith("-")):
+                break  # the rest is a positional's, or the (sub)command's to check
+            action = self._flag(token)
+            if action is None or isinstance(action, (argparse._AppendAction,
+                                                     argparse._CountAction)):
+                continue
+            if id(action) in seen:
+                self.error(f"argument {'/'.join(action.option_strings)}: given more than once")
+            seen[id(action)] = token
+
+    def _unrecognized(self, extras) -> str:
+        """The error for leftover tokens: an unknown flag by name with the closest known one."""
+        flags = [t for t in extras if t.startswith("-") and not self._negative_number_matcher.match(t)]
+        if not flags:
+            return f"unrecognized arguments: {' '.join(extras)}"
+        flag = flags[0].split("=", 1)[0]
+        known = [s for s in self._option_string_actions if s.startswith("--")]
+        return f"argument {flag}: unknown flag{_suggestion(flag, known)}"
+
+    def _with_suggestion(self, message: str) -> str:
+        """argparse's ``invalid choice: 'X'`` with the closest choice (commands included)."""
+        found = re.search(r"invalid choice: '([^']*)'", message)
+        if not found or "did you mean" in message:
+            return message
+        choices = set()
+        for action in self._actions:
+            if action.choices is not None:
+                choices.update(str(c) for c in action.choices)
+        return f"{message}{_suggestion(found.group(1), choices)}"
+
+
+class _Version(argparse.Action):
+    """``--version``: the package version (:func:`spheroid.provenance.package_version`), looked
+    up only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="print the version of sizecontrol and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from spheroid.provenance import package_version
+
+        print(f"sizecontrol {package_version()}")
+        parser.exit()
+
+
+def add_version(p: argparse.ArgumentParser) -> None:
+    """``--version`` of the top-level parser."""
+    p.add_argument("--version", action=_Version)
 
 
 def error_argument(message: str) -> str | None:
@@ -181,13 +279,101 @@ def output_folder(text: str) -> str:
     return text
 
 
-def emit(payload: dict, as_json: bool, table) -> None:
-    """Print ``payload`` as one JSON object, or as ``table(payload)`` for a person."""
+def emit(payload: dict, as_json: bool, table, *, params=None) -> None:
+    """Print ``payload`` as one JSON object, or as ``table(payload)`` for a person.
+
+    Either form says where it came from (:func:`spheroid.provenance.provenance` of ``params``,
+    the model the command ran, or the version alone): the JSON object under ``"provenance"``,
+    the table in a first line ``sizecontrol VERSION, MODEL``.
+    """
+    from spheroid.provenance import provenance
+
+    payload.setdefault("provenance", provenance(params))
     if as_json:
         # allow_nan=False: a NaN or infinity must never reach the output silently
         print(json.dumps(payload, allow_nan=False))
     else:
-        print(table(payload))
+        info = payload["provenance"]
+        first = f"sizecontrol {info['version']}" + (f", {info['model']}" if "model" in info
+                                                    else "")
+        print(first + "\n" + table(payload))
+
+
+def number_or_range(text: str) -> list[float]:
+    """An argparse ``type``: a number (``[x]``) or an inclusive range ``START:STOP:STEP``
+    (``1:8:0.5`` is ``1, 1.5, ..., 8``; the stop is included when the steps reach it to within
+    round-off); ``STEP > 0``, ``STOP >= START``, at most :data:`RANGE_MAX` values. The values'
+    own ranges are checked where they are used."""
+    found = _RANGE.match(text)
+    if found is None:
+        try:
+            return [float(text)]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number or a range START:STOP:STEP, got "
+                                             f"{text!r}") from None
+    try:
+        start, stop, step = (float(part) for part in found.groups())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"range {text!r}: START, STOP and STEP must be "
+                                         "numbers") from None
+    if not all(map(math.isfinite, (start, stop, step))):
+        raise argparse.ArgumentTypeError(f"range {text!r}: START, STOP and STEP must be finite")
+    if step <= 0:
+        raise argparse.ArgumentTypeError(f"range {text!r}: STEP must be > 0, got {step:g}")
+    if stop < start:
+        raise argparse.ArgumentTypeError(f"range {text!r}: STOP must be >= START")
+    steps = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9)
+    if steps + 1 > RANGE_MAX:
+        raise argparse.ArgumentTypeError(f"range {text!r} has {steps + 1} values, more than "
+                                         f"{RANGE_MAX}")
+    # 12 significant digits: 0.1:0.3:0.1 is 0.1, 0.2, 0.3, not 0.30000000000000004
+    return [float(f"{start + i * step:.12g}") for i in range(steps + 1)]
+
+
+number_or_range.__name__ = "number"
+
+
+class Concatenate(argparse.Action):
+    """The action of a ``nargs="+"`` flag whose ``type`` gives lists (:func:`number_or_range`):
+    the values are the lists joined, in the order given."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, [x for value in values for x in value])
+
+
+def add_csv(p: argparse.ArgumentParser) -> None:
+    """``--csv PATH``: also write the command's table (one row per record) as CSV."""
+    p.add_argument("--csv", type=output_file(".csv"), default=None, metavar="PATH",
+                   help="also write the table as CSV (one row per record, with the model and "
+                   "the version in every row)")
+
+
+def write_csv(path: str, records: list[dict], columns=None) -> str:
+    """Write ``records`` (flat dicts) to the CSV file ``path`` through a temporary file in the
+    same folder renamed into place (a failed write keeps the old file); returns ``path``.
+    ``columns`` default to the keys of the first record; ``None`` is an empty cell."""
+    import csv
+    import tempfile
+
+    from symbolic.errors import ParameterError
+
+    columns = list(columns if columns is not None else (records[0] if records else ()))
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        with tempfile.NamedTemporaryFile("w", dir=folder, prefix=".tmp-", suffix=".csv",
+                                         delete=False, newline="", encoding="utf-8") as handle:
+            try:
+                writer = csv.DictWriter(handle, fieldnames=columns, extrasaction="ignore")
+                writer.writeheader()
+                writer.writerows(records)
+            except BaseException:
+                handle.close()
+                os.unlink(handle.name)
+                raise
+        os.replace(handle.name, path)
+    except OSError as exc:
+        raise ParameterError(f"`csv`: cannot write {path} ({exc.strerror or exc})") from None
+    return path
 
 
 def fmt(value) -> str:
@@ -254,13 +440,21 @@ def add_cache(p: argparse.ArgumentParser) -> None:
                    "or the platform cache folder, e.g. ~/.cache/sizecontrol)")
 
 
-def save_figure(figure, path: str, **savefig) -> None:
-    """Write a matplotlib figure made by a ``plot()`` method to ``path`` and close it."""
+def save_figure(figure, path: str, *, title: str = "sizecontrol", params=None,
+                **savefig) -> None:
+    """Write a matplotlib figure made by a ``plot()`` method to ``path`` and close it; the
+    file's metadata name ``title``, the version and the model of ``params``
+    (:func:`spheroid.provenance.figure_metadata`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from spheroid.provenance import figure_metadata
+
+    metadata = figure_metadata(title, params, os.path.splitext(path)[1])
+    if metadata is not None:
+        savefig.setdefault("metadata", metadata)
     figure.savefig(path, dpi=150, **savefig)
     plt.close(figure)
 

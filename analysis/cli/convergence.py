@@ -8,12 +8,14 @@ from symbolic.errors import N_MAX
 from ._common import (
     CommandLineError,
     add_cache,
+    add_csv,
     add_json,
     add_model_variants,
     count,
     emit,
     model_kwargs,
     positive,
+    write_csv,
 )
 
 __all__ = ["register"]
@@ -91,9 +93,13 @@ def _convergence(args) -> None:
             lines.append(f"boundary n={point['n']}: resorbed share {point['share']:g} at "
                          f"T = {point['observe_at']:g}: mu* = {where}, {point['runs']} runs; "
                          f"{point['reason']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines)
 
-    emit(payload, args.json, table)
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, result.to_records())
+
+    emit(payload, args.json, table, params=params)
 
 
 def register(sub) -> None:
@@ -145,5 +151,6 @@ def register(sub) -> None:
     p.add_argument("--rtol", type=positive, default=None,
                    help="relative tolerance of every run (default from simulate's preset)")
     add_cache(p)
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_convergence)

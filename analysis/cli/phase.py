@@ -11,8 +11,10 @@ from symbolic.errors import N_MAX
 from ._common import (
     FIGURE_EXTENSIONS,
     CommandLineError,
+    Concatenate,
     add_accuracy,
     add_cache,
+    add_csv,
     add_json,
     add_model_variants,
     add_workers,
@@ -21,10 +23,12 @@ from ._common import (
     flag_lines,
     fmt,
     model_kwargs,
+    number_or_range,
     output_file,
     positive,
     save_figure,
     workers,
+    write_csv,
 )
 
 __all__ = ["register"]
@@ -73,18 +77,22 @@ def _boundary(args) -> None:
 
             rows = continuation_rows(problem, args.chi, cache=cache, jobs=jobs,
                                      executor=executor, progress=not args.json)
+            records = rows.to_records()
         else:
             sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=jobs,
                                    executor=executor, progress=not args.json,
                                    survival=args.survival, strategy=args.method)
-            rows = sweep.rows()
+            rows, records = sweep.rows(), sweep.to_records()
         if args.plot:
-            save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
+            save_figure(sweep.plot().figure, args.plot, bbox_inches="tight",
+                        title=f"sizecontrol boundary: {sweep.label()}", params=problem)
     sides = ("collapse",) if args.method == "continuation" else (
         ("collapse", "survival", "unbounded") if args.survival else ("collapse", "unbounded"))
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
                "tol": args.tol, "method": args.method, "rows": rows,
                "not_grid_converged": _line_flags(problem, sides)}
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, records)
 
     def cell(value):  # None: not determined (undecided, or not offered by the method)
         return "n/a" if value is None else fmt(value)
@@ -100,9 +108,10 @@ def _boundary(args) -> None:
                 lines.append(f"{'':>8} survival (half alive): {cell(r['mu_survival'])}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
-    emit(payload, args.json, table)
+    emit(payload, args.json, table, params=problem)
 
 
 def _horizon_boundary(args, problem, cache) -> None:
@@ -119,6 +128,15 @@ def _horizon_boundary(args, problem, cache) -> None:
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
                "tol": args.tol, "observe_at": args.observe_at, "resorbed_share": share,
                "rows": rows, "not_grid_converged": _line_flags(problem, ("horizon",))}
+    if args.csv:
+        from spheroid.provenance import provenance
+
+        origin = provenance(problem)
+        flat = [{**{k: v for k, v in row.items() if k not in ("bracket", "fractions",
+                                                                "history")},
+                 "bracket_lo": row["bracket"][0], "bracket_hi": row["bracket"][1],
+                 "kappa": problem.kappa, "load": problem.load, **origin} for row in rows]
+        payload["csv"] = write_csv(args.csv, flat)
 
     def table(p):
         lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']}: "
@@ -133,9 +151,10 @@ def _horizon_boundary(args, problem, cache) -> None:
                          f"{r['seconds']:>9.3g}")
             if r["status"] != "converged":
                 lines.append(f"{'':>8} {r['status']}: {r['reason']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
-    emit(payload, args.json, table)
+    emit(payload, args.json, table, params=problem)
 
 
 def _line_flags(problem, sides) -> dict:
@@ -188,7 +207,9 @@ def register(sub) -> None:
     fig6 = FIG6.params
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
     p.add_argument("--sigma", type=float, required=True, help="deviatoric homeostatic stress")
-    p.add_argument("--chi", type=float, nargs="+", required=True, help="growth penalties")
+    p.add_argument("--chi", type=number_or_range, nargs="+", action=Concatenate, required=True,
+                   metavar="CHI", help="growth penalties: values, or ranges START:STOP:STEP "
+                   "with the stop included (0:10:0.5)")
     p.add_argument("--kappa", type=float, default=fig6.kappa,
                    help=f"bulk/shear modulus (default {fig6.kappa:g})")
     p.add_argument("--load", type=float, default=fig6.load,
@@ -202,8 +223,8 @@ def register(sub) -> None:
     add_workers(p)
     p.add_argument("--method", choices=STRATEGIES + ("continuation",), default=STRATEGIES[0],
                    help=f"a verified bracket of long-time outcomes, searched by {STRATEGIES[0]} "
-                   "steps on a per-run indicator with warm starts along chi (default) or by "
-                   "bisection; or steady-state continuation to the collapse fold")
+                   "steps on a per-run indicator (default) or by bisection, every chi started "
+                   "from the analytic line; or steady-state continuation to the collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
                    "half of the body alive; grid-robust for sigma* != 0)")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",
@@ -216,6 +237,7 @@ def register(sub) -> None:
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_boundary)
 

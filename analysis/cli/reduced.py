@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
-from ._common import add_json, emit, fmt, output_folder
+from ._common import (
+    Concatenate,
+    add_csv,
+    add_json,
+    emit,
+    fmt,
+    number_or_range,
+    output_folder,
+    write_csv,
+)
 
 __all__ = ["register"]
 
@@ -24,12 +33,16 @@ def _regions(args) -> None:
     model = _model(args)
     diagram = regions(model, args.chi)
     payload = {"model": model.model, "c_hat": model.c_hat, "rows": diagram.rows()}
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, diagram.to_records())
 
     def table(p):
         lines = [f"{model.describe()}: c_hat = {fmt(p['c_hat'])}",
                  f"{'chi':>12} {'mu_collapse':>18} {'mu_unbounded':>18}"]
         lines += [f"{fmt(r['chi']):>12} {fmt(r['mu_collapse']):>18} "
                   f"{fmt(r['mu_unbounded']):>18}" for r in p["rows"]]
+        if "csv" in p:
+            lines.append(f"csv: {p['csv']}")
         return "\n".join(lines)
 
     emit(payload, args.json, table)
@@ -70,7 +83,10 @@ def _add_model_flags(p, *, many_chi: bool) -> None:
     p.add_argument("--load", type=float, default=None,
                    help="F_ext for the bar, p_ext for the sphere; < 0 compresses (default 0)")
     if many_chi:
-        p.add_argument("--chi", type=float, nargs="+", required=True, help="growth penalties")
+        p.add_argument("--chi", type=number_or_range, nargs="+", action=Concatenate,
+                       required=True, metavar="CHI", help="growth penalties: values, or ranges "
+                       "START:STOP:STEP with the stop included (0:10:0.5)")
+        add_csv(p)
     else:
         p.add_argument("--chi", type=float, required=True, help="growth penalty")
     add_json(p)

@@ -34,14 +34,15 @@ def _simulate(args) -> None:
                    accuracy=args.accuracy, progress=not args.json)
     payload = run.as_dict()
     if args.plot:
-        save_figure(run.plot()[0].figure, args.plot)
+        save_figure(run.plot()[0].figure, args.plot, title="sizecontrol simulate", params=params)
         payload["plot"] = args.plot
     if args.save:
         payload["save"] = run.save(args.save)
 
     def table(p):
         lines = [f"spheroid: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
-                 f"kappa={args.kappa:g} p_ext={args.load:g}, n={p['n']}, {args.method}",
+                 f"kappa={args.kappa:g} p_ext={args.load:g}, n={p['n']}, {args.method}, "
+                 f"{p['provenance']['model']}",
                  f"outcome: {p['outcome']} at t = {p['t_final']:.6g} ({p['reason']})",
                  f"volume ratio V/V0: {p['volume_ratio']:.10g}",
                  f"hoop stress at the edge: {p['hoop_stress_edge']:.6g}",
@@ -60,7 +61,7 @@ def _simulate(args) -> None:
             lines.append(f"saved: {p['save']}")
         return "\n".join(lines)
 
-    emit(payload, args.json, table)
+    emit(payload, args.json, table, params=params)
 
 
 def register(sub) -> None:

@@ -30,6 +30,7 @@ from analysis.reduced.regions import as_chi_array
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map
+from spheroid.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import check_instance
 
 __all__ = ["ContinuationRows", "continuation_point", "continuation_rows"]
@@ -67,7 +68,7 @@ class ContinuationRows(list):
 
     #: the columns of :meth:`to_records` and :meth:`table`
     COLUMNS = ("chi", "mu_collapse", "mu_unbounded", "status", "kind", "mu_first_fold",
-               "message", "runs", "seconds", "sigma", "kappa", "load", "n")
+               "message", "runs", "seconds", "sigma", "kappa", "load", "n") + PROVENANCE_COLUMNS
 
     def __init__(self, rows, problem: BoundaryProblem):
         super().__init__(rows)
@@ -77,15 +78,38 @@ class ContinuationRows(list):
         """One flat dict per ``chi`` with the keys :data:`COLUMNS`: scalars only (``None`` where
         the method gives no value: ``mu_unbounded`` always, ``mu_collapse`` at a local fold),
         ready for ``pandas.DataFrame(records)`` or a CSV writer; ``sigma``, ``kappa``, ``load``
-        and ``n`` are the problem's."""
+        and ``n`` are the problem's, then its provenance (model fields and version,
+        :func:`spheroid.provenance.provenance`)."""
         p = self.problem
-        fixed = {"sigma": p.sigma, "kappa": p.kappa, "load": p.load, "n": p.n}
+        fixed = {"sigma": p.sigma, "kappa": p.kappa, "load": p.load, "n": p.n,
+                 **provenance(p)}
         return [{**{name: row.get(name) for name in self.COLUMNS[:9]}, **fixed} for row in self]
 
     def table(self) -> dict[str, list]:
         """:meth:`to_records` as a dict of columns (``{"chi": [...], "status": [...], ...}``)."""
         records = self.to_records()
         return {name: [r[name] for r in records] for name in self.COLUMNS}
+
+    #: the columns a repr shows
+    SHOWN = ("chi", "mu_collapse", "status", "kind", "runs")
+
+    def _title(self) -> str:
+        from spheroid.provenance import model_label
+
+        p = self.problem
+        return (f"ContinuationRows(sigma={p.sigma:g}, kappa={p.kappa:g}, load={p.load:g}; "
+                f"{model_label(p)}, N = {p.n}; {len(self)} rows)")
+
+    def __repr__(self) -> str:
+        """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
+        from spheroid.display import records_text
+
+        return records_text(self._title(), self.to_records(), self.SHOWN)
+
+    def _repr_html_(self) -> str:
+        from spheroid.display import records_html
+
+        return records_html(self._title(), self.to_records(), self.SHOWN)
 
 
 def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | None = None,

@@ -16,9 +16,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from analysis.reduced.model import ReducedModel
-from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
+from analysis.reduced.regions import as_chi_array, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
+from spheroid.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
     check_choice,
@@ -92,7 +93,7 @@ class BoundarySweep:
     #: the columns of :meth:`to_records` and :meth:`table`
     COLUMNS = ("chi", "side", "mu", "bracket_lo", "bracket_hi", "status", "reason", "runs",
                "cached_runs", "seconds", "tol", "upper_resorbed_fraction",
-               "upper_resorbed_region", "sigma", "kappa", "load", "n")
+               "upper_resorbed_region", "sigma", "kappa", "load", "n") + PROVENANCE_COLUMNS
 
     def to_records(self) -> list[dict]:
         """One flat dict per boundary point (``chi`` in the order given, then the sides
@@ -100,9 +101,11 @@ class BoundarySweep:
         scalars only (``None`` where undecided), ready for ``pandas.DataFrame(records)`` or a
         CSV writer. ``mu`` is the boundary (the middle of the final bracket
         ``[bracket_lo, bracket_hi]``); ``sigma``, ``kappa``, ``load`` and ``n`` are the
-        problem's.
+        problem's, and the model fields and the version are its provenance
+        (:func:`spheroid.provenance.provenance`), so that records of two models stay apart.
         """
         problem = self.problem
+        origin = provenance(problem)
         out = []
         for chi in self.chi:
             for side in ("collapse", "survival", "unbounded"):
@@ -117,13 +120,32 @@ class BoundarySweep:
                             "upper_resorbed_fraction": point.upper_resorbed_fraction,
                             "upper_resorbed_region": point.upper_resorbed_region,
                             "sigma": problem.sigma, "kappa": problem.kappa,
-                            "load": problem.load, "n": problem.n})
+                            "load": problem.load, "n": problem.n, **origin})
         return out
 
     def table(self) -> dict[str, list]:
         """:meth:`to_records` as a dict of columns (``{"chi": [...], "side": [...], ...}``)."""
         records = self.to_records()
         return {name: [r[name] for r in records] for name in self.COLUMNS}
+
+    #: the columns a repr shows
+    SHOWN = ("chi", "side", "mu", "status", "runs")
+
+    def _title(self) -> str:
+        p = self.problem
+        return (f"BoundarySweep(sigma={p.sigma:g}, kappa={p.kappa:g}, load={p.load:g}; "
+                f"{self.label()}; {len(self.points)} points, {self.seconds:.3g} s)")
+
+    def __repr__(self) -> str:
+        """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
+        from spheroid.display import records_text
+
+        return records_text(self._title(), self.to_records(), self.SHOWN)
+
+    def _repr_html_(self) -> str:
+        from spheroid.display import records_html
+
+        return records_html(self._title(), self.to_records(), self.SHOWN)
 
     def rows(self) -> list[dict]:
         out = []
@@ -145,14 +167,38 @@ class BoundarySweep:
             out.append(row)
         return out
 
-    def plot(self, ax=None, *, mu_range=None, chi_max=None, point=None):
-        """Region diagram with the numeric boundaries (solid) over the analytic ``sigma* = 0``
-        lines (dashed), regions coloured as in Fig. 7; returns the Axes."""
+    def plot(self, ax=None, *, mu_range=None, chi_max=None, point=None, label=None,
+             color=None, fill=None, legend=True):
+        """Region diagram with the numeric boundaries (lines with dots) over the analytic
+        ``sigma* = 0`` lines (dashed), regions coloured as in Fig. 7; returns the Axes.
+
+        Sweeps compose: a second sweep drawn on the same Axes (another model, another grid)
+        fills only its own size-control band, hatched and translucent, so the first stays
+        visible; the analytic lines are drawn once and the legend has every entry once
+        (:mod:`analysis.reduced.overlay`).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes or None (a new figure).
+        mu_range : ``(mu_min, mu_max)``; default frames the lines with a margin.
+        chi_max : top of the vertical axis; default ``max(chi)``.
+        point : a ``(mu, chi)`` pair to mark with a black dot.
+        label : legend entry of the numeric lines (default: the model, :meth:`label`).
+        color : colour of the lines (default: black, then the overlay colours).
+        fill : ``"regions"``, ``"band"`` or False (default: ``"regions"`` on an empty Axes,
+            ``"band"`` over another diagram).
+        legend : draw the Axes' legend.
+        """
         import matplotlib.pyplot as plt
+
+        from analysis.reduced.overlay import GID, default_color, draw_diagram, has_diagram, \
+            one_legend
 
         if ax is None:
             _, ax = plt.subplots(figsize=(4.5, 3.5))
+        first = not has_diagram(ax)
         chi = np.array(self.chi)
+
         def values(side):
             mus = [self.points[(c, side)].mu for c in chi]
             return np.array([np.nan if m is None else m for m in mus], float)  # gaps, not data
@@ -166,28 +212,37 @@ class BoundarySweep:
                                      analytic.mu_collapse, analytic.mu_unbounded))
             pad = 0.15 * (finite.max() - finite.min())
             mu_range = (finite.min() - pad, finite.max() + pad)
-        lo, hi = mu_range
+        lo, hi = mu_range if first else ax.get_xlim()
         ok = np.isfinite(lower) & np.isfinite(upper)
-        c, lw, up = chi[ok], lower[ok], upper[ok]
-        ax.fill_betweenx(c, lo, lw, color=REGIME_COLORS["collapse"], lw=0, label="collapse")
-        ax.fill_betweenx(c, lw, up, color=REGIME_COLORS["size_control"], lw=0,
-                         label="size control")
-        ax.fill_betweenx(c, up, hi, color=REGIME_COLORS["unbounded"], lw=0,
-                         label="unbounded growth")
-        ax.plot(lw, c, "k.-", lw=0.8, ms=3)
-        ax.plot(up, c, "k.-", lw=0.8, ms=3)
-        ax.plot(analytic.mu_collapse, analytic.chi, "--", color="0.35", lw=0.9,
-                label=r"$\hat\sigma^*=0$")
-        ax.plot(analytic.mu_unbounded, analytic.chi, "--", color="0.35", lw=0.9)
+        color = default_color(ax) if color is None else color
+        draw_diagram(ax, chi[ok], lower[ok], upper[ok], (lo, hi), fill=fill, color=color,
+                     label=self.label() if label is None else label, marker=".")
+        if first:
+            ax.plot(analytic.mu_collapse, analytic.chi, "--", color="0.35", lw=0.9,
+                    label=r"$\hat\sigma^*=0$ (analytic)", gid=GID + "-analytic")
+            ax.plot(analytic.mu_unbounded, analytic.chi, "--", color="0.35", lw=0.9,
+                    gid=GID + "-analytic")
+            ax.set_xlim(lo, hi)
+            ax.set_ylim(0, top)
+            ax.set_xlabel(r"$\hat\mu^*$")
+            ax.set_ylabel(r"$\hat\chi$")
         if point is not None:
             ax.plot([point[0]], [point[1]], "ko", ms=5)
-        ax.set_xlim(lo, hi)
-        ax.set_ylim(0, top)
-        ax.set_xlabel(r"$\hat\mu^*$")
-        ax.set_ylabel(r"$\hat\chi$")
-        ax.set_title(rf"$\hat\sigma^*={self.problem.sigma:g}$, N = {self.problem.n}", fontsize=9)
-        ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+        labels = [line.get_label() for line in ax.get_lines()
+                  if line.get_gid() == GID and not line.get_label().startswith("_")]
+        sigma = rf"$\hat\sigma^*={self.problem.sigma:g}$"
+        ax.set_title(f"{sigma}: {labels[0]}" if len(labels) == 1 else
+                     f"{sigma}: {len(labels)} models (legend)", fontsize=9)
+        if legend:  # beside the diagram, not on it
+            one_legend(ax, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
+
+    def label(self) -> str:
+        """The model and grid of the sweep, as legends and titles name it
+        (:func:`spheroid.provenance.model_label`): ``"paper model, N = 50"``."""
+        from spheroid.provenance import model_label
+
+        return f"{model_label(self.problem)}, N = {self.problem.n}"
 
 
 def boundary_sweep(problem: BoundaryProblem, chi, *, tol: float = 1e-3,

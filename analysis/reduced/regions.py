@@ -96,7 +96,18 @@ class RegionDiagram:
                                  self.mu_unbounded.ravel())
         ]
 
-    def plot(self, ax=None, *, mu_range=None, chi_max=None, points=(), legend=True):
+    def to_records(self) -> list[dict]:
+        """:meth:`rows` with the model (``model``, ``kappa``, ``load``, ``c_hat``) and the
+        package version (:func:`spheroid.provenance.provenance`) in every row: flat, ready for
+        ``pandas.DataFrame(records)`` or a CSV writer."""
+        from spheroid.provenance import provenance
+
+        fixed = {"model": self.model.model, "kappa": self.model.kappa, "load": self.model.load,
+                 "c_hat": self.c_hat, **provenance()}
+        return [{**row, **fixed} for row in self.rows()]
+
+    def plot(self, ax=None, *, mu_range=None, chi_max=None, points=(), legend=True,
+             label=None, color=None, fill=None):
         """Draw the V-shaped diagram, ``mu*`` horizontal and ``chi`` vertical, regions coloured.
 
         Parameters
@@ -105,6 +116,13 @@ class RegionDiagram:
         mu_range : ``(mu_min, mu_max)``; default frames the V with a margin.
         chi_max : top of the vertical axis; default ``max(chi)``.
         points : ``(mu, chi)`` pairs to mark with black dots.
+        legend : draw the Axes' legend (one entry per label, whatever was drawn before).
+        label : legend entry of the boundary lines (default: the model, ``describe()``).
+        color : colour of the lines (default: black, or the next overlay colour over another
+            diagram; :func:`analysis.reduced.overlay.default_color`).
+        fill : ``"regions"`` (the three regimes in the paper's colours), ``"band"`` (the
+            size-control band only, hatched and translucent) or False; default ``"regions"``
+            on an empty Axes and ``"band"`` over another diagram.
 
         Returns
         -------
@@ -112,8 +130,11 @@ class RegionDiagram:
         """
         import matplotlib.pyplot as plt  # plotting is optional: import on demand
 
+        from .overlay import default_color, draw_diagram, has_diagram, one_legend
+
         if ax is None:
             _, ax = plt.subplots(figsize=(4.5, 3.5))
+        first = not has_diagram(ax)
         top = float(np.max(self.chi)) if chi_max is None else float(chi_max)
         chi_line = np.linspace(0.0, top, 200)
         mu_c, mu_u = _boundaries(self.model, chi_line)
@@ -121,23 +142,21 @@ class RegionDiagram:
             width = max(float(mu_u[-1] - mu_c[-1]), 1.0)
             mu_range = (float(mu_c[-1]) - 0.4 * width, float(mu_u[-1]) + 0.4 * width)
         lo, hi = mu_range
-        ax.fill_betweenx(chi_line, lo, np.clip(mu_c, lo, hi), color=REGIME_COLORS["collapse"],
-                         label="collapse", lw=0)
-        ax.fill_betweenx(chi_line, np.clip(mu_c, lo, hi), np.clip(mu_u, lo, hi),
-                         color=REGIME_COLORS["size_control"], label="size control", lw=0)
-        ax.fill_betweenx(chi_line, np.clip(mu_u, lo, hi), hi, color=REGIME_COLORS["unbounded"],
-                         label="unbounded growth", lw=0)
-        ax.plot(mu_c, chi_line, "k-", lw=0.8)
-        ax.plot(mu_u, chi_line, "k-", lw=0.8)
+        color = default_color(ax) if color is None else color
+        draw_diagram(ax, chi_line, mu_c, mu_u, mu_range, fill=fill, color=color,
+                     label=self.model.describe() if label is None else label)
         for mu, chi in points:
             ax.plot([mu], [chi], "ko", ms=5)
-        ax.set_xlim(lo, hi)
-        ax.set_ylim(0.0, top)
-        ax.set_xlabel(r"$\hat\mu^*$")
-        ax.set_ylabel(r"$\hat\chi$")
-        ax.set_title(self.model.describe(), fontsize=9)
+        if first:
+            ax.set_xlim(lo, hi)
+            ax.set_ylim(0.0, top)
+            ax.set_xlabel(r"$\hat\mu^*$")
+            ax.set_ylabel(r"$\hat\chi$")
+            ax.set_title(self.model.describe(), fontsize=9)
+        else:
+            ax.set_title("reduced models: see the legend", fontsize=9)
         if legend:
-            ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+            one_legend(ax, loc="upper left")
         return ax
 
 

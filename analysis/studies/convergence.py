@@ -131,7 +131,8 @@ class ConvergenceResult:
     ``observe_at`` is the observation time of a finite-horizon study (None: long-time), and
     ``boundaries`` the boundary points per grid if asked for: the finite-horizon ones
     (``as_dict`` form), or the long-time ``lines`` (``side``, ``n``, ``status``, ``mu``,
-    ``bracket``, ``reason``, ``runs``).
+    ``bracket``, ``reason``, ``runs``). ``params`` are the parameters of the study (None if not
+    given), named by :meth:`to_records`.
     """
 
     n: tuple
@@ -140,6 +141,28 @@ class ConvergenceResult:
     observe_at: float | None = None
     t_end: float | None = None
     boundaries: tuple = ()
+    params: object = None
+
+    def to_records(self) -> list[dict]:
+        """One flat dict per quantity and grid (``quantity``, ``n``, ``outcome``, ``value``,
+        then the quantity's ``observed_order``, ``richardson`` and ``converged``, the
+        parameters ``mu`` ... ``load`` and the provenance of
+        :func:`spheroid.provenance.provenance`): scalars only (``None`` for a value that is
+        not finite), ready for ``pandas.DataFrame(records)`` or a CSV writer."""
+        from spheroid.provenance import provenance
+
+        p = self.params
+        fixed = {name: getattr(p, name, None) for name in ("mu", "chi", "sigma", "kappa",
+                                                            "load")}
+        fixed.update(provenance(p) if p is not None else provenance())
+        out = []
+        for name, q in self.quantities.items():
+            for k, value in zip(self.n, q.values):
+                out.append({"quantity": name, "n": k, "value": value if math.isfinite(value)
+                            else None, "observed_order": q.observed_order,
+                            "richardson": q.richardson, "converged": q.converged,
+                            "observe_at": self.observe_at, "t_end": self.t_end, **fixed})
+        return out
 
     def as_dict(self) -> dict:
         data = {"quantities": {k: q.as_dict() for k, q in self.quantities.items()},
@@ -287,7 +310,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
                                 for side, side_points in found.items()
                                 for k, point in zip(grids, side_points))
     return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies,
-                             observe_at=observe_at, t_end=t_end, boundaries=points)
+                             observe_at=observe_at, t_end=t_end, boundaries=points,
+                             params=p)
 
 
 def _outcome_options(params, n: int, steady_rate, unbounded_volume):

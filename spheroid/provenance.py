@@ -1,0 +1,110 @@
+"""Where an output came from: the package version and the model, in one dict.
+
+Every output of the toolkit (command-line headers and JSON, tables and records of sweeps, the
+attributes of an xarray export, saved runs, figure metadata and titles) says which model made it
+through :func:`provenance`: the package version and every *model field*
+(:data:`MODEL_FIELDS`: the choices next to the paper's model) with its value, and a short
+:func:`model_label` that names the fields that differ from the paper's model (``"paper model"``
+when none does). A table of two models concatenated (``pandas.concat``) therefore keeps them
+apart, and two plots of two models carry two titles.
+"""
+
+from __future__ import annotations
+
+import functools
+
+__all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS", "package_version",
+           "model_differences", "model_label", "provenance", "figure_metadata"]
+
+#: the version reported when the package is not installed (running from a source tree)
+FALLBACK_VERSION = "0+unknown"
+
+#: the fields of :class:`spheroid.parameters.SpheroidParameters` (and of the problems that carry
+#: them) that choose a model next to the paper's, with the paper model's value of each
+PAPER_MODEL = {"growth_gradient": 0.0, "necrotic_floor": 1e-9, "core_radius": 0.0,
+               "anisotropy": "paper", "ell": None}
+MODEL_FIELDS = tuple(PAPER_MODEL)
+#: the keys of :func:`provenance` of a parameters object, in order: columns of every table
+PROVENANCE_COLUMNS = ("version", "model") + MODEL_FIELDS
+
+
+@functools.lru_cache(maxsize=1)
+def package_version() -> str:
+    """The installed version of ``sizecontrol`` (:func:`importlib.metadata.version`), or
+    :data:`FALLBACK_VERSION` when it is not installed."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("sizecontrol")
+    except metadata.PackageNotFoundError:
+        return FALLBACK_VERSION
+
+
+def model_differences(params) -> dict:
+    """The model fields of ``params`` whose value is not the paper model's, in the order of
+    :data:`MODEL_FIELDS` (``{}`` for the paper's model).
+
+    ``params`` is any object with the attributes :data:`MODEL_FIELDS`
+    (:class:`~spheroid.parameters.SpheroidParameters`,
+    :class:`analysis.phase.boundary.BoundaryProblem`); a missing attribute counts as the paper
+    model's value.
+    """
+    out = {}
+    for name, paper in PAPER_MODEL.items():
+        value = getattr(params, name, paper)
+        if value != paper:
+            out[name] = value
+    return out
+
+
+def model_label(params) -> str:
+    """``"paper model"``, or the differing model fields as ``name=value`` joined by ``", "``
+    (``"growth_gradient=0.1"``): the text of headers and plot titles."""
+    differences = model_differences(params)
+    if not differences:
+        return "paper model"
+    return ", ".join(f"{name}={value:g}" if isinstance(value, float) else f"{name}={value}"
+                     for name, value in differences.items())
+
+
+def provenance(params=None) -> dict:
+    """The provenance of an output made with ``params``: ``version`` (the package's),
+    ``model`` (:func:`model_label`) and every model field with its value
+    (:data:`MODEL_FIELDS`, the paper model's values included, so that records of several
+    models have the same columns). Plain JSON data; ``params=None`` (an output of the reduced
+    models, which have no model fields) gives the version only.
+    """
+    out = {"version": package_version()}
+    if params is None:
+        return out
+    out["model"] = model_label(params)
+    for name, paper in PAPER_MODEL.items():
+        out[name] = getattr(params, name, paper)
+    return out
+
+
+def figure_metadata(title: str, params=None, fmt: str = "png") -> dict | None:
+    """The ``metadata`` of :meth:`matplotlib.figure.Figure.savefig` in the format ``fmt``
+    (a file extension without the dot): the title, the package and its version, and, with
+    ``params``, the model and its fields (:func:`provenance`), under the keys the format has
+    (PNG: ``Title``, ``Software``, ``Description``; PDF: ``Title``, ``Creator``, ``Subject``;
+    SVG: ``Title``, ``Creator``, ``Description``; PS and EPS: ``Creator``); None for the
+    formats without metadata (JPEG, TIFF)."""
+    info = provenance(params)
+    software = f"sizecontrol {info['version']}"
+    about = None
+    if params is not None:
+        fields = ", ".join(f"{k}={v}" for k, v in info.items() if k not in ("version", "model"))
+        about = f"{info['model']} ({fields})"
+    fmt = fmt.lower().lstrip(".")
+    if fmt == "png":
+        data = {"Title": title, "Software": software, "Description": about}
+    elif fmt == "pdf":
+        data = {"Title": title, "Creator": software, "Subject": about}
+    elif fmt == "svg":
+        data = {"Title": title, "Creator": software, "Description": about}
+    elif fmt in ("ps", "eps"):
+        data = {"Creator": f"{software}: {title}" + (f"; {about}" if about else "")}
+    else:
+        return None
+    return {k: v for k, v in data.items() if v is not None}

@@ -1,0 +1,185 @@
+"""Every output says where it came from: the package version and the model fields that differ
+from the paper's model (spheroid.provenance), and one naming of the fields everywhere."""
+
+import json
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from analysis.cli import main
+from spheroid.parameters import SpheroidParameters
+from spheroid.provenance import (
+    MODEL_FIELDS,
+    PAPER_MODEL,
+    PROVENANCE_COLUMNS,
+    figure_metadata,
+    model_label,
+    package_version,
+    provenance,
+)
+from spheroid.scenarios import FIG6
+from spheroid.solver import simulate
+
+
+def run_cli(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_the_paper_model_values_are_the_parameters_defaults():
+    defaults = {f.name: f.default for f in fields(SpheroidParameters)}
+    assert {name: defaults[name] for name in MODEL_FIELDS} == PAPER_MODEL
+
+
+def test_provenance_names_the_fields_that_differ_and_the_version():
+    paper = SpheroidParameters()
+    assert model_label(paper) == "paper model"
+    gradient = SpheroidParameters(growth_gradient=0.1, necrotic_floor=1e-3)
+    assert model_label(gradient) == "growth_gradient=0.1, necrotic_floor=0.001"
+    info = provenance(gradient)
+    assert tuple(info) == PROVENANCE_COLUMNS
+    assert info["version"] == package_version() and info["growth_gradient"] == 0.1
+    assert provenance() == {"version": package_version()}
+    json.dumps(info)  # plain data
+
+
+def test_the_version_falls_back_when_the_package_is_not_installed(monkeypatch):
+    from importlib import metadata
+
+    import spheroid.provenance as provenance_module
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    provenance_module.package_version.cache_clear()
+    monkeypatch.setattr(metadata, "version", missing)
+    try:
+        assert provenance_module.package_version() == provenance_module.FALLBACK_VERSION
+    finally:
+        provenance_module.package_version.cache_clear()
+
+
+def test_version_flag(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out == f"sizecontrol {package_version()}\n"
+
+
+def test_boundary_json_and_records_carry_growth_gradient_and_version(capsys, tmp_path):
+    csv_path = tmp_path / "rows.csv"
+    status, out, _ = run_cli(capsys, "boundary", "--sigma", "0.1", "--chi", "2", "--n", "10",
+                             "--tol", "0.1", "--growth-gradient", "0.1", "--no-cache",
+                             "--csv", str(csv_path), "--json")
+    assert status == 0
+    payload = json.loads(out)
+    assert payload["provenance"]["growth_gradient"] == 0.1
+    assert payload["provenance"]["version"] == package_version()
+    assert payload["provenance"]["model"] == "growth_gradient=0.1"
+    pandas = pytest.importorskip("pandas")
+    table = pandas.read_csv(csv_path)
+    assert set(table["growth_gradient"]) == {0.1} and set(table["side"]) == {"collapse",
+                                                                             "unbounded"}
+    assert set(table["version"].astype(str)) == {package_version()}
+    # the text form names the model in its first line
+    status, out, _ = run_cli(capsys, "boundary", "--sigma", "0.1", "--chi", "2", "--n", "10",
+                             "--tol", "0.1", "--growth-gradient", "0.1", "--no-cache")
+    assert out.splitlines()[0] == f"sizecontrol {package_version()}, growth_gradient=0.1"
+
+
+def test_sweep_records_of_two_models_stay_apart():
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.sweep import BoundarySweep, boundary_sweep
+
+    pandas = pytest.importorskip("pandas")
+    frames = []
+    for ell in (0.0, 0.1):
+        sweep = boundary_sweep(BoundaryProblem(chi=0.0, sigma=0.1, n=10, growth_gradient=ell),
+                               [2.0], tol=0.1)
+        records = sweep.to_records()
+        assert all(tuple(r) == BoundarySweep.COLUMNS for r in records)
+        assert {r["growth_gradient"] for r in records} == {ell}
+        assert {r["version"] for r in records} == {package_version()}
+        frames.append(pandas.DataFrame(records))
+    both = pandas.concat(frames)
+    assert both.groupby("model").size().to_dict() == {"paper model": 2,
+                                                      "growth_gradient=0.1": 2}
+
+
+@pytest.fixture(scope="module")
+def gradient_run():
+    return simulate(SpheroidParameters(growth_gradient=0.1), n=12, t_end=2.0)
+
+
+def test_xarray_netcdf_and_saved_runs_carry_the_provenance(gradient_run, tmp_path):
+    ds = gradient_run.to_xarray()
+    assert ds.attrs["sizecontrol_version"] == package_version()
+    assert ds.attrs["model"] == "growth_gradient=0.1"
+    assert ds.attrs["param_growth_gradient"] == 0.1
+    path = tmp_path / "run.nc"
+    ds.to_netcdf(path)
+    import xarray as xr
+
+    with xr.open_dataset(path) as back:
+        assert back.attrs["model"] == "growth_gradient=0.1"
+        assert back.attrs["sizecontrol_version"] == package_version()
+    from spheroid.io import read_archive
+
+    _, meta = read_archive(gradient_run.save(tmp_path / "run.npz"))
+    assert meta["provenance"] == provenance(gradient_run.params)
+
+
+def test_one_naming_of_fields_across_profiles_xarray_and_records(gradient_run):
+    from spheroid.result import Profiles
+
+    profile_names = {f.name for f in fields(Profiles)}
+    ds = gradient_run.to_xarray()
+    per_cell = {name for name, v in ds.data_vars.items() if v.dims == ("t", "cell")}
+    assert set(gradient_run.FIELDS) <= profile_names
+    assert per_cell == set(gradient_run.FIELDS) | {"log_gamma_r", "log_gamma_theta"}
+    final = gradient_run.profiles()
+    for name in gradient_run.FIELDS:
+        np.testing.assert_array_equal(ds[name].isel(t=-1).values, getattr(final, name))
+    assert all(name == name.lower() for name in ds.data_vars)  # no T_R / det_G spellings
+
+
+def test_figure_files_carry_title_version_and_model(tmp_path, capsys):
+    from PIL import Image
+
+    png = tmp_path / "run.png"
+    status, _, _ = run_cli(capsys, "simulate", "--n", "10", "--t-end", "0.5",
+                           "--growth-gradient", "0.1", "--plot", str(png), "--json")
+    assert status == 0
+    info = Image.open(png).info
+    assert info["Software"] == f"sizecontrol {package_version()}"
+    assert "growth_gradient=0.1" in info["Description"]
+    pdf = figure_metadata("t", SpheroidParameters(growth_gradient=0.1), "pdf")
+    assert set(pdf) == {"Title", "Creator", "Subject"} and "growth_gradient=0.1" in pdf["Subject"]
+    assert figure_metadata("t", None, "jpg") is None
+
+
+def test_paper_figures_carry_metadata(tmp_path):
+    from PIL import Image
+
+    from paper_figs.build import build
+
+    records = build(tmp_path, only=["fig2"], progress=None)
+    png = next(f for f in records[0].files if str(f).endswith(".png"))
+    info = Image.open(png).info
+    assert info["Title"] == "fig2" and info["Software"] == f"sizecontrol {package_version()}"
+    pdf = next(f for f in records[0].files if str(f).endswith(".pdf"))
+    assert f"sizecontrol {package_version()}".encode() in pdf.read_bytes()
+
+
+def test_titles_name_the_model(gradient_run):
+    import matplotlib.pyplot as plt
+
+    axes = gradient_run.plot()
+    assert "growth_gradient=0.1" in axes[0].figure.get_suptitle()
+    plt.close(axes[0].figure)
+    paper = simulate(FIG6.params, n=10, t_end=0.5)
+    axes = paper.plot()
+    assert "paper model" in axes[0].figure.get_suptitle()
+    plt.close(axes[0].figure)
