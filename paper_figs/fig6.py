@@ -364,7 +364,7 @@ def plot(data: Fig6Data, path):
     """Draw Fig. 6 to ``<path>.png`` and ``<path>.pdf``; return both paths."""
     run, paper, diff = data.wellposed, data.paper, data.difference
     fig = new_figure((11.0, 8.8))
-    grid = fig.add_gridspec(2, 2, left=0.07, right=0.985, bottom=0.07, top=0.87, wspace=0.22,
+    grid = fig.add_gridspec(2, 2, left=0.07, right=0.985, bottom=0.1, top=0.87, wspace=0.22,
                             hspace=0.32)
     ax_a, ax_b = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
     ax_c, ax_d = fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
@@ -441,7 +441,9 @@ def plot(data: Fig6Data, path):
     ax_d.set_ylim(low * 1.05, 0.75 * abs(low))  # room above for the notes
     ax_d.set_xlabel(r"current radius $\hat r$ (unloaded)")
     ax_d.set_ylabel(r"residual stress at $\hat p_{ext}=0$")
-    ax_d.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.1, 0.02))
+    # the legend below the axes, not on the curves (the hoop stress is shaded by its sign)
+    ax_d.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3,
+                frameon=False)
     ax_d.text(0.97, 0.97,
               f"hoop stress tensile at the periphery (edge {run.unloaded_hoop_edge:+.4f}),\n"
               f"compressive at the centre (innermost cell {run.unloaded_hoop_centre:+.3f});\n"
@@ -451,17 +453,6 @@ def plot(data: Fig6Data, path):
               f"paper's model: edge {paper.unloaded_hoop_edge:+.4f}, innermost living cell "
               f"{paper.unloaded_hoop_centre:+.2f} (off scale, grows with N)",
               transform=ax_d.transAxes, ha="right", va="top", fontsize=7)
-    zoom = ax_d.inset_axes([0.5, 0.1, 0.47, 0.38])
-    outer = r > 0.45 * run.unloaded_radius
-    zoom.axhline(0.0, color="0.6", lw=0.6)
-    _shade_hoop(zoom, r[outer], t_th[outer], alpha=0.6)
-    zoom.plot(r[outer], t_r[outer], "-", color=FINAL_COLOR, lw=1.6)
-    zoom.plot(r[outer], t_th[outer], "--", color=FINAL_COLOR, lw=1.6)
-    span = 1.3 * float(np.max(np.abs(t_th[outer])))
-    zoom.set_ylim(-span, span)
-    zoom.set_xlim(float(r[outer][0]), run.unloaded_radius * 1.01)
-    zoom.tick_params(labelsize=7)
-    zoom.set_title("periphery (zoom)", fontsize=7, pad=2)
     ax_d.set_title("D   residual stress after unloading", loc="left", fontsize=10,
                    fontweight="bold")
 

@@ -4,7 +4,8 @@
 Caption parameters: ``kappa = 1``, ``p_ext = -1``; (A) ``sigma* = 0``, the analytic "V" of the
 homogeneous sphere (:mod:`analysis.reduced.regions`); (B) ``sigma* = 0.15``; (C) ``sigma* = -0.4``, with
 the ``sigma* = 0`` lines dashed; black dots at ``mu* = 2, chi = 6.5``; insets: the residual stress
-(the growth fields at the dot re-equilibrated with ``p_ext = 0``).
+(the growth fields at the dot re-equilibrated with ``p_ext = 0``), drawn here as small panels
+below B and C, so that no inset or legend covers the diagrams' lines.
 
 What is drawn in (B) and (C). Two models, because the paper's model does not have grid-converged
 collapse lines for ``sigma* != 0``: its collapse fronts are placed by the grid
@@ -349,7 +350,7 @@ def _draw_paper_lines(ax, panel: SigmaPanel, chi, lower, middle, upper) -> None:
         ax.plot(values, chi, style, color="k", lw=0.8, marker=".", ms=3.5, label=label)
 
 
-def _draw_wellposed(ax, lines: WellPosedLines) -> None:
+def _draw_wellposed(ax, lines: WellPosedLines, note_ax) -> None:
     """The well-posed model's lines in bold (the finer grid), with the band between the two
     grids' values; a ``chi`` where a point stayed undecided on either grid is left out (none in
     the draft or the paper build, docs/figures.md)."""
@@ -369,14 +370,18 @@ def _draw_wellposed(ax, lines: WellPosedLines) -> None:
             rf"collapse $|\Delta\hat\mu^*| \leq$ {lines.difference('collapse'):.1e}" "\n"
             rf"unbounded $|\Delta\hat\mu^*| \leq$ {lines.difference('unbounded'):.1e}" "\n"
             rf"(bisection brackets $\leq$ {lines.tol:g})")
-    ax.text(0.98, 0.03, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
-            color="#3b1a56", bbox=dict(facecolor="white", alpha=0.8, lw=0, pad=2))
+    note_ax.text(0.0, 0.0, text, transform=note_ax.transAxes, ha="left", va="bottom",
+                 fontsize=7, color="#3b1a56")
 
 
 def plot(data: Fig7Data, path):
-    """Three region diagrams with residual-stress insets; writes PNG and PDF."""
-    fig = new_figure((13.5, 5.2))
-    axes = fig.subplots(1, 3)
+    """Three region diagrams; below B and C the residual stress at the dot (the caption's
+    insets, drawn beside the diagrams so that nothing covers their lines) and the well-posed
+    model's grid differences; the legend below. Writes PNG and PDF."""
+    fig = new_figure((13.5, 7.2))
+    grid = fig.add_gridspec(2, 3, height_ratios=[3.4, 1.0], left=0.05, right=0.99, top=0.95,
+                            bottom=0.16, wspace=0.18, hspace=0.42)
+    axes = [fig.add_subplot(grid[0, i]) for i in range(3)]
     mu_range = (-1.5, 6.0)
     chi = data.analytic_chi
     ax = axes[0]
@@ -385,33 +390,36 @@ def plot(data: Fig7Data, path):
     ax.plot(collapse, chi, "k-", lw=0.8)
     ax.plot(unbounded, chi, "k-", lw=0.8)
     ax.set_title(r"A   $\hat\sigma^*=0$ (analytic, homogeneous sphere)", fontsize=10, loc="left")
-    for ax, panel, letter in zip(axes[1:], data.panels, "BC"):
+    for column, (ax, panel, letter) in enumerate(zip(axes[1:], data.panels, "BC"), start=1):
         c = panel.chi[panel.converged]
         lower, upper = panel.mu_collapse[panel.converged], panel.mu_unbounded[panel.converged]
         # no surviving size control where the survival line passes the unbounded line
         middle = np.minimum(panel.mu_survival[panel.converged], upper)
+        below = grid[1, column].subgridspec(1, 2, width_ratios=[1.25, 1.0], wspace=0.08)
+        inset, note = fig.add_subplot(below[0, 0]), fig.add_subplot(below[0, 1])
+        note.set_axis_off()
         _draw_regions(ax, c, lower, middle, upper, mu_range)
         _draw_paper_lines(ax, panel, c, lower, middle, upper)
         ax.plot(collapse, chi, "--", color="0.3", lw=0.9, label=r"$\hat\sigma^*=0$ (analytic)")
         ax.plot(unbounded, chi, "--", color="0.3", lw=0.9)
-        _draw_wellposed(ax, panel.wellposed)
+        _draw_wellposed(ax, panel.wellposed, note)
         ax.set_title(rf"{letter}   $\hat\sigma^*={panel.sigma:g}$ (regions: paper model, "
                      rf"N = {panel.n})", fontsize=10, loc="left")
         _draw_undecided(ax, panel)
-        inset = ax.inset_axes([0.36, 0.76, 0.36, 0.2])  # in the empty top of size control
         inset.plot(panel.inset_r, panel.inset_t_theta, "k--", lw=1, label=r"$\hat T_\theta$")
         inset.plot(panel.inset_r, panel.inset_t_r, "k-", lw=1, label=r"$\hat T_R$")
         inset.axhline(0.0, color="0.6", lw=0.6)
-        inset.set_title("residual stress at the dot", fontsize=6.5, pad=2)
-        inset.tick_params(labelsize=6)
-        inset.set_xlabel(r"$\hat r$", fontsize=7, labelpad=1)
-        inset.legend(fontsize=6, loc="best", frameon=False)
-        inset.set_facecolor("white")
+        inset.set_title(f"{letter}: residual stress at the dot (paper model, N = {panel.n})",
+                        fontsize=7.5, loc="left", pad=3)
+        inset.tick_params(labelsize=7)
+        inset.set_xlabel(r"$\hat r$ (unloaded)", fontsize=7.5, labelpad=1)
+        inset.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.05), frameon=False,
+                     ncol=2)
     for ax in axes:
         ax.plot([MARK[0]], [MARK[1]], "ko", ms=5)
         ax.set_xlim(*mu_range)
         ax.set_ylim(0.0, 10.0)
-        ax.set_xlabel(r"$\hat\mu^*$")
+        ax.set_xlabel(r"$\hat\mu^*$", labelpad=1)
     axes[0].set_ylabel(r"$\hat\chi$")
     handles, labels = [], []
     for ax in axes[1:]:  # panel C may have the undecided marker that B lacks
@@ -420,5 +428,4 @@ def plot(data: Fig7Data, path):
                 handles.append(h)
                 labels.append(lab)
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7.5, frameon=False)
-    fig.subplots_adjust(left=0.05, right=0.99, top=0.92, bottom=0.27, wspace=0.18)
     return save(fig, path)

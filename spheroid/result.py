@@ -504,7 +504,8 @@ class SpheroidRun:
         return data
 
     def plot(self, axes=None, *, snapshots: int = 5):
-        """Four panels as in the paper's Fig. 6: volume, |G| and |A|, stresses, unloaded stresses.
+        """Four panels as in the paper's Fig. 6: volume, ``|G|`` and ``|A|``, stresses, unloaded
+        stresses.
 
         The profiles are drawn at ``snapshots`` recorded times spaced logarithmically
         (:func:`spheroid.run_views.snapshot_indices`), not at equal times: the transient of the

@@ -74,8 +74,8 @@ class ReducedModel:
     model : ``"none"``, ``"bar"`` or ``"sphere"``.
     kappa : bulk over shear modulus, ``0 <= kappa <= 1e6``
         (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default 1.
-    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses), ``|load| <=
-        1e6``; not allowed for ``"none"``. Default 0.
+    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses),
+        ``|load| <= 1e6``; not allowed for ``"none"``. Default 0.
 
     Attributes
     ----------

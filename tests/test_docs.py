@@ -1,0 +1,54 @@
+"""The documentation builds and runs: the tutorial (docs/tutorial.md, a jupytext MyST notebook)
+is executed cell by cell in a Jupyter kernel, and the API reference (docs/api) is built by
+Sphinx with warnings as errors."""
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: wall-time budgets of the two builds (measured: tutorial about 15-25 s, Sphinx about 5-9 s on a
+#: loaded 2-core machine); a build over its budget is reported, so that it moves under -m slow
+TUTORIAL_SECONDS = 60.0
+SPHINX_SECONDS = 30.0
+
+
+def test_the_tutorial_runs_without_errors_or_warnings():
+    jupytext = pytest.importorskip("jupytext")
+    nbclient = pytest.importorskip("nbclient")
+
+    notebook = jupytext.read(ROOT / "docs" / "tutorial.md")
+    code = [cell for cell in notebook.cells if cell.cell_type == "code"]
+    assert len(code) >= 10
+    start = time.perf_counter()
+    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT)}}).execute()
+    seconds = time.perf_counter() - start
+    streams = [out for cell in code for out in cell.outputs if out.output_type == "stream"]
+    stderr = "".join(out.text for out in streams if out.name == "stderr")
+    assert "Warning" not in stderr and "Traceback" not in stderr, stderr
+    assert stderr == ""  # no progress bar under pytest, no warning
+    text = "".join(out.text for out in streams if out.name == "stdout")
+    # the dask sweep gives the serial sweep's boundaries (the last cell prints it)
+    assert text.rstrip().endswith("True"), text
+    # the notebook shows the short views, not 9,000 characters of arrays
+    shown = [out for cell in code for out in cell.outputs if out.output_type == "execute_result"]
+    assert any("SpheroidRun" in out.data.get("text/html", "") for out in shown)
+    assert seconds < TUTORIAL_SECONDS, f"the tutorial took {seconds:.1f} s: move it under -m slow"
+
+
+def test_the_api_reference_builds_without_warnings(tmp_path):
+    pytest.importorskip("sphinx")
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-E", "-q",
+                           "-b", "html", str(ROOT / "docs" / "api"), str(tmp_path / "html")],
+                          capture_output=True, text=True, timeout=300, cwd=ROOT)
+    seconds = time.perf_counter() - start
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == "", done.stderr
+    page = (tmp_path / "html" / "spheroid.html").read_text(encoding="utf-8")
+    assert "SpheroidParameters" in page and "provenance" in page
+    assert seconds < SPHINX_SECONDS, f"the API reference took {seconds:.1f} s"
