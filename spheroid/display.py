@@ -15,7 +15,7 @@ from .provenance import model_label, package_version
 __all__ = ["run_summary", "run_text", "run_html", "records_text", "records_html"]
 
 #: rows of a table shown in a repr (the rest is counted)
-MAX_ROWS = 12
+MAX_ROWS = 8
 
 
 def _number(value) -> str:

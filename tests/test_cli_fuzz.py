@@ -4,9 +4,9 @@ refuses them (exit 2) with exactly one line on stderr, never a traceback, within
 Argument lists are drawn from every flag of the fast commands (``regions``, ``fixed-points``,
 ``simulate``, and the refusals of the long ones) with values that are numbers in every notation,
 non-finite numbers, huge and tiny magnitudes, empty and non-numeric strings and bad paths. The runs
-that would start legitimately long work are capped by flags appended last (argparse keeps the
-last value, but still converts and checks every value given): ``simulate`` runs at most
-``N = 16`` to ``t_end = 0.05``. The default run tries a few dozen lists (under 15 s); ``pytest -m
+that would start legitimately long work are capped by flags appended last: ``simulate`` runs at
+most ``N = 16`` to ``t_end = 0.05``, and a list that gives one of those flags before is refused
+(a flag given twice is an error), which the property accepts like any refusal. The default run tries a few dozen lists (under 15 s); ``pytest -m
 slow`` tries many more.
 """
 

@@ -43,7 +43,7 @@ def test_a_sweep_repr_is_a_table_of_its_points(sweeps):
     text = repr(sweeps[1])
     assert text.splitlines()[0].startswith("BoundarySweep(sigma=0.1")
     assert "growth_gradient=0.1, N = 10" in text
-    assert len(text.splitlines()) == 2 + 4  # title, header, 2 chi x 2 sides
+    assert len(text.splitlines()) == 2 + 4  # title, header, 2 chi x 2 sides (under MAX_ROWS)
     assert "<table>" in sweeps[1]._repr_html_()
 
 
@@ -110,9 +110,11 @@ def test_overlaid_sweeps_have_one_legend_and_both_stay_visible(sweeps):
 def test_plot_takes_label_color_and_fill(sweeps):
     ax = sweeps[1].plot(label="mine", color="tab:red", fill=False)
     assert [c for c in ax.collections if (c.get_gid() or "").startswith(GID)] == []
-    line = next(line for line in ax.get_lines() if line.get_label() == "mine")
+    # a lone sweep is named by its title, and gets no legend entry of its own
+    line = next(line for line in ax.get_lines() if line.get_label().endswith("mine"))
     assert matplotlib.colors.to_hex(line.get_color()) == matplotlib.colors.to_hex("tab:red")
-    assert "growth_gradient=0.1" in ax.get_title() or "mine" in ax.get_title()
+    assert ax.get_title().endswith(": mine")
+    assert "mine" not in [t.get_text() for t in ax.get_legend().get_texts()]
     with pytest.raises(ParameterError, match="`fill`"):
         sweeps[0].plot(ax, fill="solid")
     plt.close(ax.figure)
@@ -173,3 +175,18 @@ def test_figs_6d_and_7b_have_no_legend_or_inset_on_the_data(tmp_path, monkeypatc
         for other in fig.axes:
             if other is not ax:
                 assert not other.get_window_extent().overlaps(box)
+
+
+def test_diagram_and_convergence_reprs_are_short():
+    diagram = regions(ReducedModel("bar", load=-1.0), np.linspace(0.0, 10.0, 200))
+    text = repr(diagram)
+    assert text.startswith("RegionDiagram(bar (kappa=1, F_ext=-1)") and len(text.splitlines()) <= 11
+    assert "192 more rows" in text and "<table>" in diagram._repr_html_()
+    from analysis.studies.convergence import convergence
+
+    result = convergence(SpheroidParameters(growth_gradient=0.1), n=(8, 16), t_end=0.5,
+                         quantities=["volume_ratio"])
+    text = repr(result)
+    assert text.splitlines()[0] == ("ConvergenceResult(growth_gradient=0.1, N = 8, 16; outcomes "
+                                    "undecided, undecided)")
+    assert len(text.splitlines()) == 2 + 2 and "<table>" in result._repr_html_()

@@ -382,8 +382,8 @@ def test_fig7_marks_the_paper_models_grid_dependent_lines(data7, tmp_path, monke
     seen = []
     original = fig7._draw_wellposed
 
-    def spy(ax, lines):
-        original(ax, lines)
+    def spy(ax, lines, note_ax):
+        original(ax, lines, note_ax)
         seen.append(ax.get_legend_handles_labels()[1])
 
     monkeypatch.setattr(fig7, "_draw_wellposed", spy)

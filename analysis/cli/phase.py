@@ -186,6 +186,11 @@ def _stability_map(args) -> None:
         result = stability_map(cells, jobs=jobs, executor=executor, cache=cache,
                                progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
+    if args.csv:
+        from spheroid.provenance import provenance
+
+        payload["csv"] = write_csv(args.csv, [{**r, **provenance()}
+                                              for r in result.to_records()])
     if args.out:
         try:
             with open(args.out, "w", encoding="utf-8") as handle:
@@ -194,7 +199,8 @@ def _stability_map(args) -> None:
             raise ParameterError(f"`out`: cannot write {args.out} ({exc})") from None
         payload["out"] = args.out
     emit(payload, args.json, lambda p: result.to_markdown(cells=False)
-         + (f"\nreport: {p['out']}" if "out" in p else ""))
+         + (f"\nreport: {p['out']}" if "out" in p else "")
+         + (f"\ncsv: {p['csv']}" if "csv" in p else ""))
     summary = payload["summary"]
     if summary["non_finite"] or summary["unexpected"]:  # printed above; the exit status says it
         raise SolverError(f"stability map: {len(summary['non_finite'])} cell(s) with non-finite "
@@ -205,7 +211,7 @@ def _stability_map(args) -> None:
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
     fig6 = FIG6.params
-    p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
+    p = sub.add_parser("boundary", help="phase boundaries of the spheroid (verified brackets of long-time outcomes)")
     p.add_argument("--sigma", type=float, required=True, help="deviatoric homeostatic stress")
     p.add_argument("--chi", type=number_or_range, nargs="+", action=Concatenate, required=True,
                    metavar="CHI", help="growth penalties: values, or ranges START:STOP:STEP "
@@ -251,5 +257,6 @@ def register(sub) -> None:
     add_cache(p)
     p.add_argument("--out", type=output_file(".md", ".markdown", ".txt"), default=None,
                    help="also write the Markdown report to this file (.md)")
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_stability_map)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from analysis.reduced.model import ReducedModel
-from analysis.reduced.regions import as_chi_array, regions
+from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
 from spheroid.provenance import PROVENANCE_COLUMNS, provenance
@@ -191,8 +191,8 @@ class BoundarySweep:
         """
         import matplotlib.pyplot as plt
 
-        from analysis.reduced.overlay import GID, default_color, draw_diagram, has_diagram, \
-            one_legend
+        from analysis.reduced.overlay import GID, default_color, diagram_names, draw_diagram, \
+            has_diagram, one_legend
 
         if ax is None:
             _, ax = plt.subplots(figsize=(4.5, 3.5))
@@ -216,7 +216,8 @@ class BoundarySweep:
         ok = np.isfinite(lower) & np.isfinite(upper)
         color = default_color(ax) if color is None else color
         draw_diagram(ax, chi[ok], lower[ok], upper[ok], (lo, hi), fill=fill, color=color,
-                     label=self.label() if label is None else label, marker=".")
+                     label=self.label() if label is None else label, marker=".",
+                     regime_colors=REGIME_COLORS)
         if first:
             ax.plot(analytic.mu_collapse, analytic.chi, "--", color="0.35", lw=0.9,
                     label=r"$\hat\sigma^*=0$ (analytic)", gid=GID + "-analytic")
@@ -228,8 +229,7 @@ class BoundarySweep:
             ax.set_ylabel(r"$\hat\chi$")
         if point is not None:
             ax.plot([point[0]], [point[1]], "ko", ms=5)
-        labels = [line.get_label() for line in ax.get_lines()
-                  if line.get_gid() == GID and not line.get_label().startswith("_")]
+        labels = diagram_names(ax)
         sigma = rf"$\hat\sigma^*={self.problem.sigma:g}$"
         ax.set_title(f"{sigma}: {labels[0]}" if len(labels) == 1 else
                      f"{sigma}: {len(labels)} models (legend)", fontsize=9)

@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .regions import REGIME_COLORS
-
-__all__ = ["FILLS", "GID", "OVERLAY_COLORS", "has_diagram", "default_color", "resolve_fill",
-           "draw_diagram", "one_legend"]
+__all__ = ["FILLS", "GID", "OVERLAY_COLORS", "has_diagram", "diagram_names", "default_color",
+           "resolve_fill", "draw_diagram", "one_legend"]
 
 #: the fills of :func:`draw_diagram`
 FILLS = ("regions", "band", False)
@@ -25,6 +23,9 @@ GID = "sizecontrol-diagram"
 _REGIME_LABELS = {"collapse": "collapse", "size_control": "size control",
                   "unbounded": "unbounded growth"}
 _HATCHES = ("//", "\\\\", "xx", "..")
+#: the label prefix of a lone diagram's lines: named by the title, not the legend, until a
+#: second diagram is drawn over it
+_HIDDEN = "_diagram:"
 #: line colours of the diagrams drawn over the first (which is black)
 OVERLAY_COLORS = ("#5b2a86", "#1b7837", "#b35806", "#2166ac")
 
@@ -34,13 +35,20 @@ def has_diagram(ax) -> bool:
     return any(a.get_gid() == GID for a in ax.get_children())
 
 
+def diagram_names(ax) -> list[str]:
+    """The names (legend labels) of the diagrams on ``ax``, in the order drawn."""
+    names = []
+    for line in ax.get_lines():
+        text = line.get_label()
+        if line.get_gid() == GID and (text.startswith(_HIDDEN) or not text.startswith("_")):
+            names.append(text[len(_HIDDEN):] if text.startswith(_HIDDEN) else text)
+    return names
+
+
 def default_color(ax) -> str:
     """Black for the first diagram on ``ax``, then :data:`OVERLAY_COLORS` in turn."""
-    labelled = sum(1 for line in ax.get_lines() if line.get_gid() == GID
-                   and not line.get_label().startswith("_"))
-    if not has_diagram(ax):
-        return "k"
-    return OVERLAY_COLORS[(labelled - 1) % len(OVERLAY_COLORS)]
+    count = len(diagram_names(ax))
+    return "k" if count == 0 else OVERLAY_COLORS[(count - 1) % len(OVERLAY_COLORS)]
 
 
 def resolve_fill(ax, fill):
@@ -57,11 +65,18 @@ def resolve_fill(ax, fill):
     return fill
 
 
-def draw_diagram(ax, chi, lower, upper, mu_range, *, fill, color, label, marker=""):
+def draw_diagram(ax, chi, lower, upper, mu_range, *, fill, color, label, regime_colors,
+                 marker=""):
     """The regimes between the lines ``mu = lower(chi)`` and ``mu = upper(chi)`` on ``ax``
-    (``mu*`` horizontal, ``chi`` vertical), filled as ``fill`` says (:func:`resolve_fill`), the
-    lines in ``color`` with the legend entry ``label``."""
+    (``mu*`` horizontal, ``chi`` vertical), filled as ``fill`` says (:func:`resolve_fill`; the
+    regimes in ``regime_colors``, :data:`analysis.reduced.regions.REGIME_COLORS`), the lines
+    in ``color`` with the legend entry ``label``."""
     fill = resolve_fill(ax, fill)
+    first = not has_diagram(ax)
+    if not first:  # the diagrams before this one get their legend entries now
+        for line in ax.get_lines():
+            if line.get_gid() == GID and line.get_label().startswith(_HIDDEN):
+                line.set_label(line.get_label()[len(_HIDDEN):])
     lo, hi = mu_range
     lw, up = np.clip(lower, lo, hi), np.clip(upper, lo, hi)
     overlays = sum(1 for a in ax.get_children() if a.get_gid() == GID + "-band")
@@ -69,14 +84,14 @@ def draw_diagram(ax, chi, lower, upper, mu_range, *, fill, color, label, marker=
         alpha = 1.0 if not has_diagram(ax) else 0.35  # over a diagram: the first shows through
         for lo_edge, hi_edge, regime in ((lo, lw, "collapse"), (lw, up, "size_control"),
                                          (up, hi, "unbounded")):
-            ax.fill_betweenx(chi, lo_edge, hi_edge, color=REGIME_COLORS[regime], lw=0,
+            ax.fill_betweenx(chi, lo_edge, hi_edge, color=regime_colors[regime], lw=0,
                              alpha=alpha, label=_REGIME_LABELS[regime], gid=GID, zorder=0)
     elif fill == "band":
         ax.fill_betweenx(chi, lw, up, facecolor=color, alpha=0.18, edgecolor=color,
                          hatch=_HATCHES[overlays % len(_HATCHES)], lw=0, gid=GID + "-band",
                          zorder=1)
-    ax.plot(lower, chi, "-", marker=marker, color=color, lw=1.0, ms=3, label=label, gid=GID,
-            zorder=3)
+    ax.plot(lower, chi, "-", marker=marker, color=color, lw=1.0, ms=3,
+            label=_HIDDEN + label if first else label, gid=GID, zorder=3)
     ax.plot(upper, chi, "-", marker=marker, color=color, lw=1.0, ms=3, gid=GID, zorder=3)
 
 

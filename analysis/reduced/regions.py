@@ -106,6 +106,20 @@ class RegionDiagram:
                  "c_hat": self.c_hat, **provenance()}
         return [{**row, **fixed} for row in self.rows()]
 
+    def _title(self) -> str:
+        return f"RegionDiagram({self.model.describe()}, c_hat = {self.c_hat:.6g})"
+
+    def __repr__(self) -> str:
+        """The model and the first rows of :meth:`rows` (a few lines, not the arrays)."""
+        from spheroid.display import records_text
+
+        return records_text(self._title(), self.rows(), ("chi", "mu_collapse", "mu_unbounded"))
+
+    def _repr_html_(self) -> str:
+        from spheroid.display import records_html
+
+        return records_html(self._title(), self.rows(), ("chi", "mu_collapse", "mu_unbounded"))
+
     def plot(self, ax=None, *, mu_range=None, chi_max=None, points=(), legend=True,
              label=None, color=None, fill=None):
         """Draw the V-shaped diagram, ``mu*`` horizontal and ``chi`` vertical, regions coloured.
@@ -144,7 +158,8 @@ class RegionDiagram:
         lo, hi = mu_range
         color = default_color(ax) if color is None else color
         draw_diagram(ax, chi_line, mu_c, mu_u, mu_range, fill=fill, color=color,
-                     label=self.model.describe() if label is None else label)
+                     label=self.model.describe() if label is None else label,
+                     regime_colors=REGIME_COLORS)
         for mu, chi in points:
             ax.plot([mu], [chi], "ko", ms=5)
         if first:

@@ -143,6 +143,27 @@ class ConvergenceResult:
     boundaries: tuple = ()
     params: object = None
 
+    #: the columns a repr shows
+    SHOWN = ("quantity", "n", "value", "observed_order", "converged")
+
+    def _title(self) -> str:
+        from spheroid.provenance import model_label
+
+        model = "" if self.params is None else f"{model_label(self.params)}, "
+        return (f"ConvergenceResult({model}N = {', '.join(map(str, self.n))}; outcomes "
+                f"{', '.join(self.outcomes)})")
+
+    def __repr__(self) -> str:
+        """The grids, outcomes and the first rows of :meth:`to_records` (a few lines)."""
+        from spheroid.display import records_text
+
+        return records_text(self._title(), self.to_records(), self.SHOWN)
+
+    def _repr_html_(self) -> str:
+        from spheroid.display import records_html
+
+        return records_html(self._title(), self.to_records(), self.SHOWN)
+
     def to_records(self) -> list[dict]:
         """One flat dict per quantity and grid (``quantity``, ``n``, ``outcome``, ``value``,
         then the quantity's ``observed_order``, ``richardson`` and ``converged``, the
