@@ -144,8 +144,8 @@ def register(sub) -> None:
                    help="bracket width of --lines in mu* (default 1e-3; choose it well below "
                    "the differences between grids)")
     p.add_argument("--steady-rate", type=positive, default=None,
-                   help="steady-state threshold of the outcome test (default 1e-6; a converging "
-                   "model's V/V0 at N = 400 needs about 1e-10)")
+                   help="steady-state threshold of the outcome test (default 1e-6; the fine "
+                   "grids of a converging model need a lower one: docs/numerics.md)")
     p.add_argument("--unbounded-volume", type=positive, default=None,
                    help="volume cap of the outcome test in V0 (default 1e4)")
     p.add_argument("--rtol", type=positive, default=None,

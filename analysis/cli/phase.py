@@ -232,7 +232,8 @@ def register(sub) -> None:
                    "steps on a per-run indicator (default) or by bisection, every chi started "
                    "from the analytic line; or steady-state continuation to the collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
-                   "half of the body alive; grid-robust for sigma* != 0)")
+                   "half of the body alive; which lines converge with the grid: the "
+                   "not_grid_converged field and docs/numerics.md)")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",
                    help="the finite-horizon boundary instead: the mu* at which the resorbed "
                    "share of the body at time T crosses --resorbed-share")
