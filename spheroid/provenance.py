@@ -46,12 +46,12 @@ def model_differences(params) -> dict:
 
     ``params`` is any object with the attributes :data:`MODEL_FIELDS`
     (:class:`~spheroid.parameters.SpheroidParameters`,
-    :class:`analysis.phase.boundary.BoundaryProblem`); a missing attribute counts as the paper
-    model's value.
+    :class:`analysis.phase.boundary.BoundaryProblem`, whose attributes are those of its
+    ``params``).
     """
     out = {}
     for name, paper in PAPER_MODEL.items():
-        value = getattr(params, name, paper)
+        value = getattr(params, name)
         if value != paper:
             out[name] = value
     return out
@@ -79,7 +79,7 @@ def provenance(params=None) -> dict:
         return out
     out["model"] = model_label(params)
     for name, paper in PAPER_MODEL.items():
-        out[name] = getattr(params, name, paper)
+        out[name] = getattr(params, name)
     return out
 
 

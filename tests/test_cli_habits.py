@@ -155,3 +155,13 @@ def test_boundary_method_help_does_not_call_warm_starts_the_default():
 def test_every_command_is_still_registered():
     _, sub = _all_parsers()
     assert list(sub.choices) == [c for commands in GROUPS.values() for c in commands]
+
+
+def test_chi_ranges_in_the_flags_made_from_fields():
+    """``boundary --chi`` is built from the parameters' field metadata: its ranges are read
+    and every value is checked against the field's range while parsing."""
+    parser = build_parser("boundary")
+    args = parser.parse_args(["boundary", "--sigma", "0", "--chi", "1:2:0.5", "6.5"])
+    assert args.chi == [1.0, 1.5, 2.0, 6.5]
+    with pytest.raises(Exception, match="argument --chi: must be >= 0"):
+        parser.parse_args(["boundary", "--sigma", "0", "--chi", "-1:1:1"])

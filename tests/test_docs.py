@@ -10,10 +10,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-#: wall-time budgets of the two builds (measured: tutorial about 15-25 s, Sphinx about 5-9 s on a
-#: loaded 2-core machine); a build over its budget is reported, so that it moves under -m slow
-TUTORIAL_SECONDS = 60.0
-SPHINX_SECONDS = 30.0
+#: guards against a runaway build (a cell that starts production-size work), far above the
+#: measured times (``pytest --durations``: tutorial 16-26 s, Sphinx 7-25 s on a 2-core machine,
+#: quiet to heavily loaded), so that load alone does not fail them
+TUTORIAL_SECONDS = 120.0
+SPHINX_SECONDS = 90.0
 
 
 def test_the_tutorial_runs_without_errors_or_warnings():

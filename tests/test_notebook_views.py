@@ -27,7 +27,7 @@ def run():
 
 @pytest.fixture(scope="module")
 def sweeps():
-    return [boundary_sweep(BoundaryProblem(chi=0.0, sigma=0.1, n=10, growth_gradient=ell),
+    return [boundary_sweep(BoundaryProblem.of(chi=0.0, sigma=0.1, n=10, growth_gradient=ell),
                            [2.0, 6.5], tol=0.1) for ell in (0.0, 0.1)]
 
 
@@ -51,7 +51,7 @@ def test_continuation_rows_repr():
     from analysis.phase.continuation import ContinuationRows
 
     rows = ContinuationRows([{"chi": 2.0, "mu_collapse": 0.5, "status": "fold", "kind": "global",
-                              "runs": 3}], BoundaryProblem(chi=2.0, sigma=0.0, n=8))
+                              "runs": 3}], BoundaryProblem.of(chi=2.0, sigma=0.0, n=8))
     assert repr(rows).startswith("ContinuationRows(sigma=0") and "fold" in repr(rows)
     assert "<table>" in rows._repr_html_()
 

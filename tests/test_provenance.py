@@ -96,7 +96,7 @@ def test_sweep_records_of_two_models_stay_apart():
     pandas = pytest.importorskip("pandas")
     frames = []
     for ell in (0.0, 0.1):
-        sweep = boundary_sweep(BoundaryProblem(chi=0.0, sigma=0.1, n=10, growth_gradient=ell),
+        sweep = boundary_sweep(BoundaryProblem.of(chi=0.0, sigma=0.1, n=10, growth_gradient=ell),
                                [2.0], tol=0.1)
         records = sweep.to_records()
         assert all(tuple(r) == BoundarySweep.COLUMNS for r in records)
