@@ -53,3 +53,23 @@ def test_the_api_reference_builds_without_warnings(tmp_path):
     page = (tmp_path / "html" / "spheroid.html").read_text(encoding="utf-8")
     assert "SpheroidParameters" in page and "provenance" in page
     assert seconds < SPHINX_SECONDS, f"the API reference took {seconds:.1f} s"
+
+
+@pytest.mark.slow  # a kernel of its own, about 6 s; the fast test fakes the kernel
+def test_a_notebook_shows_the_progress_of_a_run():
+    """In a real Jupyter kernel (stderr no terminal) a run draws its tqdm.auto bar; pytest's
+    marker variable is removed from the kernel's environment, as in a user's notebook."""
+    import os
+
+    nbclient = pytest.importorskip("nbclient")
+    nbformat = pytest.importorskip("nbformat")
+
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [nbformat.v4.new_code_cell(
+        "from spheroid.solver import simulate\nrun = simulate(n=8, t_end=0.5, progress=True)")]
+    env = {k: v for k, v in os.environ.items() if k != "PYTEST_CURRENT_TEST"}
+    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT)}}).execute(env=env)
+    stderr = "".join(out.text for out in notebook.cells[0].outputs
+                     if out.output_type == "stream" and out.name == "stderr")
+    assert "100%" in stderr and "0.5/0.5" in stderr, stderr
