@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import functools
 
-__all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS", "package_version",
-           "model_differences", "model_label", "provenance", "figure_metadata"]
+__all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS",
+           "package_version", "model_differences", "model_label", "provenance", "figure_metadata"]
 
 #: the version reported when the package is not installed (running from a source tree)
 FALLBACK_VERSION = "0+unknown"

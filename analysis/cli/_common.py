@@ -142,7 +142,8 @@ class Parser(argparse.ArgumentParser):
 
     def _unrecognized(self, extras) -> str:
         """The error for leftover tokens: an unknown flag by name with the closest known one."""
-        flags = [t for t in extras if t.startswith("-") and not self._negative_number_matcher.match(t)]
+        flags = [t for t in extras
+                 if t.startswith("-") and not self._negative_number_matcher.match(t)]
         if not flags:
             return f"unrecognized arguments: {' '.join(extras)}"
         flag = flags[0].split("=", 1)[0]

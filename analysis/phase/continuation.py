@@ -22,7 +22,6 @@ docs/numerics.md, from ``sizecontrol bench continuation``):
 
 from __future__ import annotations
 
-
 from analysis.phase.boundary import BoundaryProblem
 from analysis.phase.fold import collapse_fold
 from analysis.reduced.regions import as_chi_array

@@ -191,8 +191,14 @@ class BoundarySweep:
         """
         import matplotlib.pyplot as plt
 
-        from analysis.reduced.overlay import GID, default_color, diagram_names, draw_diagram, \
-            has_diagram, one_legend
+        from analysis.reduced.overlay import (
+            GID,
+            default_color,
+            diagram_names,
+            draw_diagram,
+            has_diagram,
+            one_legend,
+        )
 
         if ax is None:
             _, ax = plt.subplots(figsize=(4.5, 3.5))
