@@ -183,3 +183,21 @@ def test_titles_name_the_model(gradient_run):
     axes = paper.plot()
     assert "paper model" in axes[0].figure.get_suptitle()
     plt.close(axes[0].figure)
+
+
+def test_continuation_records_carry_the_provenance():
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.continuation import ContinuationRows
+
+    problem = BoundaryProblem.of(chi=2.0, sigma=0.0, n=8, necrotic_floor=1e-3)
+    rows = ContinuationRows([{"chi": 2.0, "mu_collapse": 0.5, "status": "fold"}], problem)
+    (record,) = rows.to_records()
+    assert tuple(record) == ContinuationRows.COLUMNS
+    assert record["necrotic_floor"] == 1e-3 and record["model"] == "necrotic_floor=0.001"
+    assert record["version"] == package_version()
+
+
+def test_a_problem_without_model_fields_is_refused():
+    """An object that does not carry the model fields is not taken for the paper's model."""
+    with pytest.raises(AttributeError):
+        provenance(object())
