@@ -152,14 +152,14 @@ class Parser(argparse.ArgumentParser):
 
     def _with_suggestion(self, message: str) -> str:
         """argparse's ``invalid choice: 'X'`` with the closest choice (commands included)."""
-        found = re.search(r"invalid choice: '([^']*)'", message)
+        found = re.search(r"argument (\S+): invalid choice: '([^']*)'", message)
         if not found or "did you mean" in message:
             return message
-        choices = set()
-        for action in self._actions:
-            if action.choices is not None:
-                choices.update(str(c) for c in action.choices)
-        return f"{message}{_suggestion(found.group(1), choices)}"
+        name, word = found.groups()
+        named = [a for a in self._actions if a.choices is not None
+                 and (name in a.option_strings or name in (a.dest, a.metavar))]
+        choices = {str(c) for a in named for c in a.choices}
+        return f"{message}{_suggestion(word, choices)}"
 
 
 class _Version(argparse.Action):
