@@ -170,8 +170,10 @@ class RegionDiagram:
             ax.set_title(self.model.describe(), fontsize=9)
         else:
             ax.set_title("reduced models: see the legend", fontsize=9)
-        if legend:
+        if legend and first:
             one_legend(ax, loc="upper left")
+        elif legend:  # overlays: beside the diagrams, not on them
+            one_legend(ax, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         return ax
 
 
