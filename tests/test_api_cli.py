@@ -1,7 +1,7 @@
 """The same point through the Python API and the command line gives the same answer.
 
-Both read their defaults from the same dataclass fields (:class:`spheroid.parameters.
-SpheroidParameters`, :class:`spheroid.options.RunOptions`), so nothing is passed here that the
+Both read their defaults from the same dataclass fields (:class:`spheroid.model.parameters.
+SpheroidParameters`, :class:`spheroid.integrate.options.RunOptions`), so nothing is passed here that the
 command line does not also leave at its default.
 """
 
@@ -13,8 +13,8 @@ from dataclasses import fields
 import pytest
 
 from analysis.cli import main
-from spheroid.options import RunOptions
-from spheroid.parameters import SpheroidParameters
+from spheroid.integrate.options import RunOptions
+from spheroid.model.parameters import SpheroidParameters
 
 #: the point of a new user's report: undecided in Python (end time 100) and size control at
 #: t = 112.7 on the command line (end time 500) while the defaults differed

@@ -14,8 +14,8 @@ from analysis.phase.sweep import boundary_sweep  # noqa: E402
 from analysis.reduced.model import ReducedModel  # noqa: E402
 from analysis.reduced.overlay import GID  # noqa: E402
 from analysis.reduced.regions import regions  # noqa: E402
-from spheroid.parameters import SpheroidParameters  # noqa: E402
-from spheroid.scenarios import FIG6  # noqa: E402
+from spheroid.model.parameters import SpheroidParameters  # noqa: E402
+from spheroid.model.scenarios import FIG6  # noqa: E402
 from spheroid.solver import simulate  # noqa: E402
 from symbolic.errors import ParameterError  # noqa: E402
 
@@ -57,7 +57,7 @@ def test_continuation_rows_repr():
 
 
 def test_progress_is_silent_under_pytest_even_on_a_terminal(monkeypatch):
-    import spheroid.progress as progress
+    import spheroid.integrate.progress as progress
 
     monkeypatch.setattr(progress, "_stderr_is_terminal", lambda: True)
     assert not progress.watched()  # PYTEST_CURRENT_TEST is set
@@ -71,7 +71,7 @@ def test_progress_shows_in_a_notebook_kernel(monkeypatch):
     import sys
     import types
 
-    import spheroid.progress as progress
+    import spheroid.integrate.progress as progress
 
     class ZMQInteractiveShell:  # the name IPython's kernel shell has
         pass
@@ -130,7 +130,7 @@ def test_region_diagrams_overlay():
 
 
 def test_run_snapshots_fall_in_the_transient(run):
-    from spheroid.run_views import snapshot_indices
+    from spheroid.results.views import snapshot_indices
 
     picks = snapshot_indices(run.t, 5)
     times = run.t[picks]
@@ -145,7 +145,7 @@ def test_run_snapshots_fall_in_the_transient(run):
 
 
 def test_snapshots_of_short_and_static_records():
-    from spheroid.run_views import snapshot_indices
+    from spheroid.results.views import snapshot_indices
 
     assert snapshot_indices([0.0, 1.0], 5).tolist() == [0, 1]
     assert snapshot_indices(np.zeros(10), 3).tolist() == [0, 9]

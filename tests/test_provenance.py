@@ -1,5 +1,5 @@
 """Every output says where it came from: the package version and the model fields that differ
-from the paper's model (spheroid.provenance), and one naming of the fields everywhere."""
+from the paper's model (spheroid.results.provenance), and one naming of the fields everywhere."""
 
 import json
 from dataclasses import fields
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from analysis.cli import main
-from spheroid.parameters import SpheroidParameters
-from spheroid.provenance import (
+from spheroid.model.parameters import SpheroidParameters
+from spheroid.results.provenance import (
     MODEL_FIELDS,
     PAPER_MODEL,
     PROVENANCE_COLUMNS,
@@ -18,7 +18,7 @@ from spheroid.provenance import (
     package_version,
     provenance,
 )
-from spheroid.scenarios import FIG6
+from spheroid.model.scenarios import FIG6
 from spheroid.solver import simulate
 
 
@@ -48,7 +48,7 @@ def test_provenance_names_the_fields_that_differ_and_the_version():
 def test_the_version_falls_back_when_the_package_is_not_installed(monkeypatch):
     from importlib import metadata
 
-    import spheroid.provenance as provenance_module
+    import spheroid.results.provenance as provenance_module
 
     def missing(name):
         raise metadata.PackageNotFoundError(name)
@@ -125,14 +125,14 @@ def test_xarray_netcdf_and_saved_runs_carry_the_provenance(gradient_run, tmp_pat
     with xr.open_dataset(path) as back:
         assert back.attrs["model"] == "growth_gradient=0.1"
         assert back.attrs["sizecontrol_version"] == package_version()
-    from spheroid.io import read_archive
+    from spheroid.results.io import read_archive
 
     _, meta = read_archive(gradient_run.save(tmp_path / "run.npz"))
     assert meta["provenance"] == provenance(gradient_run.params)
 
 
 def test_one_naming_of_fields_across_profiles_xarray_and_records(gradient_run):
-    from spheroid.result import Profiles
+    from spheroid.results.run import Profiles
 
     profile_names = {f.name for f in fields(Profiles)}
     ds = gradient_run.to_xarray()

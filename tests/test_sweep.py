@@ -113,10 +113,10 @@ def test_fn_must_be_callable():
 def terminal(monkeypatch):
     """stderr taken for a terminal (capsys's is not one), outside pytest (bars are silent
     under pytest)."""
-    import spheroid.progress
+    import spheroid.integrate.progress
 
-    monkeypatch.setattr(spheroid.progress, "_stderr_is_terminal", lambda: True)
-    monkeypatch.setattr(spheroid.progress, "_silenced", lambda: False)
+    monkeypatch.setattr(spheroid.integrate.progress, "_stderr_is_terminal", lambda: True)
+    monkeypatch.setattr(spheroid.integrate.progress, "_silenced", lambda: False)
 
 
 @pytest.mark.parametrize("mode", ["serial", "threads"])

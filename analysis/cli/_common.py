@@ -19,7 +19,7 @@ import os
 import re
 import sys
 
-from spheroid.presets import PRESETS
+from spheroid.integrate.presets import PRESETS
 
 __all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
            "add_cache", "add_workers", "workers", "save_figure", "count", "positive",
@@ -163,7 +163,7 @@ class Parser(argparse.ArgumentParser):
 
 
 class _Version(argparse.Action):
-    """``--version``: the package version (:func:`spheroid.provenance.package_version`), looked
+    """``--version``: the package version (:func:`spheroid.results.provenance.package_version`), looked
     up only when asked for."""
 
     def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
@@ -171,7 +171,7 @@ class _Version(argparse.Action):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from spheroid.provenance import package_version
+        from spheroid.results.provenance import package_version
 
         print(f"sizecontrol {package_version()}")
         parser.exit()
@@ -283,11 +283,11 @@ def output_folder(text: str) -> str:
 def emit(payload: dict, as_json: bool, table, *, params=None) -> None:
     """Print ``payload`` as one JSON object, or as ``table(payload)`` for a person.
 
-    Either form says where it came from (:func:`spheroid.provenance.provenance` of ``params``,
+    Either form says where it came from (:func:`spheroid.results.provenance.provenance` of ``params``,
     the model the command ran, or the version alone): the JSON object under ``"provenance"``,
     the table in a first line ``sizecontrol VERSION, MODEL``.
     """
-    from spheroid.provenance import provenance
+    from spheroid.results.provenance import provenance
 
     payload.setdefault("provenance", provenance(params))
     if as_json:
@@ -397,7 +397,7 @@ def add_json(p: argparse.ArgumentParser) -> None:
 
 
 def add_accuracy(p: argparse.ArgumentParser, help_text: str) -> None:
-    """``--accuracy``, its choices the presets of :mod:`spheroid.presets`."""
+    """``--accuracy``, its choices the presets of :mod:`spheroid.integrate.presets`."""
     p.add_argument("--accuracy", choices=tuple(PRESETS), default=None, help=help_text)
 
 
@@ -445,51 +445,19 @@ def save_figure(figure, path: str, *, title: str = "sizecontrol", params=None,
                 **savefig) -> None:
     """Write a matplotlib figure made by a ``plot()`` method to ``path`` and close it; the
     file's metadata name ``title``, the version and the model of ``params``
-    (:func:`spheroid.provenance.figure_metadata`)."""
+    (:func:`spheroid.results.provenance.figure_metadata`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from spheroid.provenance import figure_metadata
+    from spheroid.results.provenance import figure_metadata
 
     metadata = figure_metadata(title, params, os.path.splitext(path)[1])
     if metadata is not None:
         savefig.setdefault("metadata", metadata)
     figure.savefig(path, dpi=150, **savefig)
     plt.close(figure)
-
-
-def add_model_variants(p, *, core_radius: float = 0.0) -> None:
-    """The flags that choose the model next to the paper's (each default is the paper's model,
-    :class:`spheroid.parameters.SpheroidParameters`): ``--core-radius``, ``--necrotic-floor``,
-    ``--anisotropy`` with ``--ell``, ``--growth-gradient``."""
-    from spheroid.parameters import ANISOTROPY_MODELS, ELL_DEFAULT
-
-    p.add_argument("--core-radius", type=float, default=core_radius,
-                   help="regularisation: switch sigma* off inside this initial radius "
-                   f"(default {core_radius:g}, the paper's model)")
-    p.add_argument("--necrotic-floor", type=float, default=1e-9,
-                   help="resorption floor |G|_min: necrotic tissue keeps this share of its "
-                   "volume (default 1e-9, the paper's model)")
-    p.add_argument("--anisotropy", choices=ANISOTROPY_MODELS, default="paper",
-                   help="sigma* uniform (paper, the default) or vanishing at the centre over "
-                   "--ell in the current configuration (current)")
-    p.add_argument("--ell", type=float, default=None, help="length of --anisotropy current "
-                   f"(current radius; default {ELL_DEFAULT:g}); not used by the paper's model")
-    p.add_argument("--growth-gradient", type=float, default=0.0, metavar="ELL_G",
-                   help="the well-posed model: a gradient regularisation of the growth law "
-                   "over this length (initial radius units; 0.1 recommended, default 0, the "
-                   "paper's model; docs/numerics.md)")
-
-
-def model_kwargs(args) -> dict:
-    """The ``SpheroidParameters`` keywords of :func:`add_model_variants`' flags."""
-    if args.ell is not None and args.anisotropy == "paper":
-        raise CommandLineError("argument --ell: only used with --anisotropy current")
-    return {"core_radius": args.core_radius, "necrotic_floor": args.necrotic_floor,
-            "anisotropy": args.anisotropy, "ell": args.ell,
-            "growth_gradient": args.growth_gradient}
 
 
 def flag_lines(flags: dict) -> list[str]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from spheroid.options import RunOptions
+from spheroid.integrate.options import RunOptions
 from symbolic.errors import N_MAX
 
 from ._common import (
@@ -24,7 +24,7 @@ __all__ = ["register"]
 
 def _convergence(args) -> None:
     from analysis.studies.convergence import convergence
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     params = SpheroidParameters(**field_values(SpheroidParameters, args))
     if args.observe_at is None:
@@ -72,11 +72,9 @@ def _convergence(args) -> None:
 
     def table(p):
         lines = [f"convergence: mu={args.mu:g} chi={args.chi:g} sigma={args.sigma:g} "
-                 f"kappa={args.kappa:g} p_ext={args.load:g} core_radius={args.core_radius:g} "
-                 f"necrotic_floor={args.necrotic_floor:g}, "
-                 f"growth_gradient={args.growth_gradient:g}, "
-                 f"anisotropy={params.anisotropy}"
-                 + (f" ell={params.ell:g}" if params.ell is not None else "")
+                 f"kappa={args.kappa:g} p_ext={args.load:g}"
+                 + "".join(f" {k}={v:g}" if isinstance(v, float) else f" {k}={v}"
+                           for k, v in params.model_variants().items())
                  + (f" noise={args.noise:g} seed={args.seed}" if args.noise else "")
                  + f", n = {p['n']}, {horizon}, outcomes {p['outcomes']}"]
         for name, q in p["quantities"].items():
@@ -109,7 +107,7 @@ def _convergence(args) -> None:
 
 def register(sub) -> None:
     """Add ``convergence`` to the ``sizecontrol`` subparsers ``sub`` (defaults: Fig. 6)."""
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
 
     p = sub.add_parser("convergence", help="grid convergence of a run's outcomes (V/V0, stresses, "
                        "resorbed fraction, front) with observed order, Richardson estimate and "

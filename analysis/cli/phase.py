@@ -3,9 +3,12 @@ extremes of the parameters (:mod:`analysis.phase`)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from analysis.phase import STRATEGIES
-from spheroid.options import RunOptions
-from spheroid.presets import PRESETS
+from spheroid.integrate.options import RunOptions
+from spheroid.integrate.presets import PRESETS
+from spheroid.model.parameters import SpheroidParameters
 
 from ._common import (
     FIGURE_EXTENSIONS,
@@ -28,9 +31,10 @@ from .fields import add_fields, field_values
 
 __all__ = ["register"]
 
-#: the physical parameters that ``boundary`` takes as flags (``chi`` is a list, ``mu`` varies)
-PHYSICS_FLAGS = ("sigma", "kappa", "load", "core_radius", "necrotic_floor", "anisotropy", "ell",
-                 "growth_gradient")
+#: the physical parameters that ``boundary`` takes as flags besides ``--chi`` (a list); ``mu``
+#: is the one varied
+PHYSICS_FLAGS = tuple(f.name for f in dataclasses.fields(SpheroidParameters)
+                      if f.name not in ("mu", "chi"))
 #: its run options (``--method`` is the boundary search's; the integrator is the default one)
 RUN_FLAGS = ("n", "accuracy", "rtol", "atol", "t_end", "max_t_end")
 
@@ -39,8 +43,7 @@ def _boundary(args) -> None:
     from analysis.phase.boundary import BoundaryProblem
     from analysis.phase.sweep import boundary_sweep
     from analysis.runtime.cache import ResultCache
-    from spheroid.parameters import SpheroidParameters
-    from spheroid.presets import preset
+    from spheroid.integrate.presets import preset
 
     if args.observe_at is None and args.resorbed_share is not None:
         raise CommandLineError("sizecontrol boundary: argument --resorbed-share: needs "
@@ -125,7 +128,7 @@ def _horizon_boundary(args, problem, cache) -> None:
                "tol": args.tol, "observe_at": args.observe_at, "resorbed_share": share,
                "rows": rows, "not_grid_converged": _line_flags(problem, ("horizon",))}
     if args.csv:
-        from spheroid.provenance import provenance
+        from spheroid.results.provenance import provenance
 
         origin = provenance(problem)
         flat = [{**{k: v for k, v in row.items() if k not in ("bracket", "fractions",
@@ -155,8 +158,8 @@ def _horizon_boundary(args, problem, cache) -> None:
 
 def _line_flags(problem, sides) -> dict:
     """``{"mu_SIDE": reason}`` for the lines of ``problem`` that are not grid-converged
-    (:func:`spheroid.grid_dependence.line_grid_dependence`)."""
-    from spheroid.grid_dependence import line_grid_dependence
+    (:func:`spheroid.results.grid_dependence.line_grid_dependence`)."""
+    from spheroid.results.grid_dependence import line_grid_dependence
 
     params = problem.params_at(0.0)
     flags = {}
@@ -183,7 +186,7 @@ def _stability_map(args) -> None:
                                progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
     if args.csv:
-        from spheroid.provenance import provenance
+        from spheroid.results.provenance import provenance
 
         payload["csv"] = write_csv(args.csv, [{**r, **provenance()}
                                               for r in result.to_records()])
@@ -206,8 +209,6 @@ def _stability_map(args) -> None:
 
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
-    from spheroid.parameters import SpheroidParameters
-
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid "
                        "(verified brackets of long-time outcomes)")
     add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),

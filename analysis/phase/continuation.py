@@ -28,7 +28,7 @@ from analysis.reduced.regions import as_chi_array
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map
-from spheroid.provenance import PROVENANCE_COLUMNS, provenance
+from spheroid.results.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import check_instance
 
 __all__ = ["ContinuationRows", "continuation_point", "continuation_rows"]
@@ -77,7 +77,7 @@ class ContinuationRows(list):
         the method gives no value: ``mu_unbounded`` always, ``mu_collapse`` at a local fold),
         ready for ``pandas.DataFrame(records)`` or a CSV writer; ``sigma``, ``kappa``, ``load``
         and ``n`` are the problem's, then its provenance (model fields and version,
-        :func:`spheroid.provenance.provenance`)."""
+        :func:`spheroid.results.provenance.provenance`)."""
         p = self.problem
         fixed = {"sigma": p.sigma, "kappa": p.kappa, "load": p.load, "n": p.n,
                  **provenance(p)}
@@ -92,7 +92,7 @@ class ContinuationRows(list):
     SHOWN = ("chi", "mu_collapse", "status", "kind", "runs")
 
     def _title(self) -> str:
-        from spheroid.provenance import model_label
+        from spheroid.results.provenance import model_label
 
         p = self.problem
         return (f"ContinuationRows(sigma={p.sigma:g}, kappa={p.kappa:g}, load={p.load:g}; "
@@ -100,12 +100,12 @@ class ContinuationRows(list):
 
     def __repr__(self) -> str:
         """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.display import records_text
+        from spheroid.results.display import records_text
 
         return records_text(self._title(), self.to_records(), self.SHOWN)
 
     def _repr_html_(self) -> str:
-        from spheroid.display import records_html
+        from spheroid.results.display import records_html
 
         return records_html(self._title(), self.to_records(), self.SHOWN)
 

@@ -19,7 +19,7 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
-from spheroid.provenance import PROVENANCE_COLUMNS, provenance
+from spheroid.results.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
     check_choice,
@@ -102,7 +102,7 @@ class BoundarySweep:
         CSV writer. ``mu`` is the boundary (the middle of the final bracket
         ``[bracket_lo, bracket_hi]``); ``sigma``, ``kappa``, ``load`` and ``n`` are the
         problem's, and the model fields and the version are its provenance
-        (:func:`spheroid.provenance.provenance`), so that records of two models stay apart.
+        (:func:`spheroid.results.provenance.provenance`), so that records of two models stay apart.
         """
         problem = self.problem
         origin = provenance(problem)
@@ -138,12 +138,12 @@ class BoundarySweep:
 
     def __repr__(self) -> str:
         """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.display import records_text
+        from spheroid.results.display import records_text
 
         return records_text(self._title(), self.to_records(), self.SHOWN)
 
     def _repr_html_(self) -> str:
-        from spheroid.display import records_html
+        from spheroid.results.display import records_html
 
         return records_html(self._title(), self.to_records(), self.SHOWN)
 
@@ -245,8 +245,8 @@ class BoundarySweep:
 
     def label(self) -> str:
         """The model and grid of the sweep, as legends and titles name it
-        (:func:`spheroid.provenance.model_label`): ``"paper model, N = 50"``."""
-        from spheroid.provenance import model_label
+        (:func:`spheroid.results.provenance.model_label`): ``"paper model, N = 50"``."""
+        from spheroid.results.provenance import model_label
 
         return f"{model_label(self.problem)}, N = {self.problem.n}"
 

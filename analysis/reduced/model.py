@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from analysis.reduced.equilibria import BarState, SphereState, bar_equilibrium, sphere_equilibrium
-from spheroid.parameters import SpheroidParameters
+from spheroid.model.parameters import SpheroidParameters
 from symbolic import _generated as gen
 from symbolic.errors import (
     KAPPA_MAX_REDUCED,
@@ -77,11 +77,11 @@ class ReducedModel:
     model : ``"none"``, ``"bar"`` or ``"sphere"``.
     kappa : bulk over shear modulus, ``0 <= kappa <= 1e6``
         (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default: that
-        of :class:`~spheroid.parameters.SpheroidParameters` (1).
+        of :class:`~spheroid.model.parameters.SpheroidParameters` (1).
     load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses),
         ``|load| <= 1e6``; not allowed for ``"none"``. Default: that of
-        :class:`~spheroid.parameters.SpheroidParameters` (-1, the paper's Fig. 6), so that a
-        point gives the same answer in the reduced and the full model.
+        :class:`~spheroid.model.parameters.SpheroidParameters` (-1, the paper's Fig. 6), so
+        that a point gives the same answer in the reduced and the full model.
 
     Attributes
     ----------

@@ -98,9 +98,9 @@ class RegionDiagram:
 
     def to_records(self) -> list[dict]:
         """:meth:`rows` with the model (``model``, ``kappa``, ``load``, ``c_hat``) and the
-        package version (:func:`spheroid.provenance.provenance`) in every row: flat, ready for
+        package version (:func:`spheroid.results.provenance.provenance`) in every row: flat, ready for
         ``pandas.DataFrame(records)`` or a CSV writer."""
-        from spheroid.provenance import provenance
+        from spheroid.results.provenance import provenance
 
         fixed = {"model": self.model.model, "kappa": self.model.kappa, "load": self.model.load,
                  "c_hat": self.c_hat, **provenance()}
@@ -111,12 +111,12 @@ class RegionDiagram:
 
     def __repr__(self) -> str:
         """The model and the first rows of :meth:`rows` (a few lines, not the arrays)."""
-        from spheroid.display import records_text
+        from spheroid.results.display import records_text
 
         return records_text(self._title(), self.rows(), ("chi", "mu_collapse", "mu_unbounded"))
 
     def _repr_html_(self) -> str:
-        from spheroid.display import records_html
+        from spheroid.results.display import records_html
 
         return records_html(self._title(), self.rows(), ("chi", "mu_collapse", "mu_unbounded"))
 

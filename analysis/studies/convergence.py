@@ -29,12 +29,12 @@ the final growth field re-equilibrated at ``p_ext = 0``, ``SpheroidRun.unloaded`
 edge and in the innermost living cell; Fig. 6D and Table 1), all at the end of the run (a steady
 state, or ``t_end``).
 
-Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.horizon`):
+Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.results.horizon`):
 ``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
 times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
 core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``),
 ``radius`` (the body's current outer radius) and ``necrotic_radius`` (current outer radius of the
-shrinking region around the centre, :func:`spheroid.result.necrotic_radius`; Fig. 8), all
+shrinking region around the centre, :func:`spheroid.results.run.necrotic_radius`; Fig. 8), all
 at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
 (:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
 """
@@ -75,9 +75,9 @@ HORIZON_QUANTITIES = {
 
 
 def _necrotic_radius(profiles) -> float:
-    """The current outer radius of the necrotic core (:func:`spheroid.result.necrotic_radius`,
+    """The current outer radius of the necrotic core (:func:`spheroid.results.run.necrotic_radius`,
     the shrinking region around the centre, with its default threshold)."""
-    from spheroid.result import necrotic_radius
+    from spheroid.results.run import necrotic_radius
 
     return necrotic_radius(profiles)
 
@@ -147,7 +147,7 @@ class ConvergenceResult:
     SHOWN = ("quantity", "n", "value", "observed_order", "converged")
 
     def _title(self) -> str:
-        from spheroid.provenance import model_label
+        from spheroid.results.provenance import model_label
 
         model = "" if self.params is None else f"{model_label(self.params)}, "
         return (f"ConvergenceResult({model}N = {', '.join(map(str, self.n))}; outcomes "
@@ -155,12 +155,12 @@ class ConvergenceResult:
 
     def __repr__(self) -> str:
         """The grids, outcomes and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.display import records_text
+        from spheroid.results.display import records_text
 
         return records_text(self._title(), self.to_records(), self.SHOWN)
 
     def _repr_html_(self) -> str:
-        from spheroid.display import records_html
+        from spheroid.results.display import records_html
 
         return records_html(self._title(), self.to_records(), self.SHOWN)
 
@@ -168,9 +168,9 @@ class ConvergenceResult:
         """One flat dict per quantity and grid (``quantity``, ``n``, ``outcome``, ``value``,
         then the quantity's ``observed_order``, ``richardson`` and ``converged``, the
         parameters ``mu`` ... ``load`` and the provenance of
-        :func:`spheroid.provenance.provenance`): scalars only (``None`` for a value that is
+        :func:`spheroid.results.provenance.provenance`): scalars only (``None`` for a value that is
         not finite), ready for ``pandas.DataFrame(records)`` or a CSV writer."""
-        from spheroid.provenance import provenance
+        from spheroid.results.provenance import provenance
 
         p = self.params
         fixed = {name: getattr(p, name, None) for name in ("mu", "chi", "sigma", "kappa",
@@ -215,7 +215,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
 
     Parameters
     ----------
-    params : :class:`~spheroid.parameters.SpheroidParameters` (default: Fig. 6).
+    params : :class:`~spheroid.model.parameters.SpheroidParameters` (default: Fig. 6).
     n : grid sizes, increasing (at least two; three for an observed order).
     quantities : names from :data:`QUANTITIES`, or :data:`HORIZON_QUANTITIES` with
         ``observe_at`` (default: all).
@@ -225,7 +225,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         the end time up to ``RunOptions.max_t_end`` while the run is undecided.
     observe_at : observation time ``T`` of a finite-horizon study: every run ends at ``T``
         (``simulate(observe_at=T)``) and the quantities are those of its
-        :class:`~spheroid.horizon.HorizonState`.
+        :class:`~spheroid.results.horizon.HorizonState`.
     boundary : with ``observe_at``, also the finite-horizon boundary in ``mu*`` at each grid:
         keyword arguments of :func:`analysis.phase.horizon.find_horizon_boundary` (``tol``,
         ``share``, ``cache``; ``params`` gives ``chi``, ``sigma`` and the rest of the problem);
@@ -237,7 +237,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
         ``mu_collapse``, ... (the midpoint of each verified bracket; an undecided point is not
         finite, hence ``not_converged``). Choose ``line_tol`` well below the differences.
     steady_rate, unbounded_volume : thresholds of the outcome test
-        (:class:`~spheroid.outcome.OutcomeOptions`) for the runs and the lines (None: the
+        (:class:`~spheroid.integrate.outcome.OutcomeOptions`) for the runs and the lines (None: the
         defaults). The default steady threshold ``1e-6`` leaves a steady ``V/V0`` about
         ``1e-6 / lambda`` from the steady state, which is the size of the grid differences of a
         converging model at ``N = 400``; the volume cap ``1e4 V0`` decides ``unbounded``.
@@ -248,7 +248,7 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
     atol, rtol : the absolute floor of the verdict (module docstring).
     **simulate_options : passed to :func:`~spheroid.solver.simulate`.
     """
-    from spheroid.parameters import SpheroidParameters
+    from spheroid.model.parameters import SpheroidParameters
     from spheroid.solver import simulate, simulate_to_outcome
     from symbolic.errors import ParameterError, check_real
 
@@ -344,8 +344,8 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
     at the top of the floor's damping band (as :func:`spheroid.solver.simulate` chooses it)."""
     if steady_rate is None and unbounded_volume is None:
         return None
-    from spheroid.discretization import resorbed_size_for
-    from spheroid.outcome import OutcomeOptions
+    from spheroid.model.discretization import resorbed_size_for
+    from spheroid.integrate.outcome import OutcomeOptions
 
     chosen = {}
     if steady_rate is not None:
@@ -359,7 +359,7 @@ def _outcome_options(params, n: int, steady_rate, unbounded_volume):
 def _boundary_problem(params, n: int, outcome, solver_rtol):
     """The boundary problem of ``params`` (all but ``mu*``) on ``n`` cells."""
     from analysis.phase.boundary import BoundaryProblem
-    from spheroid.options import RunOptions
+    from spheroid.integrate.options import RunOptions
 
     return BoundaryProblem(params, RunOptions(n=n, rtol=solver_rtol), outcome=outcome)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from spheroid.provenance import package_version  # noqa: E402
+from spheroid.results.provenance import package_version  # noqa: E402
 
 project = "sizecontrol"
 author = "the sizecontrol authors"

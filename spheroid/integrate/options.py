@@ -1,12 +1,12 @@
 """The numerical options of a spheroid run: :class:`RunOptions`, one object with every default.
 
-The physics is :class:`spheroid.parameters.SpheroidParameters`; everything else that fixes a run
+The physics is :class:`spheroid.model.parameters.SpheroidParameters`; everything else that fixes a run
 (grid, tolerances, end time, steady-state threshold, integrator, kernels, step budget) is here,
 and nowhere else has a default of its own: :func:`spheroid.solver.simulate`, the boundary
 problem, the convergence study and the command line all read these fields (the command line
 builds its flags, help texts and valid ranges from the fields' metadata). ``None`` in ``n``,
 ``rtol``, ``atol`` or ``steady_rate`` means "from the accuracy preset"
-(:mod:`spheroid.presets`); :meth:`RunOptions.resolved` fills them in.
+(:mod:`spheroid.integrate.presets`); :meth:`RunOptions.resolved` fills them in.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields, replace
 
 from symbolic.errors import ATOL_MIN, N_MAX, check_real
 
-from .fields import parameter, validate
+from ..model.fields import parameter, validate
 from .methods import METHODS
 from .presets import PRESETS, preset
 

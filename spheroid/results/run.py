@@ -25,11 +25,11 @@ import numpy as np
 
 from symbolic.errors import ParameterError, check_real
 
-from .discretization import Discretization, Grid
-from .elastic import EquilibriumSolver
+from ..model.discretization import Discretization, Grid
+from ..model.elastic import EquilibriumSolver
 from .grid_dependence import grid_dependence
-from .outcome import OutcomeOptions
-from .parameters import SpheroidParameters
+from ..integrate.outcome import OutcomeOptions
+from ..model.parameters import SpheroidParameters
 
 __all__ = ["RunStatus", "Profiles", "MaterialPoints", "SpheroidRun"]
 
@@ -216,7 +216,7 @@ class SpheroidRun:
     observe_at : the observation time of a finite-horizon run (``simulate(observe_at=T)``), or
         None; :meth:`horizon` reads the state there.
     resorbed_at : time at which each cell was resorbed (``inf``: not resorbed), from the
-        accepted steps (:class:`spheroid.horizon.ResorptionClock`); None for an archive
+        accepted steps (:class:`spheroid.results.horizon.ResorptionClock`); None for an archive
         written without it.
     """
 
@@ -246,11 +246,11 @@ class SpheroidRun:
 
     # ------------------------------------------------------------------ basics
     def save(self, path) -> str:
-        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.io`, with the
-        provenance of :func:`spheroid.provenance.provenance` under ``"provenance"``); returns
+        """Write the run to ``path`` (``.npz``; format in :mod:`spheroid.results.io`, with the
+        provenance of :func:`spheroid.results.provenance.provenance` under ``"provenance"``); returns
         it."""
         from .io import write_archive
-        from .provenance import provenance
+        from spheroid.results.provenance import provenance
 
         metadata = {"params": asdict(self.params), "n": self.grid.n, "method": self.method,
                     "provenance": provenance(self.params),
@@ -312,7 +312,7 @@ class SpheroidRun:
         return np.exp(3.0 * self.z[:, -1]) / self.volume0
 
     def horizon(self, observe_at: float | None = None):
-        """The finite-horizon state (:class:`spheroid.horizon.HorizonState`): resorbed
+        """The finite-horizon state (:class:`spheroid.results.horizon.HorizonState`): resorbed
         fraction, interpolated front and ``V/V0`` at the observation time.
 
         ``observe_at`` defaults to the run's own (``simulate(observe_at=T)``), else its end
@@ -363,7 +363,7 @@ class SpheroidRun:
         """The growth fields of state ``index`` re-equilibrated with ``p_ext = 0``: the residual
         stress (paper, Fig. 6D)."""
         disc = self._disc(load=0.0)
-        from . import aot
+        from ..kernels import aot
 
         # the banded LU of the ahead-of-time kernels if this process has them (no scipy)
         eq = EquilibriumSolver(disc, kernels=aot.loaded()).solve(self.y[index], self.z[index])
@@ -395,7 +395,7 @@ class SpheroidRun:
             return out
         # the compiled residual's rate rows are the growth rates (the same values, fewer calls),
         # and the rest of the computation is done for all records at once
-        from .kernel_layout import model_arrays
+        from ..model.layout import model_arrays
 
         per_cell, par = model_arrays(disc)
         n, m = self.n, len(self.t)
@@ -415,7 +415,7 @@ class SpheroidRun:
     # ------------------------------------------------------------------ material points
     def material_points(self, count: int = 100, seed: int = 0) -> MaterialPoints:
         """Paths of ``count`` points placed uniformly at random in the initial ball (seeded)."""
-        from .run_views import material_paths
+        from .views import material_paths
 
         return MaterialPoints(*material_paths(self, count, seed))
 
@@ -448,7 +448,7 @@ class SpheroidRun:
         the dataset's attributes hold the parameters (``param_mu``, ...), ``n``, ``method``,
         ``rtol``, ``atol``, ``outcome``, ``status``, ``message``, ``t_final``, ``volume0`` and
         the provenance (``sizecontrol_version``, ``model``:
-        :func:`spheroid.provenance.provenance`).
+        :func:`spheroid.results.provenance.provenance`).
 
         Needs xarray (the ``xarray`` extra); ``to_xarray().to_dataframe()`` is the tidy table
         and ``to_netcdf(path)`` a netCDF file.
@@ -458,20 +458,20 @@ class SpheroidRun:
         ImportError
             if xarray is not installed (the message says how to install it).
         """
-        from .run_views import to_xarray
+        from .views import to_xarray
 
         return to_xarray(self)
 
     # ------------------------------------------------------------------ summaries
     def __repr__(self) -> str:
         """A few lines: parameters, model, grid, outcome and size (not the arrays)."""
-        from .display import run_text
+        from spheroid.results.display import run_text
 
         return run_text(self)
 
     def _repr_html_(self) -> str:
         """The summary as a small HTML table (Jupyter)."""
-        from .display import run_html
+        from spheroid.results.display import run_html
 
         return run_html(self)
 
@@ -508,12 +508,12 @@ class SpheroidRun:
         stresses.
 
         The profiles are drawn at ``snapshots`` recorded times spaced logarithmically
-        (:func:`spheroid.run_views.snapshot_indices`), not at equal times: the transient of the
+        (:func:`spheroid.results.views.snapshot_indices`), not at equal times: the transient of the
         first time unit shows as well as the final state.
         The figure's title names the parameters and the model
-        (:func:`spheroid.provenance.model_label`). Returns the array of Axes.
+        (:func:`spheroid.results.provenance.model_label`). Returns the array of Axes.
         """
-        from .run_views import plot
+        from .views import plot
 
         return plot(self, axes, snapshots)
 
@@ -563,10 +563,10 @@ def _necrotic_radii(r, growth_rate, living, radius, necrotic_tol: float) -> np.n
 def _compiled_residual():
     """The compiled DAE residual this process already has (ahead-of-time, or numba's if numba
     is loaded), else None: nothing is imported or compiled for it."""
-    from . import aot
+    from ..kernels import aot
 
     kernels = aot.loaded()
     if kernels is not None:
         return kernels.dae_residual
-    compiled = sys.modules.get("spheroid.compiled")
+    compiled = sys.modules.get("spheroid.kernels.compiled")
     return None if compiled is None else compiled.dae_residual

@@ -1,7 +1,7 @@
 """How results show themselves in a console and in Jupyter: a ``repr`` of a few lines and a small
 HTML table (``_repr_html_``), never the arrays.
 
-:func:`run_text` and :func:`run_html` are the views of :class:`spheroid.result.SpheroidRun`;
+:func:`run_text` and :func:`run_html` are the views of :class:`spheroid.results.run.SpheroidRun`;
 :func:`records_text` and :func:`records_html` those of the tables of sweeps (a title line and
 the first rows of ``to_records()``), used by :mod:`analysis.phase`.
 """

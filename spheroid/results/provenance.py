@@ -19,7 +19,7 @@ __all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMN
 #: the version reported when the package is not installed (running from a source tree)
 FALLBACK_VERSION = "0+unknown"
 
-#: the fields of :class:`spheroid.parameters.SpheroidParameters` (and of the problems that carry
+#: the fields of :class:`spheroid.model.parameters.SpheroidParameters` (and of the problems that carry
 #: them) that choose a model next to the paper's, with the paper model's value of each
 PAPER_MODEL = {"growth_gradient": 0.0, "necrotic_floor": 1e-9, "core_radius": 0.0,
                "anisotropy": "paper", "ell": None}
@@ -45,7 +45,7 @@ def model_differences(params) -> dict:
     :data:`MODEL_FIELDS` (``{}`` for the paper's model).
 
     ``params`` is any object with the attributes :data:`MODEL_FIELDS`
-    (:class:`~spheroid.parameters.SpheroidParameters`,
+    (:class:`~spheroid.model.parameters.SpheroidParameters`,
     :class:`analysis.phase.boundary.BoundaryProblem`, whose attributes are those of its
     ``params``).
     """
