@@ -66,8 +66,8 @@ Choices, where the caption is silent or where the paper's model forces one:
   unbounded line (:mod:`analysis.phase.boundary`, "Survival and unbounded growth"), there is no
   surviving size control and the blue band is empty there.
 * The insets use ``N = 25`` (draft) / ``N = 100`` (paper) runs from a uniform start and show the
-  living cells only (resorbed cells are crushed remnants). They sit in the empty top of the
-  size-control region, clear of the boundaries.
+  living cells only (resorbed cells are crushed remnants). They are small panels below B and C,
+  so that nothing covers the diagrams' lines.
 * Undecided boundary points are drawn as their bracket so far (open circles joined by a bar), and
   regions are filled only between rows whose three lines all converged. The draft and the paper
   build have none (docs/figures.md): the points at ``chi <= 1`` and ``chi = 9, 10`` of the
@@ -409,8 +409,8 @@ def plot(data: Fig7Data, path):
         inset.plot(panel.inset_r, panel.inset_t_theta, "k--", lw=1, label=r"$\hat T_\theta$")
         inset.plot(panel.inset_r, panel.inset_t_r, "k-", lw=1, label=r"$\hat T_R$")
         inset.axhline(0.0, color="0.6", lw=0.6)
-        inset.set_title(f"{letter}: residual stress at the dot (paper model, N = {panel.n})",
-                        fontsize=7.5, loc="left", pad=3)
+        inset.set_title(f"{letter}: residual stress at the dot (paper model)", fontsize=7.5,
+                        loc="left", pad=3)
         inset.tick_params(labelsize=7)
         inset.set_xlabel(r"$\hat r$ (unloaded)", fontsize=7.5, labelpad=1)
         inset.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.05), frameon=False,
