@@ -201,3 +201,12 @@ def test_a_problem_without_model_fields_is_refused():
     """An object that does not carry the model fields is not taken for the paper's model."""
     with pytest.raises(AttributeError):
         provenance(object())
+
+
+def test_the_reduced_diagrams_carry_the_version(tmp_path, capsys):
+    from PIL import Image
+
+    status, out, _ = run_cli(capsys, "diagrams", "--out", str(tmp_path), "--json")
+    assert status == 0
+    png = next(f for f in json.loads(out)["files"] if f.endswith(".png"))
+    assert Image.open(png).info["Software"] == f"sizecontrol {package_version()}"

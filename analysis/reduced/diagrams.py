@@ -45,7 +45,10 @@ def draw_reduced_diagrams(out, *, quiet: bool = False) -> list[Path]:
                   for r in rows]
         tables.append("\n".join(lines))
     path = out / "reduced_region_diagrams.png"
-    fig.savefig(path, dpi=150)
+    from spheroid.results.provenance import figure_metadata
+
+    fig.savefig(path, dpi=150,
+                metadata=figure_metadata("reduced region diagrams", fmt="png"))
     plt.close(fig)
     written.append(path)
     table_path = out / "reduced_region_tables.md"
