@@ -17,6 +17,7 @@ from analysis.reduced.fixed_points import size_curve
 from analysis.reduced.model import ReducedModel, h
 from analysis.reduced.regions import REGIME_COLORS, REGIMES
 from symbolic.errors import ParameterError
+from symbolic.files import save_figure
 
 from . import QUALITIES
 
@@ -106,8 +107,9 @@ def save(fig, path, params=None) -> list[Path]:
     stem.parent.mkdir(parents=True, exist_ok=True)
     png = stem.parent / f"{stem.name}.png"
     pdf = stem.parent / f"{stem.name}.pdf"
-    fig.savefig(png, dpi=DPI, metadata=figure_metadata(stem.name, params, "png"))
-    fig.savefig(pdf, metadata=figure_metadata(stem.name, params, "pdf"))
+    # atomically: a failed write keeps the previous file
+    save_figure(fig, png, dpi=DPI, metadata=figure_metadata(stem.name, params, "png"))
+    save_figure(fig, pdf, metadata=figure_metadata(stem.name, params, "pdf"))
     return [png, pdf]
 
 

@@ -33,26 +33,27 @@ from symbolic.errors import (
     check_int,
     check_real,
     check_seed,
-    short_repr,
 )
 
 from .integrate.dae import BDFDAE
-from .model.discretization import Discretization, Grid
-from .model.elastic import Equilibrium, EquilibriumSolver
-from .results.horizon import ResorptionClock
-from .model.initial import initial_growth
-from .model.layout import LOWER, UPPER, model_arrays
-from .model.limits import check_homogeneous_load
 from .integrate.methods import IMPLICIT_METHODS, METHODS
 from .integrate.observers import notify_run
 from .integrate.options import KERNELS, RunOptions
 from .integrate.outcome import OutcomeOptions, classify_state
-from .model.parameters import SpheroidParameters
+from .integrate.output_times import STORED_VALUES_MAX, T_EVAL_MAX, OutputTimes, check_t_eval
 from .integrate.progress import progress_bar
-from .results.run import RunStatus, SolverStats
 from .integrate.stepping import Stepper
+from .model.discretization import Discretization, Grid
+from .model.elastic import Equilibrium, EquilibriumSolver
+from .model.initial import initial_growth
+from .model.layout import LOWER, UPPER, model_arrays
+from .model.limits import check_homogeneous_load
+from .model.parameters import SpheroidParameters
+from .results.horizon import ResorptionClock
+from .results.run import RunStatus, SolverStats
 
-__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate", "simulate_to_outcome"]
+__all__ = ["METHODS", "KERNELS", "GrowthSystem", "simulate", "simulate_to_outcome",
+           "T_EVAL_MAX", "STORED_VALUES_MAX"]
 
 _IMPLICIT = set(IMPLICIT_METHODS)
 #: steps taken on the nested formulation after BDF-DAE meets a fold, before returning to it
@@ -331,75 +332,8 @@ class _Records:
             self.z = [self.z[i] for i in keep]
 
 
-class _OutputTimes:
-    """The states at requested times ``t_eval``, between the integrator's accepted steps.
-
-    Over a step from ``(t0, y0)`` to ``(t1, y1)`` the growth state is the cubic Hermite
-    interpolant of the two states and their rates ``F(y0)``, ``F(y1)`` (fourth order in the
-    step), and the elastic state at the output time is solved from it, so every recorded
-    ``(y, z)`` satisfies ``E(y, z) = 0``. A time that is a step's end is that step's state.
-    The rates and elastic solves run on a system of their own: the integration is the same
-    with or without ``t_eval``.
-    """
-
-    def __init__(self, disc: Discretization, t_eval: np.ndarray, t0: float, y0, z0,
-                 kernels=None):
-        self.system = GrowthSystem(disc, EquilibriumSolver(disc, kernels=kernels))
-        self.times = t_eval
-        self.next = 0
-        self.t, self.y, self.z = [], [], []
-        self.prev = (t0, y0, z0, None)
-        self._take_exact(t0, y0, z0)
-
-    def _take_exact(self, t, y, z) -> None:
-        while self.next < len(self.times) and self.times[self.next] == t:
-            self._record(t, y, z)
-
-    def _record(self, t, y, z) -> None:
-        self.t.append(float(self.times[self.next]))
-        self.y.append(np.array(y))
-        self.z.append(np.array(z))
-        self.next += 1
-
-    def _rate(self, y, z) -> np.ndarray:
-        self.system.warm_start(y, z)
-        return self.system.rhs(0.0, y)
-
-    def after_step(self, t1: float, y1: np.ndarray, z1: np.ndarray) -> None:
-        t0, y0, z0, f0 = self.prev
-        f1 = None
-        while self.next < len(self.times) and self.times[self.next] < t1:
-            if f0 is None:
-                f0 = self._rate(y0, z0)
-            if f1 is None:
-                f1 = self._rate(y1, z1)
-            h = t1 - t0
-            s = (self.times[self.next] - t0) / h
-            y = ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * h * f0
-                 + (3 * s**2 - 2 * s**3) * y1 + (s**3 - s**2) * h * f1)
-            # Newton starts from the straight line between the two equilibria (a second-order
-            # guess: one iteration, mostly); the nearer one, with its state, is the fallback
-            self.system.warm_start(y0 if s < 0.5 else y1, z0 if s < 0.5 else z1)
-            guess = z0 + s * (z1 - z0)
-            self._record(self.times[self.next], y, self.system.equilibrium(y, guess).z)
-        self._take_exact(t1, y1, z1)
-        self.prev = (t1, y1, z1, f1)
-
-
-def _check_t_eval(t_eval, t_end: float) -> np.ndarray | None:
-    if t_eval is None:
-        return None
-    try:
-        times = np.array(t_eval, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"`t_eval` must be increasing times in [0, t_end], got "
-                             f"{short_repr(t_eval)}") from None
-    if (times.ndim != 1 or times.size == 0 or not np.all(np.isfinite(times))
-            or np.any(np.diff(times) <= 0) or times[0] < 0 or times[-1] > t_end):
-        raise ParameterError(f"`t_eval` must be a non-empty 1-D array of strictly increasing "
-                             f"times in [0, t_end = {t_end:g}], got {short_repr(t_eval)}")
-    return times
-
+#: largest ``log(V/V0)`` a stored state may have (``V/V0`` stays below 1e304)
+_LOG_VOLUME_MAX = 700.0
 
 def simulate(params: SpheroidParameters | None = None, options: RunOptions | None = None, *,
              n: int | None = None, t_end: float | None = None, g0: float = 1.0,
@@ -450,10 +384,12 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
         exactly the requested times, it is refused.
     t_eval : times at which to store the state (a strictly increasing sequence in
         ``[0, t_end]``), as scipy's ``solve_ivp`` has it; None (the default): the accepted
-        steps, thinned to ``max_records``. The growth state between two accepted steps is the
-        cubic Hermite interpolant of their states and rates, and the elastic state is solved
-        from it. The run stores only the requested times it reached: a run that ends early by
-        a terminal condition stops short of the last ones, and its
+        steps, thinned to ``max_records``. Between two accepted steps the growth and elastic
+        states are the cubic Hermite interpolants of their states and time derivatives
+        (microseconds per time, no solve). At most :data:`T_EVAL_MAX` times (10^6) and
+        :data:`STORED_VALUES_MAX` stored values (10^8: times x 4 ``n``) are accepted. The run
+        stores only the requested times it reached: a run that ends early by a terminal
+        condition stops short of the last ones, and its
         :attr:`~spheroid.results.run.SpheroidRun.t_final` is the time it ended.
     progress : draw a progress bar on stderr (rate and time left; nothing when stderr is not
         a terminal).
@@ -491,7 +427,7 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
         t_end = observe_at
     t_end = check_real("t_end", options.t_end if t_end is None else t_end, lower=0.0,
                        lower_open=True)
-    t_eval = _check_t_eval(t_eval, t_end)
+    t_eval = check_t_eval(t_eval, t_end, grid.n)
     if observe_at is not None and t_eval is not None and t_eval[-1] != observe_at:
         raise ParameterError(f"`t_eval` must end at `observe_at` = {observe_at:g} (the state "
                              f"observed), got {t_eval[-1]:g}")
@@ -522,7 +458,8 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
     volume0 = float(np.exp(3.0 * first.z[-1]))
     run = _Integration(method, compiled, system, y0, first.z, t_end, rtol, atol)
     records = _Records(max_records, 0.0, y0, first.z)
-    output = None if t_eval is None else _OutputTimes(disc, t_eval, 0.0, y0, first.z, compiled)
+    output = None if t_eval is None else OutputTimes(
+        GrowthSystem(disc, EquilibriumSolver(disc, kernels=compiled)), t_eval, 0.0, y0, first.z)
     clock = ResorptionClock(0.0, y0[:n] + 2 * y0[n:], math.log(outcome.resorbed_size))
     verdict_outcome, reason, status, steps = None, "", None, 0
     bar = progress_bar(total=t_end, unit="t", enabled=progress)
@@ -543,6 +480,13 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
         steps += 1
         stepper = run.stepper
         state = stepper.state()
+        if 3.0 * state[1][-1] - math.log(volume0) > _LOG_VOLUME_MAX:
+            # a huge tension grows the body past the float range in one step: unbounded, and
+            # the state beyond it is not stored
+            verdict_outcome, status = "unbounded", RunStatus.TERMINAL
+            reason = (f"volume rose above {outcome.unbounded_volume:g} V0 within one step, "
+                      f"past e^{_LOG_VOLUME_MAX:g} V0 (the state there is not stored)")
+            break
         clock.update(stepper.t, state[0][:n] + 2 * state[0][n:])
         if output is None:
             records.append(stepper.t, *state)
@@ -551,8 +495,8 @@ def simulate(params: SpheroidParameters | None = None, options: RunOptions | Non
         if stepper.may_be_terminal(volume0, outcome, params.chi):
             rho_edge, rates, log_g = stepper.observed()
             asymptotic = rates - disc.penalty(log_g) - 0.5 * params.chi  # chi h(inf) = -chi/2
-            verdict = classify_state(math.exp(3.0 * rho_edge) / volume0, rates, log_g,
-                                     asymptotic, outcome)
+            log_ratio = min(3.0 * rho_edge - math.log(volume0), _LOG_VOLUME_MAX)
+            verdict = classify_state(math.exp(log_ratio), rates, log_g, asymptotic, outcome)
             verdict_outcome, reason = verdict.outcome, verdict.reason
             status = None if verdict_outcome is None else RunStatus.TERMINAL
         if verdict_outcome is None and stepper.status == "finished":

@@ -20,6 +20,7 @@ __all__ = [
     "ParameterError",
     "NoEquilibriumError",
     "SolverError",
+    "OutputError",
     "check_real",
     "check_int",
     "check_seed",
@@ -83,6 +84,11 @@ class NoEquilibriumError(ParameterError):
 
 class SolverError(SizeControlError, RuntimeError):
     """A numerical solve failed; the message says why and what to try."""
+
+
+class OutputError(SizeControlError, OSError):
+    """A file or stream could not be written; the message names it and says why (a file that
+    was being replaced is unchanged: :mod:`symbolic.files`)."""
 
 
 def check_real(name: str, value, *, lower: float | None = None, upper: float | None = None,

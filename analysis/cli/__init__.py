@@ -10,11 +10,13 @@
 Every subcommand accepts ``--json`` and then prints exactly one JSON object on stdout. Parameter
 flags are spelled the same everywhere and carry the names of the Python arguments. Bad input
 exits with status 2 and one line on stderr, a numerical failure with status 1 and one line,
-Ctrl-C with status 130; none prints a traceback (``SIZECONTROL_DEBUG=1`` shows one). :func:`main`
+SIGINT, SIGTERM and SIGHUP with status 128 + the signal (workers gone, cache valid); none prints a
+traceback (``SIZECONTROL_DEBUG=1`` shows one). :func:`main`
 imports only the module of the command's group, and handlers import heavy modules themselves.
 The command line is the package's top: it may import every layer, including :mod:`paper_figs`.
-The whole contract (JSON errors, warnings, SIGINT, import closure): docs/design.md,
-"Command-line contract".
+Output that cannot be written (closed stdout, a full disk) is one line and status 1; files are
+written atomically (:mod:`symbolic.files`). The whole contract (JSON errors, warnings, signals,
+import closure): docs/design.md, "Command-line contract".
 """
 
 from __future__ import annotations
@@ -40,7 +42,14 @@ if (_multiprocessing is not None and _multiprocessing.parent_process() is not No
     # the workers
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-from ._common import CommandLineError, Parser, add_version, error_argument  # noqa: E402
+from ._common import (  # noqa: E402
+    CommandLineError,
+    Parser,
+    StdoutError,
+    add_version,
+    error_argument,
+    flush_stdout,
+)
 
 __all__ = ["main", "build_parser", "GROUPS"]
 
@@ -79,10 +88,23 @@ def _fail(message: str, status: int, as_json: bool, prog: str | None = None) -> 
     message = " ".join(str(message).split())  # one line, whatever the exception carried
     if prog is not None and not message.startswith("sizecontrol"):
         message = f"{prog}: {message}"
-    if as_json:
-        print(json.dumps({"error": message, "argument": error_argument(message)}), flush=True)
-    print(f"error: {message}", file=sys.stderr, flush=True)
+    try:
+        if as_json:
+            print(json.dumps({"error": message, "argument": error_argument(message)}),
+                  flush=True)
+        print(f"error: {message}", file=sys.stderr, flush=True)
+    except OSError:  # a hung-up terminal, a closed pipe: the exit status still says it
+        _silence_stdout()
     return status
+
+
+def _silence_stdout() -> None:
+    """Point stdout's descriptor at the null device, so that the interpreter's last flush of
+    what is still buffered cannot fail a second time."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # no real descriptor behind sys.stdout
+        pass
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -91,9 +113,23 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
+#: the signals that stop a command as Ctrl-C does (exit status 128 + the signal's number)
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
+class _Stopped(BaseException):
+    """A stop signal other than SIGINT (not an ``Exception``: nothing on the way catches it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
 def _interrupt(signum, frame):
-    """SIGINT in the command's process: end its worker processes now (a process pool would
-    otherwise wait for the running tasks), then stop the command."""
+    """A stop signal in the command's process: end its worker processes now (a process pool
+    would otherwise wait for the running tasks), then stop the command (KeyboardInterrupt for
+    SIGINT, :class:`_Stopped` for SIGTERM and SIGHUP)."""
     import threading
 
     # the pool's manager thread may trip over futures cancelled under it: nothing to report
@@ -104,7 +140,24 @@ def _interrupt(signum, frame):
             os.kill(child.pid, signal.SIGKILL)
         except OSError:
             pass
-    raise KeyboardInterrupt
+    if signum == signal.SIGINT:
+        raise KeyboardInterrupt
+    raise _Stopped(signum)
+
+
+def _install_stop_handlers() -> dict:
+    """Handle the stop signals whose handler is still Python's default (a caller's own is left
+    alone); returns the previous handlers of those installed."""
+    previous = {}
+    for signum in STOP_SIGNALS:
+        default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+        if signal.getsignal(signum) is default:
+            try:
+                signal.signal(signum, _interrupt)
+            except ValueError:  # not the main thread: only the main thread may set handlers
+                return previous
+            previous[signum] = default
+    return previous
 
 
 def main(argv=None) -> int:
@@ -115,21 +168,25 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
     prog = "sizecontrol" + (f" {argv[0]}" if argv and argv[0] in _COMMANDS else "")
-    previous = signal.getsignal(signal.SIGINT)
+    if sys.stdout is None:  # started with stdout closed: the results would be lost
+        return _fail("stdout is closed, so the results could not be printed; redirect it to "
+                     "a file or /dev/null instead", 1, False)
     previous_variable = os.environ.get(_IGNORE_INTERRUPT_VARIABLE)
-    if previous is signal.default_int_handler:  # leave a handler installed by the caller alone
-        try:
-            signal.signal(signal.SIGINT, _interrupt)
-        except ValueError:  # not the main thread: only the main thread may set handlers
-            pass
-        else:
-            os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
+    previous = _install_stop_handlers()
+    if signal.SIGINT in previous:
+        os.environ[_IGNORE_INTERRUPT_VARIABLE] = "1"  # _interrupt kills the workers
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
             # the command is the first token (the top level has no option but --help)
             args = build_parser(argv[0] if argv else None).parse_args(argv)
             args.handler(args)
+            flush_stdout()
+    except StdoutError as exc:
+        # stdout cannot take the output (a full disk, a closed descriptor): say so once on
+        # stderr, and drop what is buffered so that the exit does not fail again
+        _silence_stdout()
+        return _fail(str(exc), 1, False)
     except CommandLineError as exc:
         return _fail(str(exc), 2, as_json, prog)
     except ParameterError as exc:
@@ -142,9 +199,12 @@ def main(argv=None) -> int:
         return _fail(str(exc), 1, as_json, prog)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, as_json)
+    except _Stopped as exc:
+        return _fail(f"stopped by {signal.Signals(exc.signum).name}", 128 + exc.signum,
+                     as_json)
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): not an error of ours; silence the flush
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _silence_stdout()
         return 1
     except Exception as exc:  # a bug: still one line, with the type, unless debugging
         if debug:
@@ -152,8 +212,10 @@ def main(argv=None) -> int:
         return _fail(f"internal error ({type(exc).__name__}: {exc}); rerun with "
                      "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json, prog)
     finally:
-        if signal.getsignal(signal.SIGINT) is _interrupt:
-            signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            if signal.getsignal(signum) is _interrupt:
+                signal.signal(signum, handler)
+        if signal.SIGINT in previous:
             if previous_variable is None:
                 os.environ.pop(_IGNORE_INTERRUPT_VARIABLE, None)
             else:

@@ -21,10 +21,11 @@ import sys
 
 from spheroid.integrate.presets import PRESETS
 
-__all__ = ["CommandLineError", "Parser", "emit", "fmt", "stderr_line", "add_json", "add_accuracy",
-           "add_cache", "add_workers", "workers", "save_figure", "count", "positive",
-           "output_file", "output_folder", "FIGURE_EXTENSIONS", "error_argument", "add_version",
-           "number_or_range", "Concatenate", "add_csv", "write_csv", "RANGE_MAX"]
+__all__ = ["CommandLineError", "StdoutError", "flush_stdout", "Parser", "emit", "fmt",
+           "stderr_line", "add_json", "add_accuracy", "add_cache", "add_workers", "workers",
+           "save_figure", "count", "positive", "output_file", "output_folder",
+           "FIGURE_EXTENSIONS", "error_argument", "add_version", "number_or_range", "Concatenate",
+           "add_csv", "write_csv", "RANGE_MAX"]
 
 #: file extensions of ``--plot`` (formats of matplotlib's Agg, PDF, SVG and PS backends)
 FIGURE_EXTENSIONS = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
@@ -280,24 +281,50 @@ def output_folder(text: str) -> str:
     return text
 
 
+class StdoutError(Exception):
+    """stdout cannot take the output (a full disk, a closed descriptor); carries one line."""
+
+
+def _write_stdout(text: str) -> None:
+    try:
+        print(text)
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise StdoutError(f"cannot write the output to stdout ({exc.strerror or exc})") from None
+
+
+def flush_stdout() -> None:
+    """Flush stdout, turning a failure into :class:`StdoutError` (a broken pipe excepted)."""
+    if sys.stdout is None:
+        return
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except (OSError, ValueError) as exc:
+        why = getattr(exc, "strerror", None) or exc
+        raise StdoutError(f"cannot write the output to stdout ({why})") from None
+
+
 def emit(payload: dict, as_json: bool, table, *, params=None) -> None:
     """Print ``payload`` as one JSON object, or as ``table(payload)`` for a person.
 
-    Either form says where it came from (:func:`spheroid.results.provenance.provenance` of ``params``,
-    the model the command ran, or the version alone): the JSON object under ``"provenance"``,
-    the table in a first line ``sizecontrol VERSION, MODEL``.
+    Either form says where it came from (:func:`spheroid.results.provenance.provenance` of
+    ``params``, the model the command ran, or the version alone): the JSON object under
+    ``"provenance"``, the table in a first line ``sizecontrol VERSION, MODEL``.
     """
     from spheroid.results.provenance import provenance
 
     payload.setdefault("provenance", provenance(params))
     if as_json:
         # allow_nan=False: a NaN or infinity must never reach the output silently
-        print(json.dumps(payload, allow_nan=False))
+        _write_stdout(json.dumps(payload, allow_nan=False))
     else:
         info = payload["provenance"]
         first = f"sizecontrol {info['version']}" + (f", {info['model']}" if "model" in info
                                                     else "")
-        print(first + "\n" + table(payload))
+        _write_stdout(first + "\n" + table(payload))
 
 
 def number_or_range(text: str) -> list[float]:
@@ -350,31 +377,21 @@ def add_csv(p: argparse.ArgumentParser) -> None:
 
 
 def write_csv(path: str, records: list[dict], columns=None) -> str:
-    """Write ``records`` (flat dicts) to the CSV file ``path`` through a temporary file in the
-    same folder renamed into place (a failed write keeps the old file); returns ``path``.
-    ``columns`` default to the keys of the first record; ``None`` is an empty cell."""
+    """Write ``records`` (flat dicts) to the CSV file ``path`` atomically
+    (:func:`symbolic.files.write_text`: a failed write keeps the old file and says why);
+    returns ``path``. ``columns`` default to the keys of the first record; ``None`` is an
+    empty cell."""
     import csv
-    import tempfile
+    import io
 
-    from symbolic.errors import ParameterError
+    from symbolic.files import write_text
 
     columns = list(columns if columns is not None else (records[0] if records else ()))
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        with tempfile.NamedTemporaryFile("w", dir=folder, prefix=".tmp-", suffix=".csv",
-                                         delete=False, newline="", encoding="utf-8") as handle:
-            try:
-                writer = csv.DictWriter(handle, fieldnames=columns, extrasaction="ignore")
-                writer.writeheader()
-                writer.writerows(records)
-            except BaseException:
-                handle.close()
-                os.unlink(handle.name)
-                raise
-        os.replace(handle.name, path)
-    except OSError as exc:
-        raise ParameterError(f"`csv`: cannot write {path} ({exc.strerror or exc})") from None
-    return path
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(records)
+    return write_text(path, text.getvalue())
 
 
 def fmt(value) -> str:
@@ -443,21 +460,25 @@ def add_cache(p: argparse.ArgumentParser) -> None:
 
 def save_figure(figure, path: str, *, title: str = "sizecontrol", params=None,
                 **savefig) -> None:
-    """Write a matplotlib figure made by a ``plot()`` method to ``path`` and close it; the
-    file's metadata name ``title``, the version and the model of ``params``
-    (:func:`spheroid.results.provenance.figure_metadata`)."""
+    """Write a matplotlib figure made by a ``plot()`` method to ``path`` (atomically: a failed
+    write keeps the previous file) and close it; the file's metadata name ``title``, the
+    version and the model of ``params`` (:func:`spheroid.results.provenance.figure_metadata`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from symbolic.files import save_figure as save
 
     from spheroid.results.provenance import figure_metadata
 
     metadata = figure_metadata(title, params, os.path.splitext(path)[1])
     if metadata is not None:
         savefig.setdefault("metadata", metadata)
-    figure.savefig(path, dpi=150, **savefig)
-    plt.close(figure)
+    try:
+        save(figure, path, dpi=150, **savefig)
+    finally:
+        plt.close(figure)
 
 
 def flag_lines(flags: dict) -> list[str]:

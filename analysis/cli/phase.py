@@ -175,7 +175,7 @@ def _stability_map(args) -> None:
 
     from analysis.phase.stability_map import full_map, quick_map, stability_map
     from analysis.runtime.cache import ResultCache
-    from symbolic.errors import ParameterError, SolverError
+    from symbolic.errors import SolverError
 
     cache = ResultCache(args.cache_dir, enabled=not args.no_cache)
     cells = full_map() if args.full else quick_map()
@@ -191,11 +191,13 @@ def _stability_map(args) -> None:
         payload["csv"] = write_csv(args.csv, [{**r, **provenance()}
                                               for r in result.to_records()])
     if args.out:
+        from symbolic.errors import OutputError
+        from symbolic.files import write_text
+
         try:
-            with open(args.out, "w", encoding="utf-8") as handle:
-                handle.write(result.to_markdown())
-        except OSError as exc:
-            raise ParameterError(f"`out`: cannot write {args.out} ({exc})") from None
+            write_text(args.out, result.to_markdown())
+        except OutputError as exc:
+            raise OutputError(f"`out`: {exc}") from None
         payload["out"] = args.out
     emit(payload, args.json, lambda p: result.to_markdown(cells=False)
          + (f"\nreport: {p['out']}" if "out" in p else "")

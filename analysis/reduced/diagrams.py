@@ -12,6 +12,7 @@ import numpy as np
 
 from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import regions
+from symbolic.files import save_figure, write_text
 
 __all__ = ["PAPER_REDUCED_MODELS", "draw_reduced_diagrams"]
 
@@ -47,12 +48,14 @@ def draw_reduced_diagrams(out, *, quiet: bool = False) -> list[Path]:
     path = out / "reduced_region_diagrams.png"
     from spheroid.results.provenance import figure_metadata
 
-    fig.savefig(path, dpi=150,
-                metadata=figure_metadata("reduced region diagrams", fmt="png"))
-    plt.close(fig)
+    try:  # atomically: a failed write keeps the previous file
+        save_figure(fig, path, dpi=150,
+                    metadata=figure_metadata("reduced region diagrams", fmt="png"))
+    finally:
+        plt.close(fig)
     written.append(path)
     table_path = out / "reduced_region_tables.md"
-    table_path.write_text("\n\n".join(tables) + "\n")
+    write_text(table_path, "\n\n".join(tables) + "\n")
     written.append(table_path)
     if not quiet:
         print("\n\n".join(tables))
