@@ -164,8 +164,8 @@ class Parser(argparse.ArgumentParser):
 
 
 class _Version(argparse.Action):
-    """``--version``: the package version (:func:`spheroid.results.provenance.package_version`), looked
-    up only when asked for."""
+    """``--version``: the package version
+    (:func:`spheroid.results.provenance.package_version`), looked up only when asked for."""
 
     def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
                  help="print the version of sizecontrol and exit"):
@@ -468,9 +468,8 @@ def save_figure(figure, path: str, *, title: str = "sizecontrol", params=None,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from symbolic.files import save_figure as save
-
     from spheroid.results.provenance import figure_metadata
+    from symbolic.files import save_figure as save
 
     metadata = figure_metadata(title, params, os.path.splitext(path)[1])
     if metadata is not None:
