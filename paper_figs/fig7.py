@@ -458,7 +458,7 @@ def plot(data: Fig7Data, path):
     model's grid differences; the legend below. Writes PNG and PDF."""
     fig = new_figure((13.5, 7.2))
     grid = fig.add_gridspec(2, 3, height_ratios=[3.4, 1.0], left=0.05, right=0.99, top=0.95,
-                            bottom=0.16, wspace=0.18, hspace=0.42)
+                            bottom=0.19, wspace=0.18, hspace=0.42)
     axes = [fig.add_subplot(grid[0, i]) for i in range(3)]
     mu_range = (-1.5, 6.0)
     chi = data.analytic_chi
