@@ -164,7 +164,7 @@ def dask_client():
     """A LocalCluster of 2 worker processes, one thread each (the ``dask`` extra, in ``test``)."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=":0") as cluster, \
             distributed.Client(cluster, set_as_default=False) as client:
         yield client
 
