@@ -16,11 +16,13 @@ import numpy as np
 from symbolic import _generated as gen
 from symbolic.errors import NoEquilibriumError
 
-__all__ = ["sphere_tension_limit", "homogeneous_det_a", "check_homogeneous_load"]
+__all__ = ["check_homogeneous_load", "homogeneous_det_a", "sphere_fold_stretch",
+           "sphere_tension_limit"]
 
 
-def _fold_stretch(kappa: float) -> float:
-    """The stretch ``a > 1`` at which the sphere's load curve folds (``inf``: it does not)."""
+def sphere_fold_stretch(kappa: float) -> float:
+    """The stretch ``a > 1`` at which the sphere's load curve folds in tension, where its
+    physical branch ends (``inf``: it does not, ``kappa >= 4/729``)."""
     coefficients = np.array([float(c) for c in gen.sphere_fold_polynomial(kappa)])
     coefficients = coefficients[np.flatnonzero(coefficients)[0]:]
     roots = np.roots(coefficients)
@@ -31,7 +33,7 @@ def _fold_stretch(kappa: float) -> float:
 
 def sphere_tension_limit(kappa: float) -> float:
     """The largest tension ``p_ext`` the homogeneous sphere carries (``inf`` if unlimited)."""
-    fold = _fold_stretch(kappa)
+    fold = sphere_fold_stretch(kappa)
     return math.inf if math.isinf(fold) else float(gen.sphere_pressure(fold, kappa))
 
 
@@ -54,9 +56,9 @@ def homogeneous_det_a(kappa: float, load: float) -> float:
             return float(gen.sphere_pressure(math.exp(log_a), kappa))
 
     if load > 0:
-        lo, hi = 0.0, min(1.0, math.log(_fold_stretch(kappa)))
+        lo, hi = 0.0, min(1.0, math.log(sphere_fold_stretch(kappa)))
         while pressure(hi) < load and hi < 200.0:
-            lo, hi = hi, min(2.0 * hi, math.log(_fold_stretch(kappa)))
+            lo, hi = hi, min(2.0 * hi, math.log(sphere_fold_stretch(kappa)))
             if hi == lo:
                 break
     else:
