@@ -342,4 +342,5 @@ def test_map_results_as_a_flat_table():
     table = result.table()
     assert list(table) == list(sm.StabilityMap.COLUMNS)
     assert table["outcome"] == ["undecided", "error"] and table["kappa"] == [1.0, kappa]
+    assert table["model"] == ["paper model", "paper model"] and table["version"][0]
     json.dumps(records, allow_nan=False)

@@ -200,10 +200,7 @@ def _stability_map(args) -> None:
                                progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
     if args.csv:
-        from spheroid.results.provenance import provenance
-
-        payload["csv"] = write_csv(args.csv, [{**r, **provenance()}
-                                              for r in result.to_records()])
+        payload["csv"] = write_csv(args.csv, result.to_records())
     if args.out:
         from symbolic.errors import OutputError
         from symbolic.files import write_text

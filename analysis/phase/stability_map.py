@@ -243,7 +243,8 @@ class StabilityMap:
     COLUMNS = ("group", "label", *(f.name for f in fields(SpheroidParameters)), "n", "t_end",
                "max_steps", "accuracy", "expect", "outcome", "decided", "expected", "reason",
                "error_type") + _NUMBERS + ("resorbed_region", "steps", "fallback_at",
-                                           "seconds", "finite", "nonfinite", "cached")
+                                           "seconds", "finite", "nonfinite", "cached",
+                                           "version", "model")
 
     def to_records(self) -> list[dict]:
         """One flat dict per cell, in the order of the map, with the keys :data:`COLUMNS`:
@@ -251,16 +252,24 @@ class StabilityMap:
 
         The cell's fields come first (``expect`` joined by ``"/"``, ``""`` for none), then its
         result as :func:`run_cell` reports it (``None`` where a number is missing: an
-        ``"error"`` cell, or a non-finite number, whose names ``nonfinite`` joins by ``","``).
+        ``"error"`` cell, or a non-finite number, whose names ``nonfinite`` joins by ``","``),
+        last the provenance: the package ``version`` and the cell's ``model``
+        (:func:`spheroid.results.provenance.model_label`).
         """
+        from types import SimpleNamespace
+
+        from spheroid.results.provenance import MODEL_FIELDS, model_label, package_version
+
         out = []
         for result in self.results:
             cell = result["cell"]
             split = self.COLUMNS.index("expect")
             record = {name: cell[name] for name in self.COLUMNS[:split]}
             record["expect"] = "/".join(cell["expect"])
-            record.update({name: result[name] for name in self.COLUMNS[split + 1:]})
+            record.update({name: result[name] for name in self.COLUMNS[split + 1:-2]})
             record["nonfinite"] = ",".join(result["nonfinite"])
+            record["version"] = package_version()
+            record["model"] = model_label(SimpleNamespace(**{k: cell[k] for k in MODEL_FIELDS}))
             out.append(record)
         return out
 
