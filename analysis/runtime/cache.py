@@ -24,7 +24,6 @@ without caching.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import os
@@ -32,9 +31,10 @@ import re
 import stat
 import warnings
 from collections.abc import Callable
-from importlib import metadata
 from pathlib import Path
 
+# the one version lookup of the package (every output's provenance uses it too)
+from spheroid.results.provenance import package_version
 from symbolic.errors import ParameterError, short_repr
 from symbolic.files import TEMP_PREFIX, NotRegularFileError, open_regular, write_bytes
 
@@ -43,9 +43,6 @@ __all__ = ["CacheWarning", "ResultCache", "canonical_json", "default_cache_dir",
 
 #: version of the entry layout; bump it when the layout changes
 FORMAT = 1
-#: version recorded when the package is not installed (running from a source tree)
-FALLBACK_VERSION = "0+unknown"
-
 _ENTRY_FIELDS = frozenset({"format", "kind", "key", "version", "value", "checksum"})
 _KIND_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 _ENTRY_NAME = re.compile(r"[0-9a-f]{64}\.json")
@@ -56,15 +53,6 @@ MAX_ENTRY_BYTES = 64 << 20
 
 class CacheWarning(UserWarning):
     """The cache cannot be read or written; the computation goes on without it."""
-
-
-@functools.lru_cache(maxsize=1)
-def package_version() -> str:
-    """The installed version of ``sizecontrol``, or :data:`FALLBACK_VERSION`."""
-    try:
-        return metadata.version("sizecontrol")
-    except metadata.PackageNotFoundError:
-        return FALLBACK_VERSION
 
 
 def default_cache_dir() -> Path:
