@@ -28,9 +28,12 @@ def run_cli(capsys, *argv):
     return status, out, err
 
 
-def test_the_paper_model_values_are_the_parameters_defaults():
-    defaults = {f.name: f.default for f in fields(SpheroidParameters)}
-    assert {name: defaults[name] for name in MODEL_FIELDS} == PAPER_MODEL
+def test_every_field_but_the_physical_point_is_a_model_field():
+    """A field added to SpheroidParameters that chooses a model must be named by provenance:
+    every field is either one of the paper's physical parameters or a model field."""
+    names = {f.name for f in fields(SpheroidParameters)}
+    assert names - set(MODEL_FIELDS) == {"mu", "chi", "sigma", "kappa", "load"}
+    assert model_label(SpheroidParameters(**PAPER_MODEL)) == "paper model"
 
 
 def test_provenance_names_the_fields_that_differ_and_the_version():

@@ -12,6 +12,9 @@ apart, and two plots of two models carry two titles.
 from __future__ import annotations
 
 import functools
+from dataclasses import fields
+
+from ..model.parameters import SpheroidParameters
 
 __all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS",
            "package_version", "model_differences", "model_label", "provenance", "figure_metadata"]
@@ -19,11 +22,12 @@ __all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMN
 #: the version reported when the package is not installed (running from a source tree)
 FALLBACK_VERSION = "0+unknown"
 
-#: the fields of :class:`spheroid.model.parameters.SpheroidParameters` (and of the problems that carry
-#: them) that choose a model next to the paper's, with the paper model's value of each
-PAPER_MODEL = {"growth_gradient": 0.0, "necrotic_floor": 1e-9, "core_radius": 0.0,
-               "anisotropy": "paper", "ell": None}
-MODEL_FIELDS = tuple(PAPER_MODEL)
+#: the fields of :class:`~spheroid.model.parameters.SpheroidParameters` (and of the problems
+#: that carry them) that choose a model next to the paper's
+MODEL_FIELDS = ("growth_gradient", "necrotic_floor", "core_radius", "anisotropy", "ell")
+#: the paper model's value of each model field: its default
+PAPER_MODEL = {f.name: f.default for f in fields(SpheroidParameters) if f.name in MODEL_FIELDS}
+PAPER_MODEL = {name: PAPER_MODEL[name] for name in MODEL_FIELDS}
 #: the keys of :func:`provenance` of a parameters object, in order: columns of every table
 PROVENANCE_COLUMNS = ("version", "model") + MODEL_FIELDS
 
