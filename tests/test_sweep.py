@@ -111,10 +111,12 @@ def test_fn_must_be_callable():
 
 @pytest.fixture
 def terminal(monkeypatch):
-    """stderr taken for a terminal (capsys's is not one)."""
+    """stderr taken for a terminal (capsys's is not one), outside pytest (bars are silent
+    under pytest)."""
     import spheroid.integrate.progress
 
     monkeypatch.setattr(spheroid.integrate.progress, "_stderr_is_terminal", lambda: True)
+    monkeypatch.setattr(spheroid.integrate.progress, "_silenced", lambda: False)
 
 
 @pytest.mark.parametrize("mode", ["serial", "threads"])
@@ -162,7 +164,7 @@ def dask_client():
     """A LocalCluster of 2 worker processes, one thread each (the ``dask`` extra, in ``test``)."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=":0") as cluster, \
             distributed.Client(cluster, set_as_default=False) as client:
         yield client
 

@@ -46,6 +46,7 @@ from ._common import (  # noqa: E402
     CommandLineError,
     Parser,
     StdoutError,
+    add_version,
     error_argument,
     flush_stdout,
 )
@@ -57,23 +58,36 @@ __all__ = ["main", "build_parser", "GROUPS"]
 GROUPS = {"reduced": ("regions", "fixed-points", "diagrams"), "simulate": ("simulate",),
           "phase": ("boundary", "stability-map"), "figures": ("figures",),
           "studies": ("bench", "tradeoff"), "convergence": ("convergence",)}
+_COMMANDS = frozenset(command for commands in GROUPS.values() for command in commands)
 
 
 def build_parser(command: str | None = None) -> Parser:
     """The parser of ``sizecontrol``: with every subcommand, or, when ``command`` is one of
     :data:`GROUPS`, with the subcommands of its group only (the other groups' modules are not
     imported)."""
-    parser = Parser(prog="sizecontrol", description="The ``sizecontrol`` command line.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    parser = Parser(prog="sizecontrol", description="Collapse, size control or unbounded growth "
+                    "of a growing tissue with an energetic cost of growth (Erlich & Recho): "
+                    "the reduced models, the full spheroid, its phase boundaries and the "
+                    "paper's figures. Every command takes --json.")
+    add_version(parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser,
+                                metavar="COMMAND")
     groups = [name for name, commands in GROUPS.items() if command in commands] or list(GROUPS)
     for name in groups:
         importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
-def _fail(message: str, status: int, as_json: bool) -> int:
-    """Print the error line on stderr (and its JSON object on stdout with ``--json``)."""
+def _fail(message: str, status: int, as_json: bool, prog: str | None = None) -> int:
+    """Print the error line on stderr (and its JSON object on stdout with ``--json``).
+
+    One style for every error, whoever found it (the parser, a handler, the library):
+    ``error: sizecontrol COMMAND: what is wrong``, naming the flag (``argument --mu: ...``) or
+    the argument in backticks (```mu` must be ...``); ``prog=None`` (an interruption) prints
+    the message alone."""
     message = " ".join(str(message).split())  # one line, whatever the exception carried
+    if prog is not None and not message.startswith("sizecontrol"):
+        message = f"{prog}: {message}"
     try:
         if as_json:
             print(json.dumps({"error": message, "argument": error_argument(message)}),
@@ -153,6 +167,7 @@ def main(argv=None) -> int:
     debug = bool(os.environ.get("SIZECONTROL_DEBUG"))
     argv = sys.argv[1:] if argv is None else list(argv)
     as_json = "--json" in argv
+    prog = "sizecontrol" + (f" {argv[0]}" if argv and argv[0] in _COMMANDS else "")
     if sys.stdout is None:  # started with stdout closed: the results would be lost
         return _fail("stdout is closed, so the results could not be printed; redirect it to "
                      "a file or /dev/null instead", 1, False)
@@ -173,15 +188,15 @@ def main(argv=None) -> int:
         _silence_stdout()
         return _fail(str(exc), 1, False)
     except CommandLineError as exc:
-        return _fail(str(exc), 2, as_json)
+        return _fail(str(exc), 2, as_json, prog)
     except ParameterError as exc:
         if debug:
             raise
-        return _fail(str(exc), 2, as_json)
+        return _fail(str(exc), 2, as_json, prog)
     except SizeControlError as exc:
         if debug:
             raise
-        return _fail(str(exc), 1, as_json)
+        return _fail(str(exc), 1, as_json, prog)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, as_json)
     except _Stopped as exc:
@@ -195,7 +210,7 @@ def main(argv=None) -> int:
         if debug:
             raise
         return _fail(f"internal error ({type(exc).__name__}: {exc}); rerun with "
-                     "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json)
+                     "SIZECONTROL_DEBUG=1 for a traceback", 1, as_json, prog)
     finally:
         for signum, handler in previous.items():
             if signal.getsignal(signum) is _interrupt:

@@ -7,7 +7,16 @@ import dataclasses
 from spheroid.integrate.options import RunOptions
 from symbolic.errors import N_MAX
 
-from ._common import CommandLineError, add_cache, add_json, count, emit, positive
+from ._common import (
+    CommandLineError,
+    add_cache,
+    add_csv,
+    add_json,
+    count,
+    emit,
+    positive,
+    write_csv,
+)
 from .fields import add_fields, field_values
 
 __all__ = ["register"]
@@ -89,9 +98,13 @@ def _convergence(args) -> None:
             lines.append(f"boundary n={point['n']}: resorbed share {point['share']:g} at "
                          f"T = {point['observe_at']:g}: mu* = {where}, {point['runs']} runs; "
                          f"{point['reason']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines)
 
-    emit(payload, args.json, table)
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, result.to_records())
+
+    emit(payload, args.json, table, params=params)
 
 
 def _ell_trend(args, params) -> None:
@@ -167,12 +180,13 @@ def register(sub) -> None:
                    "lengths ell (N = max(50, 10/ell)), with its law A + B ln(1/ell) "
                    "(closed-form and fitted B) and the residuals")
     p.add_argument("--steady-rate", type=positive, default=None,
-                   help="steady-state threshold of the outcome test (default 1e-6; a converging "
-                   "model's V/V0 at N = 400 needs about 1e-10)")
+                   help="steady-state threshold of the outcome test (default 1e-6; the fine "
+                   "grids of a converging model need a lower one: docs/numerics.md)")
     p.add_argument("--unbounded-volume", type=positive, default=None,
                    help="volume cap of the outcome test in V0 (default 1e4)")
     p.add_argument("--rtol", type=positive, default=None,
                    help="relative tolerance of every run (default from simulate's preset)")
     add_cache(p)
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_convergence)

@@ -43,6 +43,21 @@ def _number(name: str, meta):
     return parse
 
 
+def _numbers(name: str, meta):
+    """The ``type`` of a float field that takes several values: a number or an inclusive range
+    ``START:STOP:STEP`` (:func:`analysis.cli._common.number_or_range`), every value checked as
+    :func:`_number` checks one."""
+    from ._common import number_or_range
+
+    one = _number(name, meta)
+
+    def parse(text: str) -> list:
+        return [one(repr(value)) for value in number_or_range(text)]
+
+    parse.__name__ = "number"
+    return parse
+
+
 def _default_text(value) -> str:
     if value is None:
         return ""
@@ -55,7 +70,8 @@ def add_fields(parser, cls, names, *, defaults: dict | None = None, help: dict |
 
     ``defaults`` overrides a field's default for this command (for example a scenario's),
     ``help`` replaces a field's help text; the flags of ``required`` must be given, those of
-    ``many`` take one or more values (a list)."""
+    ``many`` take one or more values (a list; a float field's values may be ranges
+    ``START:STOP:STEP``)."""
     defaults, help = defaults or {}, help or {}
     by_name = {f.name: f for f in fields(cls)}
     for name in names:
@@ -75,6 +91,11 @@ def add_fields(parser, cls, names, *, defaults: dict | None = None, help: dict |
         else:
             kwargs["type"] = _number(name, meta)
             kwargs["metavar"] = name.upper()
+        if name in many and not meta["choices"] and meta["kind"] is float:
+            from ._common import Concatenate
+
+            kwargs["type"], kwargs["action"] = _numbers(name, meta), Concatenate
+            kwargs["help"] += "; values or ranges START:STOP:STEP, the stop included"
         parser.add_argument(flag(name), **kwargs)
 
 

@@ -15,6 +15,7 @@ from ._common import (
     CommandLineError,
     add_accuracy,
     add_cache,
+    add_csv,
     add_json,
     add_workers,
     emit,
@@ -24,6 +25,7 @@ from ._common import (
     positive,
     save_figure,
     workers,
+    write_csv,
 )
 from .fields import add_fields, field_values
 
@@ -80,15 +82,17 @@ def _boundary(args) -> None:
 
             rows = continuation_rows(problem, args.chi, cache=cache, jobs=jobs,
                                      executor=executor, progress=not args.json)
+            records = rows.to_records()
             model_name = PDE_MODEL
         else:
             sweep = boundary_sweep(problem, args.chi, tol=args.tol, cache=cache, jobs=jobs,
                                    executor=executor, progress=not args.json,
                                    survival=args.survival, strategy=args.method)
-            rows = sweep.rows()
+            rows, records = sweep.rows(), sweep.to_records()
             model_name = sweep.model
         if args.plot:
-            save_figure(sweep.plot().figure, args.plot, bbox_inches="tight")
+            save_figure(sweep.plot().figure, args.plot, bbox_inches="tight",
+                        title=f"sizecontrol boundary: {sweep.label()}", params=problem)
     sides = ("collapse",) if args.method == "continuation" else (
         ("collapse", "survival", "unbounded") if args.survival else ("collapse", "unbounded"))
     exact = model_name == REDUCED_MODEL
@@ -96,6 +100,8 @@ def _boundary(args) -> None:
                "n": None if exact else args.n, "tol": 0.0 if exact else args.tol,
                "method": args.method, "model": model_name, "rows": rows,
                "not_grid_converged": {} if exact else _line_flags(problem, sides)}
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, records)
 
     def cell(value):  # None: not determined (undecided, or not offered by the method)
         return "n/a" if value is None else fmt(value)
@@ -115,9 +121,10 @@ def _boundary(args) -> None:
                 lines.append(f"{'':>8} {r['note']}")
             if r.get("status") and not isinstance(r["status"], list) and r["status"] != "fold":
                 lines.append(f"{'':>8} {r['status']}: {r['message']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
-    emit(payload, args.json, table)
+    emit(payload, args.json, table, params=problem)
 
 
 def _horizon_boundary(args, problem, cache) -> None:
@@ -134,6 +141,15 @@ def _horizon_boundary(args, problem, cache) -> None:
     payload = {"sigma": args.sigma, "kappa": args.kappa, "load": args.load, "n": args.n,
                "tol": args.tol, "observe_at": args.observe_at, "resorbed_share": share,
                "rows": rows, "not_grid_converged": _line_flags(problem, ("horizon",))}
+    if args.csv:
+        from spheroid.results.provenance import provenance
+
+        origin = provenance(problem)
+        flat = [{**{k: v for k, v in row.items() if k not in ("bracket", "fractions",
+                                                                "history")},
+                 "bracket_lo": row["bracket"][0], "bracket_hi": row["bracket"][1],
+                 "kappa": problem.kappa, "load": problem.load, **origin} for row in rows]
+        payload["csv"] = write_csv(args.csv, flat)
 
     def table(p):
         lines = [f"sigma*={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g} n={p['n']}: "
@@ -148,9 +164,10 @@ def _horizon_boundary(args, problem, cache) -> None:
                          f"{r['seconds']:>9.3g}")
             if r["status"] != "converged":
                 lines.append(f"{'':>8} {r['status']}: {r['reason']}")
+        lines += [f"csv: {p['csv']}"] if "csv" in p else []
         return "\n".join(lines + flag_lines(p["not_grid_converged"]))
 
-    emit(payload, args.json, table)
+    emit(payload, args.json, table, params=problem)
 
 
 def _line_flags(problem, sides) -> dict:
@@ -182,6 +199,8 @@ def _stability_map(args) -> None:
         result = stability_map(cells, jobs=jobs, executor=executor, cache=cache,
                                progress=not args.json)
     payload = {"map": "full" if args.full else "quick", **result.as_dict()}
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, result.to_records())
     if args.out:
         from symbolic.errors import OutputError
         from symbolic.files import write_text
@@ -192,7 +211,8 @@ def _stability_map(args) -> None:
             raise OutputError(f"`out`: {exc}") from None
         payload["out"] = args.out
     emit(payload, args.json, lambda p: result.to_markdown(cells=False)
-         + (f"\nreport: {p['out']}" if "out" in p else ""))
+         + (f"\nreport: {p['out']}" if "out" in p else "")
+         + (f"\ncsv: {p['csv']}" if "csv" in p else ""))
     summary = payload["summary"]
     if summary["non_finite"] or summary["unexpected"]:  # printed above; the exit status says it
         raise SolverError(f"stability map: {len(summary['non_finite'])} cell(s) with non-finite "
@@ -202,7 +222,8 @@ def _stability_map(args) -> None:
 
 def register(sub) -> None:
     """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
-    p = sub.add_parser("boundary", help="phase boundaries of the spheroid (bisection on outcomes)")
+    p = sub.add_parser("boundary", help="phase boundaries of the spheroid "
+                       "(verified brackets of long-time outcomes)")
     add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),
                many=("chi",), help={"chi": "growth penalties chi (one line point each)"})
     add_fields(p, RunOptions, RUN_FLAGS, help={"accuracy": "preset of grid, tolerances and "
@@ -219,7 +240,8 @@ def register(sub) -> None:
                    "default otherwise) or by bisection; or steady-state continuation to the "
                    "collapse fold")
     p.add_argument("--survival", action="store_true", help="also the survival boundary (at least "
-                   "half of the body alive; grid-robust for sigma* != 0)")
+                   "half of the body alive; which lines converge with the grid: the "
+                   "not_grid_converged field and docs/numerics.md)")
     p.add_argument("--observe-at", type=positive, default=None, metavar="T",
                    help="the finite-horizon boundary instead: the mu* at which the resorbed "
                    "share of the body at time T crosses --resorbed-share")
@@ -229,6 +251,7 @@ def register(sub) -> None:
     add_cache(p)
     p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
                    help="also draw the region diagram into this file (PNG, PDF, SVG, ...)")
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_boundary)
 
@@ -242,5 +265,6 @@ def register(sub) -> None:
     add_cache(p)
     p.add_argument("--out", type=output_file(".md", ".markdown", ".txt"), default=None,
                    help="also write the Markdown report to this file (.md)")
+    add_csv(p)
     add_json(p)
     p.set_defaults(handler=_stability_map)

@@ -61,6 +61,11 @@ _OPTION_NAMES = frozenset(f.name for f in fields(RunOptions))
 class BoundaryProblem:
     """Everything that fixes a boundary point except ``mu*`` and the side.
 
+    The classmethod :meth:`of` builds a problem from the fields of both objects as keywords;
+    :meth:`varied` changes any of them (``dataclasses.replace`` on the object that holds it).
+    The fields of ``params`` and ``options`` read as attributes (``problem.chi``,
+    ``problem.n``).
+
     Parameters
     ----------
     params : the physical point (:class:`~spheroid.model.parameters.SpheroidParameters`); its ``mu``
@@ -75,10 +80,6 @@ class BoundaryProblem:
         band (:func:`spheroid.model.discretization.resorbed_size_for`; above ``1e-6`` only for a high
         ``necrotic_floor``): the default is raised to it, an explicit ``outcome`` below it is
         refused.
-
-    :meth:`of` builds a problem from the fields of both objects as keywords; :meth:`varied`
-    changes any of them (``dataclasses.replace`` on the object that holds it). The fields of
-    ``params`` and ``options`` read as attributes (``problem.chi``, ``problem.n``).
     """
 
     params: SpheroidParameters = field(default_factory=SpheroidParameters)

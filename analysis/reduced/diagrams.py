@@ -46,8 +46,11 @@ def draw_reduced_diagrams(out, *, quiet: bool = False) -> list[Path]:
                   for r in rows]
         tables.append("\n".join(lines))
     path = out / "reduced_region_diagrams.png"
-    try:
-        save_figure(fig, path, dpi=150)  # atomically: a failed write keeps the previous file
+    from spheroid.results.provenance import figure_metadata
+
+    try:  # atomically: a failed write keeps the previous file
+        save_figure(fig, path, dpi=150,
+                    metadata=figure_metadata("reduced region diagrams", fmt="png"))
     finally:
         plt.close(fig)
     written.append(path)

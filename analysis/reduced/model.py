@@ -78,10 +78,10 @@ class ReducedModel:
     kappa : bulk over shear modulus, ``0 <= kappa <= 1e6``
         (:data:`symbolic.errors.KAPPA_MAX_REDUCED`); not allowed for ``"none"``. Default: that
         of :class:`~spheroid.model.parameters.SpheroidParameters` (1).
-    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses), ``|load| <=
-        1e6``; not allowed for ``"none"``. Default: that of
-        :class:`~spheroid.model.parameters.SpheroidParameters` (-1, the paper's Fig. 6), so that a
-        point gives the same answer in the reduced and the full model.
+    load : ``F_ext`` for the bar, ``p_ext`` for the sphere (negative compresses),
+        ``|load| <= 1e6``; not allowed for ``"none"``. Default: that of
+        :class:`~spheroid.model.parameters.SpheroidParameters` (-1, the paper's Fig. 6), so
+        that a point gives the same answer in the reduced and the full model.
 
     Attributes
     ----------

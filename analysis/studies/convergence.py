@@ -170,7 +170,8 @@ class ConvergenceResult:
     ``observe_at`` is the observation time of a finite-horizon study (None: long-time), and
     ``boundaries`` the boundary points per grid if asked for: the finite-horizon ones
     (``as_dict`` form), or the long-time ``lines`` (``side``, ``n``, ``status``, ``mu``,
-    ``bracket``, ``reason``, ``runs``).
+    ``bracket``, ``reason``, ``runs``). ``params`` are the parameters of the study (None if not
+    given), named by :meth:`to_records`.
     """
 
     n: tuple
@@ -179,6 +180,49 @@ class ConvergenceResult:
     observe_at: float | None = None
     t_end: float | None = None
     boundaries: tuple = ()
+    params: object = None
+
+    #: the columns a repr shows
+    SHOWN = ("quantity", "n", "value", "observed_order", "converged")
+
+    def _title(self) -> str:
+        from spheroid.results.provenance import model_label
+
+        model = "" if self.params is None else f"{model_label(self.params)}, "
+        return (f"ConvergenceResult({model}N = {', '.join(map(str, self.n))}; outcomes "
+                f"{', '.join(self.outcomes)})")
+
+    def __repr__(self) -> str:
+        """The grids, outcomes and the first rows of :meth:`to_records` (a few lines)."""
+        from spheroid.results.display import records_text
+
+        return records_text(self._title(), self.to_records(), self.SHOWN)
+
+    def _repr_html_(self) -> str:
+        from spheroid.results.display import records_html
+
+        return records_html(self._title(), self.to_records(), self.SHOWN)
+
+    def to_records(self) -> list[dict]:
+        """One flat dict per quantity and grid (``quantity``, ``n``, ``outcome``, ``value``,
+        then the quantity's ``observed_order``, ``richardson`` and ``converged``, the
+        parameters ``mu`` ... ``load`` and the provenance of
+        :func:`spheroid.results.provenance.provenance`): scalars only (``None`` for a value that is
+        not finite), ready for ``pandas.DataFrame(records)`` or a CSV writer."""
+        from spheroid.results.provenance import provenance
+
+        p = self.params
+        fixed = {name: getattr(p, name, None) for name in ("mu", "chi", "sigma", "kappa",
+                                                            "load")}
+        fixed.update(provenance(p) if p is not None else provenance())
+        out = []
+        for name, q in self.quantities.items():
+            for k, value in zip(self.n, q.values):
+                out.append({"quantity": name, "n": k, "value": value if math.isfinite(value)
+                            else None, "observed_order": q.observed_order,
+                            "richardson": q.richardson, "converged": q.converged,
+                            "observe_at": self.observe_at, "t_end": self.t_end, **fixed})
+        return out
 
     def as_dict(self) -> dict:
         data = {"quantities": {k: q.as_dict() for k, q in self.quantities.items()},
@@ -343,7 +387,8 @@ def convergence(params=None, n=(25, 50, 100), quantities=None, t_end: float | No
                                 for side, side_points in found.items()
                                 for k, point in zip(grids, side_points))
     return ConvergenceResult(n=grids, outcomes=tuple(outcomes), quantities=studies,
-                             observe_at=observe_at, t_end=t_end, boundaries=points)
+                             observe_at=observe_at, t_end=t_end, boundaries=points,
+                             params=p)
 
 
 def _outcome_options(params, n: int, steady_rate, unbounded_volume):
