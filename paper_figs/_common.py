@@ -66,14 +66,11 @@ RHS_COLOR = "#1f4e9c"
 
 
 def model_text(params) -> str:
-    """The model of ``params`` in a caption: ``"paper model"``, or the fields in which it
-    differs from the paper's model (:meth:`SpheroidParameters.model_variants`) as
-    ``name = value``."""
-    variants = params.model_variants()
-    if not variants:
-        return "paper model"
-    return ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}"
-                     for k, v in variants.items())
+    """The model of ``params`` in a caption (:func:`spheroid.results.provenance.model_label`:
+    ``"paper model"``, or the fields in which it differs from it as ``name=value``)."""
+    from spheroid.results.provenance import model_label
+
+    return model_label(params)
 
 
 def check_quality(quality) -> str:

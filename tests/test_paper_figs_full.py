@@ -250,7 +250,7 @@ def test_table1_markdown(data_table, tmp_path):
     assert "| residual stress as in experiments | × | ✓ | only at periphery | ✓ |" in text
     assert "| oxygen diffusion is modeled | ✓ | ✓ | ✓ | × |" in text
     assert "computed (Fig. 6, two grids)" in text and "computed (Fig. 8A, two grids)" in text
-    assert "growth_gradient = 0.1" in text
+    assert "growth_gradient=0.1" in text
 
 
 # ----------------------------------------------------------------------------- build

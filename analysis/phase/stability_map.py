@@ -256,9 +256,7 @@ class StabilityMap:
         last the provenance: the package ``version`` and the cell's ``model``
         (:func:`spheroid.results.provenance.model_label`).
         """
-        from types import SimpleNamespace
-
-        from spheroid.results.provenance import MODEL_FIELDS, model_label, package_version
+        from spheroid.results.provenance import model_label, package_version
 
         out = []
         for result in self.results:
@@ -269,7 +267,8 @@ class StabilityMap:
             record.update({name: result[name] for name in self.COLUMNS[split + 1:-2]})
             record["nonfinite"] = ",".join(result["nonfinite"])
             record["version"] = package_version()
-            record["model"] = model_label(SimpleNamespace(**{k: cell[k] for k in MODEL_FIELDS}))
+            record["model"] = model_label(SpheroidParameters(
+                **{f.name: cell[f.name] for f in fields(SpheroidParameters)}))
             out.append(record)
         return out
 

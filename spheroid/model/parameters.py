@@ -94,12 +94,12 @@ class SpheroidParameters:
             object.__setattr__(self, "ell", ELL_DEFAULT)
 
     def model_variants(self) -> dict:
-        """The parameters in which this model differs from the paper's (``{}`` for the
-        paper's model): the provenance that every output of a run carries."""
-        paper = SpheroidParameters(mu=self.mu, chi=self.chi, sigma=self.sigma,
-                                   kappa=self.kappa, load=self.load)
-        return {f.name: getattr(self, f.name) for f in fields(self)
-                if f.name in _VARIANT_FIELDS and getattr(self, f.name) != getattr(paper, f.name)}
+        """The model fields (:data:`MODEL_FIELDS`) in which this model differs from the
+        paper's, in that order (``{}`` for the paper's model): the provenance that every output
+        of a run carries (:mod:`spheroid.results.provenance`)."""
+        paper = {f.name: f.default for f in fields(self)}
+        return {name: getattr(self, name) for name in MODEL_FIELDS
+                if getattr(self, name) != paper[name]}
 
     def well_posed(self, length: float | None = None) -> "SpheroidParameters":
         """The same point in the well-posed model: the gradient regularisation of the growth
@@ -113,5 +113,6 @@ class SpheroidParameters:
         return self.growth_gradient > 0.0
 
 
-#: the fields that choose a model next to the paper's (:meth:`SpheroidParameters.model_variants`)
-_VARIANT_FIELDS = ("core_radius", "necrotic_floor", "anisotropy", "ell", "growth_gradient")
+#: the fields that choose a model next to the paper's (:meth:`SpheroidParameters.model_variants`);
+#: their defaults are the paper's model
+MODEL_FIELDS = ("growth_gradient", "necrotic_floor", "core_radius", "anisotropy", "ell")

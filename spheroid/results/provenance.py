@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 from dataclasses import fields
 
-from ..model.parameters import SpheroidParameters
+from ..model.parameters import MODEL_FIELDS, SpheroidParameters
 
 __all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS",
            "package_version", "model_differences", "model_label", "provenance", "figure_metadata"]
@@ -22,9 +22,6 @@ __all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMN
 #: the version reported when the package is not installed (running from a source tree)
 FALLBACK_VERSION = "0+unknown"
 
-#: the fields of :class:`~spheroid.model.parameters.SpheroidParameters` (and of the problems
-#: that carry them) that choose a model next to the paper's
-MODEL_FIELDS = ("growth_gradient", "necrotic_floor", "core_radius", "anisotropy", "ell")
 #: the paper model's value of each model field: its default
 PAPER_MODEL = {f.name: f.default for f in fields(SpheroidParameters) if f.name in MODEL_FIELDS}
 PAPER_MODEL = {name: PAPER_MODEL[name] for name in MODEL_FIELDS}
@@ -48,17 +45,12 @@ def model_differences(params) -> dict:
     """The model fields of ``params`` whose value is not the paper model's, in the order of
     :data:`MODEL_FIELDS` (``{}`` for the paper's model).
 
-    ``params`` is any object with the attributes :data:`MODEL_FIELDS`
-    (:class:`~spheroid.model.parameters.SpheroidParameters`,
-    :class:`analysis.phase.boundary.BoundaryProblem`, whose attributes are those of its
-    ``params``).
+    ``params`` is a :class:`~spheroid.model.parameters.SpheroidParameters` or an object that
+    holds one as ``.params`` (a boundary problem, a map cell, a run).
     """
-    out = {}
-    for name, paper in PAPER_MODEL.items():
-        value = getattr(params, name)
-        if value != paper:
-            out[name] = value
-    return out
+    if not isinstance(params, SpheroidParameters):
+        params = params.params
+    return params.model_variants()
 
 
 def model_label(params) -> str:
