@@ -213,3 +213,15 @@ def test_the_reduced_diagrams_carry_the_version(tmp_path, capsys):
     assert status == 0
     png = next(f for f in json.loads(out)["files"] if f.endswith(".png"))
     assert Image.open(png).info["Software"] == f"sizecontrol {package_version()}"
+
+
+def test_horizon_sweep_rows_carry_the_provenance():
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.horizon import horizon_sweep
+
+    problem = BoundaryProblem.of(chi=6.5, sigma=0.15, n=8, growth_gradient=0.4)
+    (row,) = horizon_sweep(problem, [6.5], 0.5, tol=0.2)
+    assert row["version"] == package_version()
+    assert row["growth_gradient"] == 0.4 and row["model"] == "growth_gradient=0.4"
+
+

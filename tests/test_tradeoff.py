@@ -146,8 +146,13 @@ def test_tiny_grid_end_to_end_gives_finite_numbers(tmp_path):
     saved = tmp_path / "payload.json"
     saved.write_text(text)
     assert main(["tradeoff", "--from-json", str(saved), "--out", str(tmp_path / "t.md"),
-                 "--json"]) == 0
+                 "--save", str(tmp_path / "again.json"), "--json"]) == 0
     assert (tmp_path / "t.md").read_text() == markdown
+    # a saved payload says which version made it
+    from spheroid.results.provenance import package_version
+
+    again = json.loads((tmp_path / "again.json").read_text())
+    assert again["provenance"]["version"] == package_version()
 
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "tradeoff"

@@ -153,6 +153,9 @@ def _tradeoff(args) -> None:
         save_figure(tradeoff.plot(payload)[0].figure, args.plot)
         data["plot"] = args.plot
     if args.save:
+        from spheroid.results.provenance import provenance
+
+        data.setdefault("provenance", provenance(None))  # the version that measured it
         _write(args.save, json.dumps(data, allow_nan=False), "save")
     emit(data, args.json, lambda _: tradeoff.to_markdown(payload))
 

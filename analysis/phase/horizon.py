@@ -240,11 +240,14 @@ def find_horizon_boundary(problem: BoundaryProblem, observe_at: float, *, share:
 
 
 def _horizon_task(args) -> dict:
-    """Module-level worker of :func:`horizon_sweep`: one point, as plain data."""
+    """Module-level worker of :func:`horizon_sweep`: one point, as plain data, with its
+    provenance (:func:`spheroid.results.provenance.provenance`)."""
+    from spheroid.results.provenance import provenance
+
     problem, observe_at, share, tol, cache_root, use_cache = args
     cache = ResultCache(cache_root, enabled=use_cache)
-    return find_horizon_boundary(problem, observe_at, share=share, tol=tol,
-                                 cache=cache).as_dict()
+    point = find_horizon_boundary(problem, observe_at, share=share, tol=tol, cache=cache)
+    return {**point.as_dict(), **provenance(problem)}
 
 
 def horizon_sweep(problem: BoundaryProblem, chis, observe_at: float, *, share: float = 0.5,
@@ -252,7 +255,8 @@ def horizon_sweep(problem: BoundaryProblem, chis, observe_at: float, *, share: f
                   executor=None, progress: bool = False) -> list[dict]:
     """:func:`find_horizon_boundary` at every ``chi`` of ``chis`` (``problem.chi`` replaced),
     serially or in parallel (:func:`analysis.runtime.parallel.parallel_map`), as the
-    :meth:`HorizonPoint.as_dict` of each, in the order of ``chis``."""
+    :meth:`HorizonPoint.as_dict` of each with its provenance (the version, the model and its
+    fields), in the order of ``chis``."""
     from analysis.runtime.parallel import parallel_map, resolve_workers
 
     check_instance("problem", problem, BoundaryProblem)
