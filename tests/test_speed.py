@@ -7,6 +7,7 @@ from analysis.cli import main
 pytest.importorskip("numba")
 
 
+@pytest.mark.slow  # times whole processes of both kernel paths (about 20 s)
 def test_speed_table_document():
     from analysis.studies import speed as benchmarks
 
