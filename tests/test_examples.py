@@ -53,3 +53,15 @@ def test_readme_snippet_runs_and_says_what_it_shows(tmp_path, monkeypatch):
     rows = namespace["sweep"].rows()
     assert [row["chi"] for row in rows] == [2.0, 6.5]
     assert all(row["mu_collapse"] < row["mu_unbounded"] for row in rows)
+
+
+def test_readme_console_example_prints_what_it_shows(capsys):
+    """The README's command-line example, run: its output is the one printed there."""
+    from analysis.cli import main
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"```console\n(.*?)```", text, flags=re.S)
+    command, *shown = block.strip("\n").split("\n")
+    assert command.startswith("$ sizecontrol ")
+    assert main(command.split()[2:]) == 0
+    assert capsys.readouterr().out.strip("\n").split("\n") == shown
