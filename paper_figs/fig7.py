@@ -4,88 +4,20 @@
 Caption parameters: ``kappa = 1``, ``p_ext = -1``; (A) ``sigma* = 0``, the analytic "V" of the
 homogeneous sphere (:mod:`analysis.reduced.regions`); (B) ``sigma* = 0.15``; (C) ``sigma* = -0.4``, with
 the ``sigma* = 0`` lines dashed; black dots at ``mu* = 2, chi = 6.5``; insets: the residual stress
-(the growth fields at the dot re-equilibrated with ``p_ext = 0``), drawn here as small panels
-below B and C, so that no inset or legend covers the diagrams' lines.
+(the growth fields at the dot re-equilibrated with ``p_ext = 0``), drawn as small panels below B
+and C.
 
-What is drawn in (B) and (C). Two models, because the paper's model does not have grid-converged
-collapse lines for ``sigma* != 0``: its collapse fronts are placed by the grid
-(:func:`spheroid.results.grid_dependence.line_grid_dependence`; docs/numerics.md, "Phase boundaries with
-sigma* != 0"), only its unbounded line converges.
+(B) and (C) draw two models: the paper's model, boundaries by bisection on the long-time outcome
+(:mod:`analysis.phase.boundary`) at one grid, its collapse and survival lines labelled
+"grid-dependent"; and, bold purple, the well-posed model (gradient length ``ell_g =``
+:data:`GROWTH_GRADIENT`) on two grids resolving ``ell_g``
+(:data:`spheroid.results.grid_dependence.RESOLVED_CELLS`), with, in (B) of the paper build, the
+family :data:`ELL_FAMILY` and the law ``mu*_c(ell)`` of :mod:`symbolic.ell_law`.
 
-* The regions, coloured as in the paper, and the thin black lines with dots: the paper's model,
-  boundaries found by bisection on the long-time outcome of the full
-  spheroid (:mod:`analysis.phase.boundary`) at one grid ``N`` (the paper's likely resolution);
-  the lines that are not grid-converged (collapse, dash-dotted; survival, dotted) are labelled
-  "grid-dependent", the unbounded line (solid) "grid-converged":
-
-  * red, left of the dash-dotted line: complete collapse (every cell resorbed);
-  * hatched, between the dash-dotted and the dotted line: partial collapse, a body of which
-    more than half (by initial volume) is resorbed; a living shell around a dead core
-    (``sigma* > 0``) or a living core inside a dead shell (``sigma* < 0``);
-  * blue: size control with at least half of the body alive;
-  * yellow, right of the solid line: unbounded growth.
-
-* Bold purple: the well-posed model, the same model with the gradient regularisation of the
-  growth law (gradient length ``ell_g =`` :data:`GROWTH_GRADIENT`; docs/numerics.md, "The
-  well-posed model: a gradient regularisation of the growth law"), whose collapse, survival and
-  unbounded lines converge at second order. Its collapse and unbounded lines are computed on two
-  grids, both resolving ``ell_g`` by at least
-  :data:`spheroid.results.grid_dependence.RESOLVED_CELLS` cells: ``N = 50`` and ``100`` in the draft,
-  ``100`` and ``200`` in the paper build (which also has a longer ``chi`` list and a finer
-  tolerance); the bold line is the finer grid's, the band between the two grids'
-  values is the error band (thinner than the line), and the largest difference of each line
-  is printed in the panel (docs/figures.md lists them). In the draft the two grids agree to
-  within twice the bisection tolerance. Its survival line is its collapse line to within the
-  bracket width (no partial collapse) and is not drawn. The bold lines start at ``chi = 0.5``:
-  at ``chi = 0`` (no mechanical feedback) the runs near the lines are marginal and, for
-  ``sigma* = -0.4``, stay undecided (step limit, end time), and for ``sigma* = 0.15`` the
-  survival point separates from the collapse point (docs/figures.md).
-* Thin purple, dashed, in (B), paper build only (each length costs the draft build more than
-  the whole of it): the well-posed collapse line for shorter lengths, the family
-  :data:`ELL_FAMILY` (``ell_g`` = 0.05, 0.025: the coupling length halved and quartered), each
-  by fold continuation with its witness run (:func:`analysis.phase.continuation.
-  continuation_point`) on ``N = max(50, 10/ell_g)``; dotted next to each, the derived law
-  ``mu*_c(ell) = mu*_c(0.1) + B ln(0.1/ell)`` with the closed-form ``B = 3 sigma*/(1 - sigma*)``
-  (:mod:`symbolic.ell_law`). The family shows that the collapse line is a law of the length, not
-  a numerical limit: it moves right by a constant step per halving (smaller than the law's; docs/
-  numerics.md, "The collapse line as a law of ell"); where a length leaves no size-control band
-  (``chi = 2`` at ``ell_g = 0.025``: collapse up to 1.908, unbounded growth from 1.918) its line
-  has no point. Not drawn in (C): for ``sigma* < 0`` there is no such law.
-* Dashed grey: the analytic ``sigma* = 0`` lines of panel (A), as in the paper's caption.
-
-Choices, where the caption is silent or where the paper's model forces one:
-
-* The paper does not say how its numerical regions were classified. With ``sigma* != 0`` collapse
-  fronts run from the centre or from the edge and can stop; this package reports both the
-  complete-collapse line and the "half survives" line. Which one is the paper's boundary is a
-  definition, and which one converges with the grid depends on the sign of ``sigma*``
-  (``docs/numerics.md``): for ``sigma* = 0.15`` the complete-collapse and unbounded lines converge
-  and the survival line drifts with the grid-dependent resorbed core (+0.1 per doubling of N at
-  ``chi = 6.5``); for ``sigma* = -0.4`` the survival line is robust and the complete-collapse line
-  jumps (it tracks the survival of the last central cell).
-* The paper model: draft ``N = 16``, ``chi`` in ``{0, 2, 6.5, 10}``, bisection tolerance 0.05;
-  paper ``N = 50``, ``chi`` in ``{0, 0.5, 1, 2, ..., 10}``, tolerance ``1e-3``. The well-posed
-  model: draft ``chi`` in ``{2, 10}`` only, tolerance ``1e-2`` (a sketch: straight segments,
-  bracket-limited differences; each ``chi`` costs about half a second of the draft build);
-  paper ``chi`` in
-  ``{0.5, 1, 2, ..., 10}``, tolerance ``1e-4``. All sweeps share one pool of two worker
-  processes and the result cache (``SIZECONTROL_CACHE`` or ``~/.cache/sizecontrol``), so a
-  repeated build is instant.
-* Unbounded growth lies above the survival line whatever was resorbed; where no bounded state
-  keeps half of the body (small ``chi``, for ``sigma* = -0.4`` at ``chi <= 1``: below the
-  unbounded line all cells but the central one are resorbed) the survival line *is* the
-  unbounded line (:mod:`analysis.phase.boundary`, "Survival and unbounded growth"), there is no
-  surviving size control and the blue band is empty there.
-* The insets use ``N = 25`` (draft) / ``N = 100`` (paper) runs from a uniform start and show the
-  living cells only (resorbed cells are crushed remnants). They are small panels below B and C,
-  so that nothing covers the diagrams' lines.
-* Undecided boundary points are drawn as their bracket so far (open circles joined by a bar), and
-  regions are filled only between rows whose three lines all converged. The draft and the paper
-  build have none (docs/figures.md): the points at ``chi <= 1`` and ``chi = 9, 10`` of the
-  ``sigma* = -0.4`` panel that were undecided had three causes, a crushed shell counted as living
-  around a growing core, the survival search going on among unbounded runs, and a damping of
-  dead cells that switched with the sign of their volumetric rate (docs/numerics.md, "Why the
-  survival rows stayed undecided").
+What each line and region is, the grids, tolerances and ``chi`` lists of the draft and paper
+builds, and every choice where the caption is silent: docs/figures.md, "Fig. 7: what is drawn,
+and the choices (`paper_figs/fig7.py`)"; the measured differences: docs/figures.md, "Fig. 7B/C:
+which model each line uses".
 """
 
 from __future__ import annotations

@@ -1,40 +1,21 @@
 """The collapse line of the well-posed model as a law of its length ``ell``, derived in sympy
 from the centre asymptotics of :mod:`symbolic.centre`.
 
-For ``sigma* > 0`` a steady state of the paper's model has ``J ~ r^p`` near the centre with
-``p = 3 sigma*`` (:func:`symbolic.centre.centre_exponent`). The gradient energy of the
-well-posed model acts over a length ``ell`` of the *initial* configuration, so the law needs the
-exponent in ``R``. Mass conservation, ``r^2 dr = J |G| R^2 dR``, with ``r ~ R^q`` and a finite
-``|G|`` at the centre gives ``q = 3/(3 - p)``, and ``|G|`` is indeed finite: with ``alpha_theta``
-tending to ``sqrt(3 sigma*/2)`` and ``alpha_R = J / alpha_theta^2``, the growth stretches
-``gamma_R = (dr/dR)/alpha_R``, ``gamma_theta = (r/R)/alpha_theta`` have exponents whose sum with
-weights ``(1, 2)`` vanishes (:func:`growth_exponents`). So
+For ``sigma* > 0`` the centre exponent ``p = 3 sigma*`` of the growth laws
+(``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``) and mass conservation give
 
-.. math:: J \\sim (R/R_*)^{B}, \\qquad B = p\\,q = \\frac{3\\sigma^*}{1-\\sigma^*}.
+.. math:: J \\sim (R/R_*)^{B}, \\qquad B = p\\,q = \\frac{3\\sigma^*}{1-\\sigma^*},
 
-Inside ``R ~ ell`` the gradient energy makes the growth isotropic and ``J`` stops falling, at
-``log J_c = B log(ell/R_*) + c_in``. The centre's radial rate,
-``log J + mu* - sigma*/2 + (1 - kappa)/2 + chi h(|G|)`` (:func:`symbolic.centre.radial_rate_limit`),
-has a positive root in ``|G|`` only while it is positive at the maximum ``h(1/2) = 5/54`` of
-``h``, so the intact state is lost (the centre collapses, and in this model the front then
-crosses the whole body) at
+and the centre's radial rate, positive at the maximum ``h(1/2) = 5/54`` of ``h``
+(``eq:h-definition``), gives the collapse line
 
 .. math:: \\mu^*_c(\\ell) = A + B \\ln(1/\\ell),\\qquad
           A = \\frac{\\sigma^*}2 - \\frac{1-\\kappa}2 - \\frac{5\\chi}{54} - B\\ln R_* - c_{in}.
 
-``B`` is closed form; of ``A`` the closed-form part is :func:`offset_closed_part`, while
-``B ln R_* + c_in`` (the outer solution's prefactor, set by the whole body through ``p_ext``,
-``kappa``, ``chi`` and ``mu*`` itself, and the constant of the inner solution) is not: the study
-(:mod:`analysis.studies.ell_law`) fits it per point. As ``ell -> 0`` (the paper's model) the line
-grows without bound: every ``mu*`` ends in collapse of an intact start, and the paper's
-partially resorbed states are the grid's, not the continuum's.
-
-For ``sigma* < 0`` the centre is in tension: the branch (1) of :mod:`symbolic.centre` has
-``J -> oo`` with ``d log J/d log r -> 0`` (:func:`tension_centre_exponent`), ``log J`` grows
-only like ``log log(1/r)/2`` and the centre's rate stays positive: no centre collapse. The front
-starts at the free surface, where the paper's model is regular, so ``B = 0``
-(:func:`law_slope`): the line tends to a finite limit as ``ell -> 0``, with corrections from the
-surface layer of width ``ell`` of the gradient energy.
+``B`` is :func:`law_slope` (0 for ``sigma* < 0``); the closed-form part of ``A`` is
+:func:`offset_closed_part`, the rest is fitted by :mod:`analysis.studies.ell_law`. The
+derivation, and why ``sigma* < 0`` has no such law: docs/numerics.md, "The collapse line as a
+law of ell", "The derivation (`symbolic/ell_law.py`)".
 """
 
 from __future__ import annotations

@@ -5,33 +5,13 @@ parameters (the paper's model, or the well-posed model with a growth gradient; a
 floor), its grid ``n`` and its end time ``t_end``. :func:`quick_map` and :func:`full_map` list
 the cells; :mod:`analysis.phase.stability_map` runs them.
 
-Wall-clock guard
-----------------
-:func:`simulate` has no timer; a run is bounded by its step limit instead. Every cell runs with
-``max_steps = step_budget(n) = max(STEP_BUDGET, STEPS_PER_CELL * n)`` (20 000 steps up to
-``N = 200``, 40 000 at ``N = 400``) unless the cell says otherwise, and then reports
-``undecided`` with the reason ``step limit max_steps = ... reached`` (what a step costs, and so
-how long a cell that exhausts its budget runs, is measured in ``docs/stability_map.md``). The
-budget grows with ``N`` because a collapse front that creeps outwards resorbs one cell after
-another, at a roughly constant number of steps per cell.
+Every cell runs with ``max_steps = step_budget(n)`` (``STEP_BUDGET``,
+``STEPS_PER_CELL``); cells are placed in ``mu*`` relative to the analytic ``sigma* = 0``
+boundaries of the homogeneous sphere (``FAR``, ``NEAR``, ``MAGNITUDE_MAX``), and the tension is
+``TENSION``, with ``kappa = 1e-3`` cells on both sides of the tension limit.
 
-Where ``mu*`` lies
-------------------
-Cells are placed in ``mu*`` relative to the analytic ``sigma* = 0`` boundaries of the
-homogeneous sphere at the cell's ``(chi, kappa, p_ext)`` (:func:`analysis.reduced.regions.regions`):
-``far_below`` is ``mu_collapse - FAR``, ``below`` ``mu_collapse - NEAR``, ``inside`` the middle of
-the size-control interval, ``above`` ``mu_unbounded + NEAR`` and ``far_above``
-``mu_unbounded + FAR``. The far cells must collapse (all cells resorbed) and grow without bound
-whatever ``sigma*`` in ``[-0.6, 0.6]`` does to the boundaries; a cell may carry such an
-expectation (:attr:`MapCell.expect`), and the summary counts the cells that miss it. The edges of
-the valid range, ``mu* = -+MAGNITUDE_MAX``, must collapse and grow without bound at once.
-
-The tension limit
------------------
-For ``kappa >= 4/729`` the homogeneous sphere has an equilibrium under every tension; the maps
-use ``p_ext = TENSION``. For ``kappa < 4/729`` a tension beyond the fold of the physical branch
-(:func:`analysis.reduced.equilibria.sphere_branch_interval`) has none: the map runs ``kappa = 1e-3`` just
-below and just above that limit, and the cell above it must end in a project error.
+The wall-clock guard, where ``mu*`` lies and the tension limit: docs/numerics.md, "The cells of
+the stability map (`analysis/phase/stability_cells.py`)".
 """
 
 from __future__ import annotations

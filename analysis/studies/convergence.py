@@ -4,50 +4,17 @@ The same parameter point is simulated on grids ``n = (n_1, n_2, ...)`` (each twi
 one is the intended use) and every quantity of the final state is reported with its successive
 differences ``d_i = v_{i+1} - v_i``, the observed order ``p`` through the last three grids
 (``v(N) = v_inf + C N^-p``), the Richardson estimate of ``v_inf`` (both from
-:mod:`analysis.studies.tradeoff.numerics`) and a verdict.
+:mod:`analysis.studies.tradeoff.numerics`) and a verdict, one of :data:`VERDICTS`; the JSON
+``"converged"`` is true only for ``converged``.
 
-Verdict rule
-------------
-Each quantity gets one of :data:`VERDICTS`, by these rules in order:
+The quantities are :data:`QUANTITIES` (long time, runs to ``t_end``) and
+:data:`HORIZON_QUANTITIES` (runs with ``observe_at=T``, :mod:`spheroid.results.horizon`); with
+``boundary`` the finite-horizon boundary is judged too, as ``mu_resorbed``.
 
-* ``not_applicable``: a quantity of a living body (every quantity but the resorbed fraction) when
-  the run collapsed completely on some grid: the value belongs to tissue at the resorption
-  floor, not to the model's state.
-* ``not_converged``: the value is not finite on some grid (an undecided line), or fewer than two
-  grids.
-* ``converged`` (exactly): a run quantity with the same value on every grid, bit for bit (nothing
-  resorbed, every cell resorbed).
-* ``unresolved``: the last difference is at or below the resolution of the values, so the grids
-  agree to within it and no order can be measured: for a phase line the width of its widest
-  verified bracket (identical brackets included), for a run quantity the absolute floor
-  ``atol + rtol |v_last|`` (defaults ``atol = 1e-9``, ``rtol = 1e-7``: below the resolution of
-  the steady-state test). Quote the value with that resolution, not as converged.
-* ``converged``: at least two differences, of one sign, each of the last two ratios of
-  successive differences (the only one with three grids) at least ``RATIO = 3`` for a doubling
-  of ``N`` (second order gives 4, first order 2; the threshold scales as
-  ``3^(log2(n_{i+1}/n_i))`` for other refinement factors);
-* else ``not_converged``.
-
-The JSON ``"converged"`` is true only for ``converged``.
-
-Quantities
-----------
-Long-time (:data:`QUANTITIES`, runs to ``t_end``): ``volume_ratio`` (V/V0),
-``hoop_stress_edge``, ``radial_stress_centre`` (innermost living cell), ``resorbed_fraction`` (by
-initial volume), ``front_radius`` (initial radius of the outer edge of the resorbed core),
-``unloaded_hoop_stress_edge`` and ``unloaded_hoop_stress_centre`` (the residual hoop stress of
-the final growth field re-equilibrated at ``p_ext = 0``, ``SpheroidRun.unloaded``: at the free
-edge and in the innermost living cell; Fig. 6D and Table 1), all at the end of the run (a steady
-state, or ``t_end``).
-
-Finite horizon (:data:`HORIZON_QUANTITIES`, runs with ``observe_at=T``, :mod:`spheroid.results.horizon`):
-``volume_ratio``, ``hoop_stress_edge``, ``resorbed_fraction`` (interpolated between resorption
-times), ``resorbed_fraction_cells`` (whole cells) and ``front_radius`` (interpolated: the resorbed
-core's outer radius for ``sigma* >= 0``, the resorbed shell's inner radius for ``sigma* < 0``),
-``radius`` (the body's current outer radius) and ``necrotic_radius`` (current outer radius of the
-shrinking region around the centre, :func:`spheroid.results.run.necrotic_radius`; Fig. 8), all
-at ``T`` (or at a terminal condition before it). With ``boundary`` the finite-horizon boundary
-(:func:`analysis.phase.horizon.find_horizon_boundary`) is judged too, as ``mu_resorbed``.
+The verdict rule (``not_applicable``, ``not_converged``, ``converged`` exactly, ``unresolved``
+with its floor ``atol + rtol |v_last|``, ``converged`` with ``RATIO = 3``) and the list of
+quantities: docs/numerics.md, "Verdict rule and quantities
+(`analysis/studies/convergence.py`)".
 """
 
 from __future__ import annotations

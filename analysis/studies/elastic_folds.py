@@ -1,31 +1,18 @@
 """Folds of the elastic equilibrium in a run, and an independent check of the state past them.
 
-A run of :func:`spheroid.solver.simulate` follows a branch of elastic equilibria ``z(y)``. Where
-the branch folds (a saddle-node: the Jacobian of the force balances becomes singular), BDF-DAE's
-step collapses, the run detours on the nested formulation (``run.stats.fallback_at``) and the
-elastic solve relaxes to the state the body snaps to
-(:meth:`spheroid.model.elastic.EquilibriumSolver._relax`).
-:func:`first_fold` examines the first such point of a run:
+A run of :func:`spheroid.solver.simulate` follows a branch of elastic equilibria ``z(y)`` of the
+stress balance ``eq:full-sphere-stress-balance``. Where the branch folds (a saddle-node: the
+Jacobian of the force balances becomes singular), BDF-DAE's step collapses, the run detours on
+the nested formulation (``run.stats.fallback_at``) and the elastic solve relaxes to the state
+the body snaps to (:meth:`spheroid.model.elastic.EquilibriumSolver._relax`).
+:func:`first_fold` examines the first such point of a run: the branch's smallest singular value,
+the state past it reached independently by plain Newton, whether that state is a strict local
+minimum of the discrete energy ``Pi``, whether it is off the physical branch
+(:class:`~spheroid.model.elastic.TensionLimitPassed`), and what moved.
 
-* the branch: the smallest singular value of the row-scaled Jacobian at the last state on it
-  (a run to ``t* (1 - margin)`` that meets no fold, margin ``1e-6 ... 1e-3``), against the same
-  at 98 % of ``t*``;
-* past it (``y + 1e-3 F(y)``): whether plain Newton from the branch fails, the state the
-  solver returns, and the same equilibrium reached *independently*, by plain Newton (no
-  relaxation, no growth path) from starts with the resorbed cells' ``log|A|`` set to
-  ``-20, -10, -5, -2, 0``;
-* whether that state is a strict local minimum of the discrete energy ``Pi``
-  (:mod:`spheroid.model.discretization`): the smallest eigenvalue of the mass-scaled Hessian of
-  ``Pi`` in ``q = log|A|`` (central differences of the exact gradient
-  ``dPi/dq_i = v_i sum_{j >= i} E_j / r_j^2``) over its largest;
-* under tension, whether the state past the fold is off the physical branch
-  (:class:`~spheroid.model.elastic.TensionLimitPassed`; then only that is reported);
-* what moved: the largest change of ``log|A|`` in the resorbed and in the living cells, and of
-  ``V/V0``.
-
-``python -m analysis.studies.elastic_folds`` prints the tables for the seven cells of the
-stability map that used to end in a solver failure and for the four new cells that failed
-with the old solver too (docs/stability_map.md, "Folds of the elastic equilibrium").
+The checks in full: docs/numerics.md, "Elastic folds: what `first_fold` checks
+(`analysis/studies/elastic_folds.py`)". ``python -m analysis.studies.elastic_folds`` prints the
+tables for the stability-map cells of docs/stability_map.md, "Folds of the elastic equilibrium".
 """
 
 from __future__ import annotations

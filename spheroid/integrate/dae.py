@@ -1,26 +1,18 @@
 """A variable-order BDF integrator for the spheroid as a differential-algebraic system.
 
-The discrete spheroid is a semi-explicit index-1 DAE
+The discrete spheroid (the growth laws ``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta``
+with the stress balance ``eq:full-sphere-stress-balance``) is a semi-explicit index-1 DAE
 
 .. math:: \\dot y = F(y, z), \\qquad 0 = E(y, z),
 
-with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.model.discretization`). The
-nested formulation of :mod:`spheroid.solver` solves ``E = 0`` by Newton's method inside every
-evaluation of ``F``; here growth and equilibrium are solved *together*: each BDF step solves
-``M (x - x_pred + psi) = c Phi(x)`` (``M = diag(1, 0)`` per growth/elastic pair) for the combined
-state ``x = (y, z)`` by one Newton iteration whose matrix ``M - c dPhi/dx`` is banded
-(``(l, u) = (5, 5)`` in the per-cell ordering), factorised once (LAPACK ``gbtrf``) and reused
-until the step size, the order or poor convergence call for a new one. There is no inner Newton
-loop, and the work per step is ``O(N)``.
+with the growth state ``y`` and the elastic state ``z`` (:mod:`spheroid.model.discretization`),
+solved *together* by one banded Newton iteration per BDF step (orders 1-5, Shampine & Reichelt
+1997), the local error controlled on ``y`` only.
 
-The method is the quasi-constant step-size BDF of orders 1-5 in backward-difference form
-(Shampine & Reichelt, "The MATLAB ODE suite", SIAM J. Sci. Comput. 18, 1997; plain BDF
-coefficients, no NDF modification). The local error is estimated and controlled on the growth
-variables only (for an index-1 system the elastic state follows from them); the elastic state
-enters the Newton convergence test with the same tolerances.
-
-Where the steps go, and what a fold of the elastic equilibrium does to the integrator:
-docs/numerics.md, "Time integration: where the steps go, folds".
+The method in full (no inner Newton loop, ``O(N)`` per step): docs/numerics.md, "BDF-DAE: the
+method (`spheroid/integrate/dae.py`)". Where the steps go, and what a fold of the elastic
+equilibrium does to the integrator: docs/numerics.md, "Time integration: where the steps go,
+folds".
 """
 
 from __future__ import annotations

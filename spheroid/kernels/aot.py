@@ -2,26 +2,17 @@
 
 This module compiles the ``.py_func`` of the just-in-time kernels (:data:`SIGNATURES`) with
 ``numba.pycc`` into an extension module that needs only numpy to import; a run on it computes
-what the just-in-time run computes, operation for operation. It saves a process the import of
-numba and the load of its cache (docs/numerics.md, "Compiled kernels", with the measurement).
+what the just-in-time run computes, operation for operation (the growth laws
+``eq:full-sphere-gamma-R``, ``eq:full-sphere-gamma-Theta`` of :mod:`symbolic.spheroid_kernels`). It saves a process the
+import of numba and the load of its cache (docs/numerics.md, "Compiled kernels", with the
+measurement).
 
-* The module is a cache in ``<kernels>/<key>/``: ``<kernels>`` is ``$SIZECONTROL_KERNELS`` or
-  ``aot/`` in :func:`platformdirs.user_cache_dir`; ``<key>`` (:func:`cache_key`) hashes the
-  import closure of the compiled modules (:mod:`spheroid.kernels.closure`), the numba and numpy
-  versions and the Python ABI.
-* It is built on first use by ``kernels="auto"`` (or by ``python -m spheroid.kernels.aot
-  build``) in a subprocess, into a temporary folder renamed into place when complete.
-* Without numba or a C compiler, or if the build fails, :func:`kernels` returns numba's
-  just-in-time kernels (or None without numba) and says why in :func:`status`; it never raises
-  for ``"auto"``. ``SIZECONTROL_AOT=0`` turns the module off.
-* Native code is loaded only from folders the user owns and no one else can write (folders
-  created ``0700`` whatever the umask), and only the module its build recorded (size and
-  sha256 in :data:`SIDECAR`, checked before the import: a truncated module would crash the
-  process); a damaged, unloadable or incomplete module is set aside and rebuilt. An untrusted
-  folder, or a module that stays damaged, means the just-in-time kernels with one
-  :class:`KernelWarning`. The compile subprocess dies with its parent, and a temporary folder
-  of a build whose process is gone is removed by the next build (:mod:`spheroid.kernels.files`,
-  docs/files.md).
+:func:`kernels` builds the module on first use by ``kernels="auto"`` (or ``python -m
+spheroid.kernels.aot build``) into the cache keyed by :func:`cache_key`, falls back to the
+just-in-time kernels with the reason in :func:`status`, and never raises for ``"auto"``;
+``SIZECONTROL_AOT=0`` turns it off. Where the cache lives, when a build happens, the fallbacks
+and which native code is trusted: docs/numerics.md, "The ahead-of-time cache
+(`spheroid/kernels/aot.py`)", and docs/files.md, "Native kernels".
 """
 
 from __future__ import annotations

@@ -1,32 +1,17 @@
 """Elastic equilibrium of the spheroid for given growth fields (the "spatial problem").
 
-Newton's method on the banded system of :mod:`spheroid.model.discretization` with
+Newton's method on the banded system of :mod:`spheroid.model.discretization` (the stress
+balance ``eq:full-sphere-stress-balance``):
+an analytic banded Jacobian (``O(N)`` per iteration), steps limited to ``max_step`` in the
+logarithmic unknowns with an Armijo line search, a relative residual test (``residual_tol``,
+``step_tol``), warm and cold starts with their fallbacks, and past a fold of the branch a
+relaxation of the nodes to the state the body snaps to. A tension past the fold of the
+homogeneous sphere's load curve raises :class:`TensionLimitPassed`.
 
-* an analytic banded Jacobian (``O(N)`` per iteration), solved by ``scipy.linalg.solve_banded``
-  or, given compiled kernels (:class:`spheroid.kernels.aot.Kernels`), by their banded LU (the algorithm
-  of LAPACK's, without importing scipy);
-* steps limited to ``max_step`` in the logarithmic unknowns (a step never multiplies a stretch or
-  a radius by more than ``e^max_step``) and an Armijo backtracking line search on the scaled
-  residual, so that trial states never overflow;
-* convergence declared when every equation's residual is below ``residual_tol`` relative to the
-  size of the terms it balances (or, at the round-off floor, when a full Newton step is below
-  ``step_tol``);
-* a warm start from the previous solution; if it fails, the straight growth path from the
-  state of the warm start, and past a fold of the branch it follows, a relaxation of the nodes
-  (an overdamped gradient flow of the discrete elastic energy) to the state the body snaps to;
-* a cold start from the homogeneous equilibrium under the same load (exact for a uniform growth
-  state: :func:`spheroid.model.limits.homogeneous_det_a`); if that fails, continuation in the
-  load from ``p_ext = 0`` in steps that halve on failure.
-
-Folds. The discrete energy ``Pi`` of :mod:`spheroid.model.discretization` is bounded below and
-grows without bound as any stretch tends to 0 or infinity (``W >= 0``, and
-``-p_ext r_N^3/3 >= 0`` in compression), so every growth state has an equilibrium, a minimiser
-of ``Pi``. A branch of equilibria followed in time can still end at a fold (a saddle-node: the
-Jacobian becomes singular): a resorbed core whose radial force ``r^2 T_R`` on the living shell
-is not monotone in its volume snaps, crushed further or released (docs/stability_map.md, "Folds
-of the elastic equilibrium"). Newton's method from the old branch cannot reach that state; the
-relaxation can. Under a tension near its limit the state so reached can lie beyond the fold of
-the homogeneous sphere's load curve, off the physical branch: :class:`TensionLimitPassed`.
+The strategy in full, and why every growth state has an equilibrium though a branch can fold:
+docs/numerics.md, "Elastic equilibrium: the Newton strategy, folds
+(`spheroid/model/elastic.py`)"; the folds met on the stability map: docs/stability_map.md,
+"Folds of the elastic equilibrium".
 
 Failure is never silent: :class:`~symbolic.errors.SolverError` says what happened and what to try.
 """

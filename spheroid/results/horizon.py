@@ -1,36 +1,17 @@
 """The state of a spheroid run at a stated observation time ``T`` (finite horizon).
 
-For ``sigma* != 0`` the long-time state of the paper's model (resorbed core, partial collapse)
-depends on the grid without limit (docs/numerics.md, "A well-posed anisotropy"); the state at a
-fixed time converges. :func:`spheroid.solver.simulate` with ``observe_at=T`` integrates to ``T``
-(or stops earlier at a terminal condition) and records the time at which every cell was
+For ``sigma* != 0`` the long-time state of the paper's model depends on the grid without limit
+(docs/numerics.md, "A well-posed anisotropy"); the state at a fixed time converges.
+:func:`spheroid.solver.simulate` with ``observe_at=T`` records the time at which every cell was
 resorbed; :meth:`spheroid.results.run.SpheroidRun.horizon` reads the state of this module from it.
+A front from the centre that has resorbed ``k`` contiguous cells, the last two at times
+``t_{k-1} < t_k``, is placed at
 
-Resorption times
-----------------
-A cell is resorbed at the first time its ``log|G|`` falls below ``log(resorbed_size)``
-(:class:`spheroid.integrate.outcome.OutcomeOptions`), interpolated linearly in ``log|G|`` within the
-accepted step in which it crosses (a cell collapses fast once it starts: ``log|G|`` goes from
-about ``-0.5`` to the floor within a few time units, so the crossing time is sharp).
+.. math:: R_f(T) = (k - \\tfrac12) h + h \\min\\left(1, \\frac{T - t_k}{t_k - t_{k-1}}\\right).
 
-Interpolated front
-------------------
-A collapse front moves through the grid cell by cell. The cell count puts the front on a node, so
-it converges at first order at best and is quantised to the cell width ``h = 1/N``. Here the
-resorption of a cell is taken as the time the front passes the cell's midpoint (in initial
-radius): a front from the centre that has resorbed ``k`` contiguous cells, the last two at times
-``t_{k-1} < t_k``, is at
-
-.. math:: R_f(T) = (k - \\tfrac12) h + h \\min\\left(1, \\frac{T - t_k}{t_k - t_{k-1}}\\right),
-
-the last resorption time plus the elapsed share of the last interval between resorptions, never
-beyond the midpoint of the next (living) cell; with one cell resorbed it is ``h/2``, with none 0.
-A front from the edge (``sigma* < 0``) is the mirror image: the inner radius of the resorbed
-shell, 1 with nothing resorbed. The *interpolated resorbed fraction* is
-``R_core^3 + (1 - R_shell^3)`` plus the initial volume of resorbed cells in neither region (at
-most 1). Both are continuous in ``T`` except at a cell's resorption when the front accelerates
-(the next interval is shorter than the last), and jump by ``h/2`` when the first cell goes.
-Measured convergence: docs/numerics.md, "Finite horizon".
+The resorption times, the interpolated front and resorbed fraction (``h = 1/N``, the mirror
+image for a front from the edge): docs/numerics.md, "Resorption times and the interpolated
+front (`spheroid/results/horizon.py`)"; measured convergence: docs/numerics.md, "Finite horizon".
 """
 
 from __future__ import annotations

@@ -1,36 +1,16 @@
 """The file format of a saved :class:`spheroid.results.run.SpheroidRun`: a NumPy ``.npz`` archive.
 
 The format is open and self-describing: any NumPy (``numpy.load``) reads it, no pickle involved
-(``allow_pickle=False`` on both sides). The archive holds
+(``allow_pickle=False`` on both sides). The archive holds exactly four members: ``t`` (recorded
+times), ``y`` (growth state ``log gamma_R``, ``log gamma_theta``), ``z`` (elastic state, as
+:mod:`spheroid.model.elastic`) and ``metadata`` (JSON, ``format = "sizecontrol-run"``,
+``version`` 1). A loaded run equals the saved one.
 
-==================  ==================  ====================================================
-name                shape, type         meaning
-==================  ==================  ====================================================
-``t``               ``(m,)`` float      recorded times
-``y``               ``(m, 2n)`` float   growth state: ``log gamma_R`` then ``log gamma_theta``
-                                        of the ``n`` cells
-``z``               ``(m, 2n)`` float   elastic state of the run (as :mod:`spheroid.model.elastic`)
-``metadata``        0-d str             JSON: ``format`` (``"sizecontrol-run"``),
-                                        ``version`` (1), ``params``, ``n``, ``method``,
-                                        ``rtol``, ``atol``, ``outcome_options``, ``volume0``,
-                                        ``outcome``, ``reason``, ``stats``, ``status``
-                                        (:class:`~spheroid.results.run.RunStatus` as an
-                                        integer), ``t_stop`` (the last two may be absent
-                                        and are then derived)
-==================  ==================  ====================================================
-
-A loaded run equals the saved one: arrays bit for bit, every other field as written (floats go
-through JSON's shortest round-tripping representation, which is exact).
-
-Reading trusts nothing in the file (:func:`read_archive`): only a regular file is opened (a FIFO
-or a device is refused before a byte is read); the archive must hold exactly the four members
-above, each ``.npy`` header must declare the type and shape above and a data size equal to the
-member's, the members together may not declare more than :data:`MAX_EXPANSION` times the
-file's size (a small file cannot make the reader allocate gigabytes), the arrays must be finite,
-the times non-decreasing, and the metadata a JSON object. Anything else is refused with one
-:class:`~symbolic.errors.ParameterError` naming ``path``; :meth:`spheroid.results.run.SpheroidRun.load`
-then checks every metadata field. Writing is atomic (:mod:`symbolic.files`): a failed save keeps
-the previous file.
+:func:`read_archive` trusts nothing in the file and refuses anything else with one
+:class:`~symbolic.errors.ParameterError` naming ``path``; writing is atomic
+(:mod:`symbolic.files`). The table of members, their shapes and metadata fields, and every check
+of the reader (:data:`MAX_EXPANSION`): docs/files.md, "The run archive
+(`spheroid/results/io.py`)".
 """
 
 from __future__ import annotations

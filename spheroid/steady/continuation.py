@@ -1,37 +1,23 @@
 """Pseudo-arclength continuation of steady states in ``mu*`` and the folds of a branch.
 
-With ``X = (x, mu)`` and the unit tangent ``t`` of the branch at the last point ``X_0`` in the
-weighted scalar product ``<a, b> = a_x . b_x / (4N) + a_mu b_mu`` (an RMS over the unknowns, so
-that step lengths do not grow with ``N``), the predictor is ``X_p = X_0 + ds t`` and the corrector
-solves
+With ``X = (x, mu)``, the unit tangent ``t`` at the last point and the predictor
+``X_p = X_0 + ds t``, the corrector solves
 
 .. math:: \\Phi(x, \\mu) = 0, \\qquad \\langle t, X - X_p \\rangle = 0 \\tag{S3}
 
-by Newton's method. Its matrix ``[[J, p], [c^T, d]]`` (``J = dPhi/dx`` banded, ``p = dPhi/dmu``,
-``c = t_x/(4N)``, ``d = t_mu``) is solved by block elimination (bordering) with the banded LU of
-``J`` alone: two banded solves per iteration,
+by Newton's method with bordering on the banded LU of ``J = dPhi/dx``,
 
 .. math:: J w_1 = p, \\quad J w_2 = f, \\quad
           \\delta\\mu = \\frac{g - c \\cdot w_2}{d - c \\cdot w_1}, \\quad
           \\delta x = w_2 - \\delta\\mu\\, w_1 , \\tag{S4}
 
-followed by one step of iterative refinement when the bordered residual is not at round-off
-(block elimination loses accuracy as ``J`` approaches singularity near a fold). The new tangent
-solves ``J t_x + p t_mu = 0``, ``<t_old, t> = 1`` (one more factorisation and solve), which keeps its
-orientation. The step ``ds`` grows after a fast corrector and shrinks after a slow or failed one.
-
-A fold (limit point) in ``mu`` is where the tangent's ``mu`` component changes sign,
+and a fold (limit point) in ``mu`` is where
 
 .. math:: t_\\mu(s_f) = 0 . \\tag{S5}
 
-It is bracketed between two points and located by the Illinois variant of regula falsi on
-``t_mu(s)`` (each evaluation a corrector from the bracket's first point with the same predictor
-direction); near the fold ``mu(s) = mu_f + mu''(s-s_f)^2/2``, so the ``mu`` of a point is off by
-about ``t_mu^2 / (2 |mu''|)`` and the search stops when that estimate is below ``tol_mu``; the
-reported ``mu_fold`` is the vertex of that parabola. The tangent at the fold is the null vector
-of ``J``; its growth components say whether the fold is *global* (spread over the body: the
-collapse of the homogeneous sphere at ``mu_collapse = -5 chi/54 - c_hat`` when ``sigma* = 0``)
-or *local* (concentrated in a few cells).
+The scalar product, the refinement, the tangent, the step control, the fold search and the
+global/local test: docs/numerics.md, "Pseudo-arclength continuation and fold location
+(`spheroid/steady/continuation.py`)".
 """
 
 from __future__ import annotations
