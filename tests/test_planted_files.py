@@ -5,7 +5,6 @@ no unbounded memory), rejected as misses and replaced by the next write."""
 from __future__ import annotations
 
 import os
-import threading
 
 import pytest
 from hypothesis import given, settings
@@ -13,6 +12,7 @@ from hypothesis import strategies as st
 
 from analysis.runtime import cache as cache_module
 from analysis.runtime.cache import ResultCache
+from deadline import with_deadline
 
 MAX_ENTRY_BYTES = getattr(cache_module, "MAX_ENTRY_BYTES", 64 << 20)
 
@@ -21,22 +21,6 @@ PLANTS = ("fifo", "dev_zero", "folder", "link_to_folder", "truncated", "garbage"
           "oversized", "dangling")
 
 
-def _with_deadline(fn, seconds=5.0):
-    out = {}
-
-    def target():
-        try:
-            out["value"] = fn()
-        except BaseException as exc:  # noqa: BLE001 - handed to the test
-            out["error"] = exc
-
-    worker = threading.Thread(target=target, daemon=True)
-    worker.start()
-    worker.join(seconds)
-    assert not worker.is_alive(), f"still running after {seconds} s"
-    if "error" in out:
-        raise out["error"]
-    return out.get("value")
 
 
 def plant(path, kind: str, valid: bytes = b"") -> None:
@@ -86,7 +70,7 @@ def test_a_fifo_or_dev_zero_entry_neither_hangs_nor_exhausts_memory(tmp_path, ki
     path = cache.path("outcome", {"x": 1})
     plant(path, kind)
     try:
-        assert _with_deadline(lambda: cache.get("outcome", {"x": 1})) is None
+        assert with_deadline(lambda: cache.get("outcome", {"x": 1})) is None
     finally:
         _unblock(path)
     assert cache.rejected == 1
@@ -108,11 +92,11 @@ def test_fuzz_planted_cache_entries_are_misses_then_rewritten(tmp_path_factory, 
         plant(cache.path("outcome", keys[index]), kind, valid)
     try:
         for i, key in enumerate(keys):
-            got = _with_deadline(lambda key=key: cache.get("outcome", key))
+            got = with_deadline(lambda key=key: cache.get("outcome", key))
             assert got == (None if i in planted else {"y": i})
     finally:
         for i in planted:
             _unblock(cache.path("outcome", keys[i]))
     for i in planted:  # a put replaces whatever was planted (an empty folder included)
         cache.put("outcome", keys[i], {"y": -i})
-        assert _with_deadline(lambda i=i: cache.get("outcome", keys[i])) == {"y": -i}
+        assert with_deadline(lambda i=i: cache.get("outcome", keys[i])) == {"y": -i}

@@ -8,7 +8,6 @@ import io
 import json
 import os
 import resource
-import threading
 import zipfile
 
 import numpy as np
@@ -19,6 +18,7 @@ from hypothesis import strategies as st
 from spheroid.results.run import SpheroidRun
 from spheroid.solver import simulate
 from symbolic.errors import ParameterError
+from deadline import with_deadline
 
 
 @pytest.fixture(scope="module")
@@ -47,23 +47,6 @@ def _refused(path):
     return str(info.value)
 
 
-def _with_deadline(fn, seconds=5.0):
-    """fn() in a thread; fails the test if it has not returned within ``seconds``."""
-    out = {}
-
-    def target():
-        try:
-            out["value"] = fn()
-        except BaseException as exc:  # noqa: BLE001 - handed to the test
-            out["error"] = exc
-
-    worker = threading.Thread(target=target, daemon=True)
-    worker.start()
-    worker.join(seconds)
-    assert not worker.is_alive(), f"still running after {seconds} s"
-    if "error" in out:
-        raise out["error"]
-    return out.get("value")
 
 
 def test_a_valid_run_round_trips(saved):
@@ -78,7 +61,7 @@ def test_a_fifo_is_refused_at_once(tmp_path):
     os.mkfifo(fifo)
     try:
         with pytest.raises(ParameterError, match="not a regular file"):
-            _with_deadline(lambda: SpheroidRun.load(fifo))
+            with_deadline(lambda: SpheroidRun.load(fifo))
     finally:  # unblock a reader stuck in open() (the defect), so that its thread can end
         try:
             os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
@@ -89,7 +72,7 @@ def test_a_fifo_is_refused_at_once(tmp_path):
 def test_a_link_to_a_device_and_a_folder_are_refused(tmp_path):
     link = tmp_path / "zero.npz"
     link.symlink_to("/dev/zero")
-    assert "not a regular file" in _with_deadline(lambda: _refused(link))
+    assert "not a regular file" in with_deadline(lambda: _refused(link))
     folder = tmp_path / "dir.npz"
     folder.mkdir()
     _refused(folder)

@@ -21,7 +21,6 @@ import contextlib
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 import time
 from collections import deque
@@ -234,22 +233,9 @@ def die_with_parent() -> None:
     if _watched.get("parent") == expected:
         return  # already watching
     _watched["parent"] = expected
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
+    from symbolic.lifetime import watch_parent
 
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != expected:  # gone before the request above took effect
-        os._exit(1)
-
-    def watch():
-        while os.getppid() == expected:
-            time.sleep(PARENT_POLL_INTERVAL)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="sizecontrol-parent-watch", daemon=True).start()
+    watch_parent(expected, lambda: os._exit(1), signum=signal.SIGKILL, poll=PARENT_POLL_INTERVAL)
 
 
 def ignore_interrupt_if_asked() -> None:

@@ -22,7 +22,6 @@ import json
 import os
 import re
 import signal
-import sys
 import time
 
 from .closure import _sha256 as sha256
@@ -190,25 +189,11 @@ def die_with_parent(parent: int) -> None:
     """In the compile subprocess: end this process group (the C compiler included) as soon
     as ``parent`` is gone, by SIGTERM at its death (Linux's PR_SET_PDEATHSIG) and by polling
     the parent's pid every 0.2 s (everywhere)."""
-    import threading
+    from symbolic.lifetime import watch_parent
 
     def end_group(*_):
         os.killpg(os.getpgrp(), signal.SIGKILL)
 
     signal.signal(signal.SIGTERM, end_group)
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:  # gone before the request above took effect
-        end_group()
-
-    def watch():
-        while os.getppid() == parent:
-            time.sleep(0.2)
-        end_group()
-
-    threading.Thread(target=watch, daemon=True).start()
+    watch_parent(parent, end_group, signum=signal.SIGTERM, poll=0.2,
+                 name="sizecontrol-compile-watch")
