@@ -109,9 +109,12 @@ class SteadySystem:
         if disc is None:
             if len(self._discs) > 64:
                 self._discs.clear()
+            # the kernels of the base discretisation: looking them up again per mu* costs
+            # more than an evaluation of (S1)
             disc = Discretization(self.disc.grid, replace(self.disc.params, mu=mu),
                                   load=self.disc.load,
-                                  resorption_floor=math.exp(self.disc.log_floor))
+                                  resorption_floor=math.exp(self.disc.log_floor),
+                                  kernels=self.disc.kernels)
             self._discs[mu] = disc
         return disc
 
