@@ -11,6 +11,10 @@ returns rows in the form of ``sizecontrol boundary``.
   ``mu_collapse``. With ``follow_front`` the front is followed fold by fold to the *quasi-static*
   collapse boundary (slowly decreasing ``mu*``), below the bisection's (a run from ``g0`` at
   fixed ``mu*``).
+* The well-posed model (``growth_gradient > 0``): the steady start is Newton's method from
+  ``g0`` (no run), the fold is solved directly, and one witness run from ``g0`` just below it
+  must pass the fold's state and collapse completely (:mod:`analysis.phase.fold_curve`); over
+  several monotone ``chi`` the folds are followed as one fold curve.
 * The unbounded side has no fold (the branch's size diverges as ``mu*`` approaches
   ``mu_unbounded``): ``mu_unbounded`` is reported as None; use bisection.
 
@@ -22,8 +26,17 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from analysis.phase.boundary import BoundaryProblem
-from analysis.phase.fold import collapse_fold
+from analysis.phase.fold import GLOBAL_PARTICIPATION, collapse_fold
+from analysis.phase.fold_curve import (
+    WITNESS_OFFSET,
+    fold_curve,
+    steady_fold,
+    witness,
+    witness_verdict,
+)
 from analysis.reduced.regions import as_chi_array
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
@@ -31,11 +44,8 @@ from analysis.runtime.parallel import parallel_map
 from spheroid.results.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import check_instance
 
-__all__ = ["ContinuationRows", "continuation_point", "continuation_rows", "WITNESS_OFFSET"]
-
-
-#: how far below a local fold the witness run is made (:func:`continuation_point`)
-WITNESS_OFFSET = 2e-4
+__all__ = ["ContinuationRows", "continuation_point", "continuation_rows", "fold_row",
+           "witnessed_point", "WITNESS_OFFSET"]
 
 
 def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
@@ -47,10 +57,16 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
     just below it: one *witness* run at ``mu_fold - witness_offset``. If it collapses, the row
     reports ``mu_collapse = mu_fold`` with ``status = "fold_collapse"`` and the witness; if not,
     the fold stays a ``local_fold`` (the paper's model: a resorbed core and the body goes on).
+    The well-posed model takes :func:`witnessed_point` first (no run to the start; the witness
+    must also pass the fold's state), and this run-based search only where that finds no fold.
     """
     lower, upper = problem.analytic()
     # the well-posed model's fold is decided by the witness run, not by eigenvalues
     witnessed = problem.params.is_well_posed and not follow_front
+    if witnessed:
+        row = witnessed_point(problem, witness_offset=witness_offset)
+        if row is not None:
+            return row
     # the start must be size-controlled: the middle of the sigma* = 0 interval, or higher where
     # the collapse line lies above it (the well-posed model at a short length)
     for share in (0.5, 0.75, 0.9, 0.97):
@@ -82,13 +98,67 @@ def continuation_point(problem: BoundaryProblem, *, follow_front: bool = False,
     return row
 
 
+def fold_row(problem: BoundaryProblem, fold, seen: dict | None, start: str) -> dict:
+    """The row of a fold found by :func:`analysis.phase.fold_curve.steady_fold` or on a fold
+    curve, judged by its witness ``seen`` (:func:`analysis.phase.fold_curve.witness`)."""
+    kind = "global" if fold.participation >= GLOBAL_PARTICIPATION else "local"
+    row = {"chi": problem.chi, "mu_collapse": None, "mu_unbounded": None, "status": "fold",
+           "kind": kind, "mu_first_fold": fold.mu, "message": fold.message, "runs": 0,
+           "seconds": fold.seconds, "start": start}
+    if seen is not None:
+        status, message = witness_verdict(problem, fold, seen)
+        row.update(status=status, message=message, runs=1,
+                   seconds=fold.seconds + seen["seconds"],
+                   witness={k: seen[k] for k in ("mu", "outcome", "reason", "approach")},
+                   mu_collapse=fold.mu if status == "fold_collapse" else None)
+    return row
+
+
+def witnessed_point(problem: BoundaryProblem, *,
+                    witness_offset: float = WITNESS_OFFSET) -> dict | None:
+    """The well-posed model's collapse line as its witnessed fold, with no run to the start:
+    the steady start by Newton's method from ``g0``, the fold solved directly
+    (:func:`analysis.phase.fold_curve.steady_fold`), one witness run. None if no steady start
+    or no fold was found that way (the caller then runs to a start)."""
+    fold = steady_fold(problem)
+    if not fold.converged:
+        return None
+    return fold_row(problem, fold, witness(problem, fold, witness_offset), "newton")
+
+
+def _key(problem: BoundaryProblem, follow_front: bool) -> dict:
+    return {"problem": problem.key(), "follow_front": follow_front,
+            "fingerprint": code_fingerprint(__name__)}
+
+
 def _task(args) -> dict:
     problem, follow_front, root, enabled = args
     cache = ResultCache(root, enabled=enabled)
-    key = {"problem": problem.key(), "follow_front": follow_front,
-           "fingerprint": code_fingerprint(__name__)}
-    return cache.get_or_compute("continuation", key,
+    return cache.get_or_compute("continuation", _key(problem, follow_front),
                                 lambda: continuation_point(problem, follow_front=follow_front))
+
+
+def _curve_rows(problem: BoundaryProblem, chis: list, cache: ResultCache, jobs, executor,
+                progress) -> list:
+    """The rows of a well-posed problem over ``chis`` (monotone) from one fold curve
+    (:func:`analysis.phase.fold_curve.fold_curve`), cached per ``chi`` as
+    :func:`continuation_point`'s rows; a ``chi`` where the curve finds no fold gets
+    :func:`continuation_point`."""
+    keys = [_key(problem.varied(chi=c), False) for c in chis]
+    rows = [cache.get("continuation", key) for key in keys]
+    missing = [i for i, row in enumerate(rows) if row is None]
+    if len(missing) >= 2:
+        curve = fold_curve(problem, "chi", [chis[i] for i in missing], jobs=jobs,
+                           executor=executor, progress=progress)
+        for i, fold, seen in zip(missing, curve.folds, curve.witnesses):
+            if fold is not None:
+                rows[i] = fold_row(problem.varied(chi=chis[i]), fold, seen, "curve")
+                cache.put("continuation", keys[i], rows[i])
+    for i, row in enumerate(rows):
+        if row is None:
+            rows[i] = _task((problem.varied(chi=chis[i]), False, str(cache.root),
+                             cache.enabled))
+    return rows
 
 
 class ContinuationRows(list):
@@ -151,6 +221,11 @@ def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | Non
                       follow_front: bool = False) -> ContinuationRows:
     """:func:`continuation_point` for every ``chi`` (``problem.chi`` replaced), in input order.
 
+    For the well-posed model (without ``follow_front``) and two or more strictly monotone
+    ``chi``, the folds are followed along one fold curve in ``(chi, mu*)``
+    (:func:`analysis.phase.fold_curve.fold_curve`) and each is witnessed; the rows are those of
+    :func:`continuation_point` (``start`` says ``"curve"``).
+
     ``jobs`` and ``executor`` are those of :func:`analysis.runtime.parallel.parallel_map`: worker
     processes, or a :class:`concurrent.futures.Executor` or ``dask.distributed`` ``Client``.
 
@@ -163,6 +238,11 @@ def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | Non
     check_instance("cache", cache, ResultCache, allow_none=True)
     cache = ResultCache(enabled=False) if cache is None else cache
     chis = [float(c) for c in as_chi_array(chi, max_ndim=1).ravel()]
+    steps = np.diff(chis)
+    if (problem.params.is_well_posed and not follow_front and len(chis) >= 2
+            and (np.all(steps > 0) or np.all(steps < 0))):
+        return ContinuationRows(_curve_rows(problem, chis, cache, jobs, executor, progress),
+                                problem)
     tasks = [(problem.varied(chi=c), bool(follow_front), str(cache.root), cache.enabled)
              for c in chis]
     rows = parallel_map(_task, tasks, jobs=jobs, executor=executor, progress=progress,
