@@ -237,15 +237,17 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
 
 def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float = 0.5,
               ds_max: float = 4.0, max_points: int = 60, tol: float = 1e-10,
-              tol_mu: float = 1e-10, switch_mu: float = 1e-3) -> FoldPoint:
+              tol_mu: float = 1e-10, switch_mu: float = 1e-3,
+              approach_tol: float = 1e-6) -> FoldPoint:
     """The first fold below (or above) ``mu0`` on the branch through a steady state near
     ``(x0, mu0)``: pseudo-arclength steps (S3)-(S4) until the tangent's ``mu`` component
     changes sign (S5), a few regula falsi steps on it to within about ``switch_mu`` of the fold,
     then :func:`solve_fold` from there, with the tangent as the null vector's guess.
 
     The steps are long (``ds`` growing to ``ds_max`` in the weighted norm of (S3)): the fold is
-    not located by the steps, only bracketed. ``mu_stop`` gives the direction and the end of
-    the search. Returns a :class:`FoldPoint` (``converged = False`` with the reason when no
+    not located by the steps, only bracketed, and their corrector stops at ``approach_tol``
+    (the fold solve goes to ``tol``). ``mu_stop`` gives the direction and the end of the
+    search. Returns a :class:`FoldPoint` (``converged = False`` with the reason when no
     fold was bracketed).
     """
     from .continuation import _Continuation
@@ -255,7 +257,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
     mu0 = check_real("mu0", mu0)
     mu_stop = check_real("mu_stop", mu_stop)
     system = SteadySystem(disc)
-    cont = _Continuation(system, tol, 8, 0.5, False)
+    # the steps only bracket the fold: their corrector stops at approach_tol, (S6) goes to tol
+    cont = _Continuation(system, max(tol, approach_tol), 8, 0.5, False)
 
     def failed(message, x_=x, mu_=mu0):
         return FoldPoint(x=x_, mu=float(mu_), converged=False, residual=math.inf,
@@ -263,7 +266,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
                          participation=math.nan, volume=float(np.exp(3.0 * x_[-1])),
                          iterations=0, seconds=time.perf_counter() - clock, message=message)
 
-    ev, _, status, message, _ = newton_solve(system, x, mu0, tol, 1e-12, 60, 1.0)
+    ev, _, status, message, _ = newton_solve(system, x, mu0, max(tol, approach_tol), 1e-12, 60,
+                                             1.0)
     if status != "converged":
         return failed(f"the start is not a steady state: {message}")
     direction = 1.0 if mu_stop > mu0 else -1.0
