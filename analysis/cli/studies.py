@@ -53,7 +53,7 @@ def _bench(args) -> None:
     result = runner(**kwargs)
 
     def table(p):
-        if p.get("benchmark") in ("speed", "end-to-end", "presets"):
+        if p.get("benchmark") in ("speed", "end-to-end", "presets", "fold"):
             return p["markdown"]
         lines = []
         for key, value in p.items():

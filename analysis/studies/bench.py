@@ -283,45 +283,12 @@ def bench_continuation(repeat: int = 1, *, chi=(2.0, 4.0, 6.5, 8.0, 10.0), n: in
             "goals": {"speedup": 20.0}}
 
 
-def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: int = 100,
-               length: float = 0.1, tol: float = 1e-3) -> dict:
-    """The well-posed model's collapse line by fold continuation with its witness run
-    (:func:`analysis.phase.continuation.continuation_point`) against the secant search at
-    ``tol`` (:func:`analysis.phase.boundary.find_boundary`), per point: wall and CPU seconds
-    (medians), runs, and the difference of the two lines (the goals: at least 10x faster, within
-    ``tol``). No cache: every point is computed."""
-    from analysis.phase.boundary import BoundaryProblem, find_boundary
-    from analysis.phase.continuation import continuation_point
-    from spheroid.integrate.options import RunOptions
-    from spheroid.model.parameters import SpheroidParameters
+def bench_fold(repeat: int = 1, **kwargs) -> dict:
+    """The well-posed collapse line by its witnessed fold (one point, and along a fold curve)
+    against the secant search, interleaved (:mod:`analysis.studies.fold_bench`)."""
+    from analysis.studies.fold_bench import bench_fold as run
 
-    def timed(fn):
-        wall, cpu, out = [], [], []
-        for _ in range(repeat):
-            w, c = time.perf_counter(), time.process_time()
-            out.append(fn())
-            wall.append(time.perf_counter() - w)
-            cpu.append(time.process_time() - c)
-        return out[-1], statistics.median(wall), statistics.median(cpu)
-
-    rows = []
-    for c in chi:
-        problem = BoundaryProblem(SpheroidParameters(chi=float(c), sigma=sigma).well_posed(length),
-                                  RunOptions(n=n))
-        fold, fold_wall, fold_cpu = timed(lambda: continuation_point(problem))
-        point, sec_wall, sec_cpu = timed(lambda: find_boundary(problem, "collapse", tol=tol))
-        difference = (None if fold["mu_collapse"] is None or point.mu is None
-                      else fold["mu_collapse"] - point.mu)
-        rows.append({"chi": float(c), "fold_status": fold["status"],
-                     "fold_mu": fold["mu_collapse"], "fold_runs": fold["runs"],
-                     "fold_seconds": fold_wall, "fold_cpu_seconds": fold_cpu,
-                     "secant_mu": point.mu, "secant_runs": point.runs,
-                     "secant_seconds": sec_wall, "secant_cpu_seconds": sec_cpu,
-                     "difference": difference, "speedup_cpu": sec_cpu / max(fold_cpu, 1e-9),
-                     "speedup_wall": sec_wall / max(fold_wall, 1e-9)})
-    return {"benchmark": "fold", "repeat": repeat, "sigma": sigma, "n": n,
-            "length": length, "tol": tol, "rows": rows,
-            "goals": {"speedup": 10.0, "difference": tol}}
+    return run(repeat, **kwargs)
 
 
 def _write_document(out: str | None, text: str) -> None:
