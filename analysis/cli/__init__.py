@@ -2,7 +2,7 @@
 
 * :mod:`analysis.cli.reduced` -- ``regions``, ``fixed-points``, ``diagrams``;
 * :mod:`analysis.cli.simulate` -- ``simulate``;
-* :mod:`analysis.cli.phase` -- ``boundary``, ``stability-map``;
+* :mod:`analysis.cli.phase` -- ``boundary``, ``fold-curve``, ``stability-map``;
 * :mod:`analysis.cli.figures` -- ``figures``;
 * :mod:`analysis.cli.studies` -- ``bench``, ``tradeoff``;
 * :mod:`analysis.cli._common` -- the parser class, output and the shared flags.
@@ -56,7 +56,7 @@ __all__ = ["main", "build_parser", "GROUPS"]
 #: the command groups (modules of this package) and the subcommands each registers, in the order
 #: ``sizecontrol --help`` lists them
 GROUPS = {"reduced": ("regions", "fixed-points", "diagrams"), "simulate": ("simulate",),
-          "phase": ("boundary", "stability-map"), "figures": ("figures",),
+          "phase": ("boundary", "fold-curve", "stability-map"), "figures": ("figures",),
           "studies": ("bench", "tradeoff"), "convergence": ("convergence",)}
 _COMMANDS = frozenset(command for commands in GROUPS.values() for command in commands)
 

@@ -1,4 +1,4 @@
-"""``boundary`` and ``stability-map``: phase boundaries of the spheroid and its behaviour at the
+"""``boundary``, ``fold-curve`` and ``stability-map``: phase boundaries of the spheroid and its behaviour at the
 extremes of the parameters (:mod:`analysis.phase`)."""
 
 from __future__ import annotations
@@ -35,6 +35,8 @@ __all__ = ["register"]
 #: is the one varied
 PHYSICS_FLAGS = tuple(f.name for f in dataclasses.fields(SpheroidParameters)
                       if f.name not in ("mu", "chi"))
+#: the physical parameters of ``fold-curve`` besides ``--chi`` and ``--growth-gradient``
+FOLD_CURVE_PHYSICS = tuple(name for name in PHYSICS_FLAGS if name != "growth_gradient")
 #: its run options (``--method`` is the boundary search's; the integrator is the default one)
 RUN_FLAGS = ("n", "accuracy", "rtol", "atol", "t_end", "max_t_end")
 
@@ -170,6 +172,60 @@ def _horizon_boundary(args, problem, cache) -> None:
     emit(payload, args.json, table, params=problem)
 
 
+def _fold_curve(args) -> None:
+    """``fold-curve``: the collapse fold followed in chi or in growth_gradient
+    (:func:`analysis.phase.fold_curve.fold_curve`)."""
+    from analysis.phase.boundary import BoundaryProblem
+    from analysis.phase.fold_curve import fold_curve
+
+    several = [name for name in ("chi", "growth_gradient") if len(getattr(args, name)) > 1]
+    if len(several) > 1:
+        raise CommandLineError("sizecontrol fold-curve: argument --growth-gradient: give "
+                               "several values of --chi or of --growth-gradient, not of both")
+    parameter = several[0] if several else "chi"
+    if min(args.growth_gradient) <= 0.0:
+        raise CommandLineError("sizecontrol fold-curve: argument --growth-gradient: must be "
+                               "> 0 (the fold is the collapse line of the well-posed model)")
+    physics = field_values(SpheroidParameters, args, FOLD_CURVE_PHYSICS)
+    physics["chi"], physics["growth_gradient"] = args.chi[0], args.growth_gradient[0]
+    options = RunOptions(**field_values(RunOptions, args, RUN_FLAGS)).resolved()
+    problem = BoundaryProblem(SpheroidParameters(**physics), options)
+    with workers(args) as (jobs, executor):
+        curve = fold_curve(problem, parameter, getattr(args, parameter),
+                           witnessed=not args.no_witness, witness_offset=args.witness_offset,
+                           jobs=jobs, executor=executor, progress=not args.json)
+    records = curve.to_records()
+    payload = {"parameter": parameter, "sigma": problem.sigma, "kappa": problem.kappa,
+               "load": problem.load, "n": problem.n, "chi": None if parameter == "chi"
+               else problem.chi, "growth_gradient": None if parameter == "growth_gradient"
+               else problem.growth_gradient, "witnessed": not args.no_witness,
+               "points": [{k: r[k] for k in curve.COLUMNS} for r in records]}
+    if args.csv:
+        payload["csv"] = write_csv(args.csv, records)
+    if args.plot:
+        save_figure(curve.plot().figure, args.plot, bbox_inches="tight",
+                    title="sizecontrol fold-curve", params=problem)
+        payload["plot"] = args.plot
+
+    def table(p):
+        fixed = (f"chi={p['chi']:g}" if p["parameter"] == "growth_gradient"
+                 else f"growth_gradient={p['growth_gradient']:g}")
+        lines = [f"fold curve in ({p['parameter']}, mu*): sigma*={p['sigma']:g} "
+                 f"kappa={p['kappa']:g} p_ext={p['load']:g} {fixed} n={p['n']}",
+                 f"{p['parameter']:>16} {'mu_fold':>14} {'mu_collapse':>14} {'status':>17} "
+                 f"{'start':>8} {'seconds':>9}"]
+        for r in p["points"]:
+            lines.append(f"{r['value']:>16g} {fmt(r['mu_fold']) if r['mu_fold'] is not None else 'n/a':>14} "
+                         f"{fmt(r['mu_collapse']) if r['mu_collapse'] is not None else 'n/a':>14} "
+                         f"{r['status']:>17} {r['start']:>8} {r['seconds']:>9.3g}")
+            if r["status"] not in ("fold", "fold_collapse"):
+                lines.append(f"{'':>16} {r['message']}")
+        lines += [f"{k}: {p[k]}" for k in ("csv", "plot") if k in p]
+        return "\n".join(lines)
+
+    emit(payload, args.json, table, params=problem)
+
+
 def _line_flags(problem, sides) -> dict:
     """``{"mu_SIDE": reason}`` for the lines of ``problem`` that are not grid-converged
     (:func:`spheroid.results.grid_dependence.line_grid_dependence`)."""
@@ -221,7 +277,7 @@ def _stability_map(args) -> None:
 
 
 def register(sub) -> None:
-    """Add ``boundary`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
+    """Add ``boundary``, ``fold-curve`` and ``stability-map`` to the ``sizecontrol`` subparsers ``sub``."""
     p = sub.add_parser("boundary", help="phase boundaries of the spheroid "
                        "(verified brackets of long-time outcomes)")
     add_fields(p, SpheroidParameters, ("chi",) + PHYSICS_FLAGS, required=("sigma", "chi"),
@@ -254,6 +310,26 @@ def register(sub) -> None:
     add_csv(p)
     add_json(p)
     p.set_defaults(handler=_boundary)
+
+    p = sub.add_parser("fold-curve", help="the collapse line of the well-posed model as the "
+                       "fold of the steady branch, followed in chi or in growth_gradient, each "
+                       "point witnessed by one run")
+    add_fields(p, SpheroidParameters, ("chi", "growth_gradient") + FOLD_CURVE_PHYSICS,
+               required=("sigma", "chi", "growth_gradient"), many=("chi", "growth_gradient"),
+               help={"chi": "growth penalties chi (several: the curve in chi)",
+                     "growth_gradient": "lengths ell > 0 of the well-posed model (several: the "
+                     "curve in ell)"})
+    add_fields(p, RunOptions, RUN_FLAGS, help={"accuracy": "preset of grid and tolerances"})
+    p.add_argument("--witness-offset", type=positive, default=None, help="how far below each "
+                   "fold the witness run is made (default 2e-4)")
+    p.add_argument("--no-witness", action="store_true", help="the folds only, no witness runs "
+                   "(then no point is reported as a collapse line)")
+    add_workers(p)
+    p.add_argument("--plot", type=output_file(*FIGURE_EXTENSIONS), default=None,
+                   help="also draw the curve into this file (PNG, PDF, SVG, ...)")
+    add_csv(p)
+    add_json(p)
+    p.set_defaults(handler=_fold_curve)
 
     p = sub.add_parser("stability-map", help="run the spheroid at the extremes of the parameters "
                        "and check that every run ends classified and finite")
