@@ -1,5 +1,5 @@
-"""``boundary``, ``fold-curve`` and ``stability-map``: phase boundaries of the spheroid and its behaviour at the
-extremes of the parameters (:mod:`analysis.phase`)."""
+"""``boundary``, ``fold-curve`` and ``stability-map``: phase boundaries of the spheroid and
+its behaviour at the extremes of the parameters (:mod:`analysis.phase`)."""
 
 from __future__ import annotations
 
@@ -214,10 +214,13 @@ def _fold_curve(args) -> None:
                  f"kappa={p['kappa']:g} p_ext={p['load']:g} {fixed} n={p['n']}",
                  f"{p['parameter']:>16} {'mu_fold':>14} {'mu_collapse':>14} {'status':>17} "
                  f"{'start':>8} {'seconds':>9}"]
+        def cell(value):
+            return "n/a" if value is None else fmt(value)
+
         for r in p["points"]:
-            lines.append(f"{r['value']:>16g} {fmt(r['mu_fold']) if r['mu_fold'] is not None else 'n/a':>14} "
-                         f"{fmt(r['mu_collapse']) if r['mu_collapse'] is not None else 'n/a':>14} "
-                         f"{r['status']:>17} {r['start']:>8} {r['seconds']:>9.3g}")
+            lines.append(f"{r['value']:>16g} {cell(r['mu_fold']):>14} "
+                         f"{cell(r['mu_collapse']):>14} {r['status']:>17} {r['start']:>8} "
+                         f"{r['seconds']:>9.3g}")
             if r["status"] not in ("fold", "fold_collapse"):
                 lines.append(f"{'':>16} {r['message']}")
         lines += [f"{k}: {p[k]}" for k in ("csv", "plot") if k in p]

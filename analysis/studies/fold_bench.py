@@ -67,8 +67,8 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
         point, secant = results["point"][k], results["secant"][k]
         curve = results["curve"][k]
 
-        def diff(mu):
-            return None if mu is None or secant.mu is None else mu - secant.mu
+        def diff(mu, line=secant.mu):
+            return None if mu is None or line is None else mu - line
 
         rows.append({
             "chi": c, "point_status": point["status"], "point_mu": point["mu_collapse"],
