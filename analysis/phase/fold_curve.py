@@ -248,7 +248,7 @@ def _fold_at(problem: BoundaryProblem, parameter: str, value: float, guess, tol_
     """Newton on (S6) at ``parameter = value`` from ``guess = (x, mu, null)``."""
     varied = problem.varied(**{parameter: value})
     x, mu, null = guess
-    return varied, solve_fold(_disc(varied, mu), x, mu, null=null, tol_mu=tol_mu)
+    return varied, solve_fold(_disc(varied, mu), x, mu, null=null, tol_mu=tol_mu, maxiter=12)
 
 
 def _predict(points: list, value: float):

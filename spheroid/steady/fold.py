@@ -180,8 +180,8 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
     b = None
     ev = system.evaluate(x, mu)
     message, converged, test, v = "", False, math.nan, np.zeros(x.size)
-    step_mu = math.inf
-    iteration = 0
+    step_mu = previous = math.inf
+    iteration = growing = 0
     for iteration in range(maxiter + 1):
         if ev is None:
             message = "the state became non-finite"
@@ -221,6 +221,14 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
             message = "the Newton step is not finite"
             break
         biggest = max(float(np.max(np.abs(dx))), abs(dmu))
+        # Newton's method near a regular zero of (S6) shrinks its steps: two growing steps in a
+        # row mean the start is outside the basin
+        growing = growing + 1 if iteration >= 2 and biggest > previous else 0
+        previous = biggest
+        if growing == 2:
+            message = (f"the Newton steps grow (to {biggest:.3g}): the start is too far from "
+                       "the fold")
+            break
         if biggest > max_step:
             dx, dmu = dx * (max_step / biggest), dmu * (max_step / biggest)
         x, mu, step_mu = x + dx, mu + dmu, dmu
