@@ -246,7 +246,7 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
 def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float = 0.5,
               ds_max: float = 4.0, max_points: int = 60, tol: float = 1e-10,
               tol_mu: float = 1e-10, switch_mu: float = 1e-3,
-              approach_tol: float = 1e-6) -> FoldPoint:
+              approach_tol: float = 1e-6, early: float = 0.6) -> FoldPoint:
     """The first fold below (or above) ``mu0`` on the branch through a steady state near
     ``(x0, mu0)``: pseudo-arclength steps (S3)-(S4) until the tangent's ``mu`` component
     changes sign (S5), a few regula falsi steps on it to within about ``switch_mu`` of the fold,
@@ -255,8 +255,10 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
     The steps are long (``ds`` growing to ``ds_max`` in the weighted norm of (S3)): the fold is
     not located by the steps, only bracketed, and their corrector stops at ``approach_tol``
     (the fold solve goes to ``tol``). ``mu_stop`` gives the direction and the end of the
-    search. Returns a :class:`FoldPoint` (``converged = False`` with the reason when no
-    fold was bracketed).
+    search. Once the tangent's ``|t_mu|`` falls below ``early`` the fold solve is tried from
+    the branch point before the next step, and kept if the fold lies ahead within that step.
+    Returns a :class:`FoldPoint` (``converged = False`` with the reason when no fold was
+    bracketed).
     """
     from .continuation import _Continuation
 
@@ -310,6 +312,14 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
         if not lo <= ev.mu <= hi:
             return failed(f"no fold in [{lo:g}, {hi:g}]: the branch left it at "
                           f"mu = {ev.mu:.8g}", ev.x, ev.mu)
+        if abs(t[1]) < early:
+            # the branch bends towards the fold: try (S6) from here before stepping on; the
+            # fold must lie ahead, within the next step (else it is another fold)
+            fold = solve_fold(disc, ev.x, ev.mu, null=t[0], tol=tol, tol_mu=tol_mu,
+                              maxiter=10, system=system)
+            if fold.converged and 0.0 <= direction * (fold.mu - ev.mu) <= 2.0 * ds:
+                return FoldPoint(**{**fold.__dict__, "seconds": time.perf_counter() - clock,
+                                    "message": f"{fold.message} after {steps} branch steps"})
         ds = min(1.5 * ds, ds_max)
     return failed(f"no fold within {max_points} branch steps (at mu = {ev.mu:.8g})", ev.x,
                   ev.mu)
