@@ -1,6 +1,7 @@
 """The fold of the steady states solved directly (S6), its witness, and fold curves in chi and ell."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ from analysis.phase.fold_curve import (
 )
 from spheroid.model.discretization import Discretization, Grid
 from spheroid.steady.continuation import continue_branch
-from spheroid.steady.fold import FoldPoint, solve_fold
+from spheroid.steady.fold import solve_fold
 from spheroid.steady.system import SteadySystem
 from symbolic.errors import ParameterError
 
@@ -87,7 +88,7 @@ def test_a_witness_that_never_meets_the_fold_is_not_a_collapse_line(fold25):
     moved = fold.x.copy()
     moved[0::4] += 1.0
     moved[1::4] += 1.0
-    far = FoldPoint(**{**fold.__dict__, "x": moved})
+    far = replace(fold, x=moved)
     seen = witness(problem, far, WITNESS_OFFSET)
     assert seen["outcome"] == "collapse" and not seen["passes_fold"] and not seen["collapses"]
     status, message = witness_verdict(problem, far, seen)

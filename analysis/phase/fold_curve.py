@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -32,7 +32,13 @@ from spheroid.model.elastic import EquilibriumSolver
 from spheroid.model.initial import initial_growth
 from spheroid.solver import simulate
 from spheroid.steady.fold import FoldPoint, find_fold, solve_fold
-from symbolic.errors import ParameterError, check_choice, check_instance, check_real
+from symbolic.errors import (
+    ParameterError,
+    SolverError,
+    check_choice,
+    check_instance,
+    check_real,
+)
 
 __all__ = ["CURVE_PARAMETERS", "FoldCurve", "WITNESS_APPROACH", "WITNESS_OFFSET", "fold_curve",
            "steady_fold", "witness", "witness_verdict"]
@@ -77,7 +83,7 @@ def steady_fold(problem: BoundaryProblem, *, tol_mu: float = 1e-10) -> FoldPoint
         disc = _disc(problem, mu_start)
         try:
             x0 = _uniform_start(disc, problem.g0)
-        except Exception as exc:  # noqa: BLE001 - reported in the result, not swallowed
+        except SolverError as exc:  # reported in the result
             reasons.append(f"mu = {mu_start:.6g}: no elastic equilibrium at g0 ({exc})")
             continue
         fold = find_fold(disc, x0, mu_start, mu_start - 20.0 * (1.0 + problem.chi),
@@ -87,10 +93,10 @@ def steady_fold(problem: BoundaryProblem, *, tol_mu: float = 1e-10) -> FoldPoint
         reasons.append(f"mu_start = {mu_start:.6g}: {fold.message}")
     if fold is None or not fold.converged:
         message = "; ".join(reasons)
-        return FoldPoint(**{**(fold.__dict__ if fold is not None else _empty(problem)),
-                            "converged": False, "message": message,
-                            "seconds": time.perf_counter() - clock})
-    return FoldPoint(**{**fold.__dict__, "seconds": time.perf_counter() - clock})
+        base = fold if fold is not None else FoldPoint(**_empty(problem))
+        return replace(base, converged=False, message=message,
+                       seconds=time.perf_counter() - clock)
+    return replace(fold, seconds=time.perf_counter() - clock)
 
 
 def _empty(problem: BoundaryProblem) -> dict:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.linalg.lapack import dgbtrs
@@ -306,8 +306,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
             if not lo <= fold.mu <= hi or not min(ev.mu, new.mu) - ds <= fold.mu:
                 return failed(f"the fold Newton left the bracket (mu = {fold.mu:.8g}): "
                               f"{fold.message}", near.x, near.mu)
-            return FoldPoint(**{**fold.__dict__, "seconds": time.perf_counter() - clock,
-                                "message": f"{fold.message} after {steps} branch steps"})
+            return replace(fold, seconds=time.perf_counter() - clock,
+                           message=f"{fold.message} after {steps} branch steps")
         ev, t = new, t_new
         if not lo <= ev.mu <= hi:
             return failed(f"no fold in [{lo:g}, {hi:g}]: the branch left it at "
@@ -318,8 +318,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
             fold = solve_fold(disc, ev.x, ev.mu, null=t[0], tol=tol, tol_mu=tol_mu,
                               maxiter=10, system=system)
             if fold.converged and 0.0 <= direction * (fold.mu - ev.mu) <= 2.0 * ds:
-                return FoldPoint(**{**fold.__dict__, "seconds": time.perf_counter() - clock,
-                                    "message": f"{fold.message} after {steps} branch steps"})
+                return replace(fold, seconds=time.perf_counter() - clock,
+                               message=f"{fold.message} after {steps} branch steps")
         ds = min(1.5 * ds, ds_max)
     return failed(f"no fold within {max_points} branch steps (at mu = {ev.mu:.8g})", ev.x,
                   ev.mu)
