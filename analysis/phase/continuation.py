@@ -109,7 +109,8 @@ def fold_row(problem: BoundaryProblem, fold, seen: dict | None, start: str) -> d
         status, message = witness_verdict(problem, fold, seen)
         row.update(status=status, message=message, runs=1,
                    seconds=fold.seconds + seen["seconds"],
-                   witness={k: seen[k] for k in ("mu", "outcome", "reason", "approach")},
+                   witness={k: seen[k] for k in ("mu", "outcome", "reason", "approach",
+                                                "seconds")},
                    mu_collapse=fold.mu if status == "fold_collapse" else None)
     return row
 

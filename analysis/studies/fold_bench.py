@@ -33,7 +33,8 @@ def _since(start):
 def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: int = 100,
                length: float = 0.1, tol: float = 1e-3) -> dict:
     """The benchmark's payload: one row per ``chi`` (lines, runs, median seconds of each way,
-    speed-ups against the secant) and ``markdown``, the table of docs/boundary_search.md."""
+    speed-ups against the secant, the point's split into the fold and its witness run) and
+    ``markdown``, the table of docs/boundary_search.md."""
     from analysis.phase.boundary import BoundaryProblem, find_boundary
     from analysis.phase.continuation import continuation_point
     from analysis.phase.fold_curve import fold_curve
@@ -45,13 +46,16 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
                            RunOptions(n=n))
     problems = [base.varied(chi=c) for c in chi]
     times = {way: [[] for _ in chi] for way in ("point", "curve", "secant")}
+    parts = [[] for _ in chi]  # wall seconds of the point's (fold, witness)
     results = {"point": [None] * len(chi), "secant": [None] * len(chi), "curve": None}
     continuation_point(problems[0])  # compiled kernels loaded before any clock runs
     for _ in range(repeat):
         for k, problem in enumerate(problems):
             start = _clock()
-            results["point"][k] = continuation_point(problem)
+            results["point"][k] = row = continuation_point(problem)
             times["point"][k].append(_since(start))
+            seen = row.get("witness", {}).get("seconds", 0.0)
+            parts[k].append((row["seconds"] - seen, seen))
             start = _clock()
             results["secant"][k] = find_boundary(problem, "collapse", tol=tol)
             times["secant"][k].append(_since(start))
@@ -77,6 +81,8 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
             "secant_bracket": list(secant.bracket), "secant_runs": secant.runs,
             "point_difference": diff(point["mu_collapse"]),
             "curve_difference": diff(curve["mu_collapse"]),
+            "point_fold_seconds": statistics.median(p[0] for p in parts[k]),
+            "point_witness_seconds": statistics.median(p[1] for p in parts[k]),
             "point_cpu_seconds": med["point"][1], "curve_cpu_seconds": med["curve"][1],
             "secant_cpu_seconds": med["secant"][1], "point_seconds": med["point"][0],
             "curve_seconds": med["curve"][0], "secant_seconds": med["secant"][0],
@@ -99,8 +105,9 @@ def markdown(payload: dict) -> str:
              f"N = {payload['n']}, secant at tol = {payload['tol']:g}; CPU seconds, medians of "
              f"{payload['repeat']} interleaved repetitions):", "",
              "| chi | fold line (point / curve) | secant line (runs) | difference | "
-             "CPU s point / curve / secant | speed-up point / curve |",
-             "|---|---|---|---|---|---|"]
+             "CPU s point / curve / secant | speed-up point / curve | "
+             "point: wall ms fold + witness |",
+             "|---|---|---|---|---|---|---|"]
     for r in payload["rows"]:
         lines.append(
             f"| {r['chi']:g} | {_cell(r['point_mu'])} / {_cell(r['curve_mu'])} | "
@@ -108,5 +115,6 @@ def markdown(payload: dict) -> str:
             f"{_cell(r['point_difference'], '.1e')} | "
             f"{r['point_cpu_seconds']:.3f} / {r['curve_cpu_seconds']:.3f} / "
             f"{r['secant_cpu_seconds']:.3f} | {r['speedup_point']:.1f}x / "
-            f"{r['speedup_curve']:.1f}x |")
+            f"{r['speedup_curve']:.1f}x | {1e3 * r['point_fold_seconds']:.0f} + "
+            f"{1e3 * r['point_witness_seconds']:.0f} |")
     return "\n".join(lines)
