@@ -108,8 +108,8 @@ def _convergence(args) -> None:
 
 
 def _ell_trend(args, params) -> None:
-    """``convergence --lengths``: the collapse line over the lengths of the well-posed model
-    and its law in ``ln(1/ell)`` (:func:`analysis.studies.ell_law.ell_trend`)."""
+    """``convergence --lengths``: the line where the intact state is lost, over the lengths of
+    the well-posed model, with its laws (:func:`analysis.studies.ell_law.ell_trend`)."""
     from analysis.runtime.cache import ResultCache
     from analysis.studies.ell_law import ell_trend
 
@@ -120,18 +120,21 @@ def _ell_trend(args, params) -> None:
                         cache=ResultCache(args.cache_dir, enabled=not args.no_cache))
 
     def table(p):
-        lines = [f"collapse line over the well-posed length ell: chi={p['chi']:g} sigma={p['sigma']:g} "
-                 f"kappa={p['kappa']:g} p_ext={p['load']:g}, N = max(50, 10/ell), tol "
-                 f"{p['tol']:g}", f"{'ell':>9} {'N':>6} {'mu_collapse':>14}"]
+        lines = [f"{p['side']} line over the well-posed length ell: chi={p['chi']:g} "
+                 f"sigma={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g}, "
+                 f"N = max(50, 10/ell), tol {p['tol']:g}",
+                 f"{'ell':>9} {'N':>6} {'mu_' + p['side']:>14} {'centre J_c':>11}"]
         for r in p["lines"]:
             mu = "undecided" if r["mu"] is None else f"{r['mu']:.8g}"
-            lines.append(f"{r['ell']:>9g} {r['n']:>6} {mu:>14}")
+            centre = "" if r.get("centre_J") is None else f"{r['centre_J']:.5g}"
+            lines.append(f"{r['ell']:>9g} {r['n']:>6} {mu:>14} {centre:>11}")
         for name, law in p["law"].items():
-            lines.append(f"law ({name.replace('_', ' ')} B): mu_c = {law['A']:.5g} + "
-                         f"{law['B']:.5g} ln(1/ell); largest residual {law['max_residual']:.3g}"
-                         f" on ell <= {p['fit_ell_max']:g}"
-                         + (" (as many lines as constants: no test)"
-                            if law["lines_fitted"] <= law["constants_fitted"] else ""))
+            constants = ", ".join(f"{k} = {v:.5g}" for k, v in law["constants"].items())
+            lines.append(f"law {name} ({constants}; {law['from_lines']}): largest residual "
+                         f"{law['max_residual']:.3g} on {law['lines_held']} lines with ell <= "
+                         f"{p['fit_ell_max']:g}"
+                         + (" (no more lines than constants taken from them: no test)"
+                            if law["lines_held"] <= law["constants_from_lines"] else ""))
         if not p["law"]:
             lines.append(f"law: fewer than two decided lines with ell <= {p['fit_ell_max']:g}")
         return "\n".join(lines)
@@ -176,9 +179,10 @@ def register(sub) -> None:
                    help="bracket width of --lines in mu* (default 1e-3; choose it well below "
                    "the differences between grids)")
     p.add_argument("--lengths", type=positive, nargs="+", default=None, metavar="ELL",
-                   help="instead: the collapse line of the well-posed model at each of these "
-                   "lengths ell (N = max(50, 10/ell)), with its law A + B ln(1/ell) "
-                   "(closed-form and fitted B) and the residuals")
+                   help="instead: where the intact state is lost (the collapse line for "
+                   "sigma* > 0, the survival line otherwise) in the well-posed model at each "
+                   "of these lengths ell (N = max(50, 10/ell)), with the fold's centre, the "
+                   "derived law and the residuals (docs/numerics.md, the law of ell)")
     p.add_argument("--steady-rate", type=positive, default=None,
                    help="steady-state threshold of the outcome test (default 1e-6; the fine "
                    "grids of a converging model need a lower one: docs/numerics.md)")

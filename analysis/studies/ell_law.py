@@ -17,17 +17,17 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from analysis.phase.boundary import BoundaryProblem, find_boundary
 from spheroid.integrate.options import RunOptions
 from spheroid.model.parameters import SpheroidParameters
-from symbolic.ell_law import law_slope
+from symbolic.ell_law import CentreLaw, law_slope
 
-__all__ = ["POINTS", "ELLS", "grid_for", "LawFit", "fit_law", "collapse_lines", "table",
-           "ell_trend", "closure_length", "main"]
+__all__ = ["POINTS", "ELLS", "grid_for", "law_side", "centre_state", "ell_lines", "LawFit",
+           "fit_laws", "measured_exponents", "ell_trend", "closure_length", "table", "main"]
 
 #: ``(sigma*, chi)`` at kappa = 1, p_ext = -1: two with the front from the centre, one from the edge
 POINTS = ((0.15, 6.5), (0.1, 6.5), (-0.4, 4.0))
@@ -43,86 +43,156 @@ def grid_for(ell: float) -> int:
     return max(50, math.ceil(CELLS_PER_LENGTH / ell - 1e-9))
 
 
+def law_side(sigma: float) -> str:
+    """The line the law describes, where the intact state is lost: ``collapse`` for
+    ``sigma* > 0`` (the front from the centre crosses the whole body, so it is also the survival
+    line), ``survival`` for ``sigma* <= 0`` (the front from the edge may stop short of the
+    centre, leaving a small living core above the complete-collapse line)."""
+    return "collapse" if sigma > 0 else "survival"
+
+
+def centre_state(params: SpheroidParameters, n: int) -> dict:
+    """``|A|`` and ``|G|`` of the central cell at the end of one run of ``params`` on ``n``
+    cells (the fold state when ``mu*`` is the upper end of the law's bracket)."""
+    from spheroid.solver import simulate_to_outcome
+
+    run = simulate_to_outcome(params, RunOptions(n=n))
+    if run.outcome != "size_control":
+        return {"outcome": run.outcome, "J": None, "G": None}
+    profile = run.profiles()
+    return {"outcome": run.outcome, "J": float(profile.det_a[0]), "G": float(profile.det_g[0])}
+
+
+def _row(params, ell, side, tol, cache, with_centre) -> dict:
+    n = grid_for(ell)
+    problem = BoundaryProblem(params.well_posed(ell), RunOptions(n=n))
+    point = find_boundary(problem, side, tol=tol, cache=cache)
+    row = {"sigma": params.sigma, "chi": params.chi, "ell": ell, "n": n, "side": side,
+           "status": point.status, "mu": point.mu, "bracket": list(point.bracket),
+           "runs": point.runs, "seconds": point.seconds}
+    if with_centre and point.mu is not None:
+        state = centre_state(replace(params, mu=point.bracket[1]).well_posed(ell), n)
+        row.update(centre_J=state["J"], centre_G=state["G"])
+    return row
+
+
+def ell_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4, cache=None,
+              kappa: float = 1.0, load: float = -1.0) -> list[dict]:
+    """At each length: the law's line (:func:`law_side`, a verified bracket of width ``tol``)
+    with, for ``sigma* > 0``, the fold state's centre (:func:`centre_state` at the bracket's
+    upper end), and for ``sigma* <= 0`` also the complete-collapse line."""
+    params = SpheroidParameters(chi=chi, sigma=sigma, kappa=kappa, load=load)
+    sides = (law_side(sigma),) if sigma > 0 else ("survival", "collapse")
+    return [_row(params, ell, side, tol, cache, sigma > 0 and side == law_side(sigma))
+            for ell in ells for side in sides]
+
+
 @dataclass(frozen=True)
 class LawFit:
-    """``mu*_c(ell) = A + B ln(1/ell)`` at one point: ``B`` the closed form of
-    :func:`symbolic.ell_law.law_slope` (``fitted = False``, only ``A`` by least squares) or
-    fitted too, on the lines with ``ell <= FIT_ELL_MAX``; ``residuals`` there."""
+    """One law ``mu*_c(ell)`` at a point, held against the computed lines with
+    ``ell <= FIT_ELL_MAX`` (``residuals``: line minus law).
 
-    sigma: float
-    chi: float
-    slope: float
-    offset: float
-    fitted: bool
-    residuals: tuple[float, ...]
+    ``name``: ``centre`` (:class:`symbolic.ell_law.CentreLaw`: ``K`` the mean of
+    ``-(mu_c + phi(J_c))`` over the fold states, ``ln ell_ref`` from their ``J_c``),
+    ``centre_one_state`` (the same from the state at the longest length only: the other lines
+    are predicted), ``asymptote`` (``A + B ln(1/ell)``, ``B`` of
+    :func:`symbolic.ell_law.law_slope`, ``A`` fitted), ``straight`` (``A`` and ``B`` fitted),
+    ``surface`` (``A + C ell``, both fitted: ``sigma* <= 0``). ``from_lines`` says what was
+    taken from the lines."""
 
-    def __call__(self, ell):
-        return self.offset + self.slope * np.log(1.0 / np.asarray(ell, dtype=float))
+    name: str
+    law: object
+    constants: dict
+    from_lines: str
+    residuals: tuple
+    #: how many constants were taken from the lines (a test needs more lines than that)
+    constants_from_lines: int = 1
+
+    def __call__(self, ell) -> float:
+        return float(self.law(float(ell)))
 
     @property
     def max_residual(self) -> float:
         return float(np.max(np.abs(self.residuals))) if self.residuals else math.nan
 
 
-def fit_law(sigma: float, chi: float, ells, lines, *, fitted: bool = False) -> LawFit:
-    """The law at ``(sigma*, chi)`` against the computed ``lines`` at ``ells`` (module
-    docstring): ``A`` (and ``B`` if ``fitted``) by least squares on ``ell <= FIT_ELL_MAX``."""
-    ells, lines = np.asarray(ells, float), np.asarray(lines, float)
-    use = ells <= FIT_ELL_MAX + 1e-12
-    x = np.log(1.0 / ells[use])
-    if fitted:
-        slope, offset = (float(c) for c in np.polyfit(x, lines[use], 1))
-    else:
-        slope = float(law_slope(sigma))
-        offset = float(np.mean(lines[use] - slope * x))
-    fit = LawFit(sigma, chi, slope, offset, fitted, ())
-    return LawFit(sigma, chi, slope, offset, fitted,
-                  tuple(float(v) for v in lines[use] - fit(ells[use])))
+def _held(name, law, constants, taken, ells, mus, count=1) -> LawFit:
+    residuals = tuple(float(m - law(float(e))) for e, m in zip(ells, mus))
+    return LawFit(name, law, constants, taken, residuals, count)
 
 
-def collapse_lines(sigma: float, chi: float, ells=ELLS, *, tol: float = 5e-4) -> list[dict]:
-    """The collapse line at each length (a verified bracket of width ``tol``)."""
-    rows = []
-    for ell in ells:
-        n = grid_for(ell)
-        problem = BoundaryProblem(SpheroidParameters(chi=chi, sigma=sigma).well_posed(ell),
-                                  RunOptions(n=n))
-        point = find_boundary(problem, "collapse", tol=tol)
-        rows.append({"sigma": sigma, "chi": chi, "ell": ell, "n": n, "status": point.status,
-                     "mu": point.mu, "bracket": list(point.bracket), "runs": point.runs,
-                     "seconds": point.seconds})
-    return rows
+def fit_laws(sigma: float, rows: list[dict], *, kappa: float = 1.0) -> dict[str, LawFit]:
+    """Every law that applies at ``sigma*`` (:class:`LawFit`), from the decided rows of the
+    law's side with ``ell <= FIT_ELL_MAX``; empty with fewer than two such lines."""
+    side = law_side(sigma)
+    done = sorted((r for r in rows if r.get("side", "collapse") == side and r["mu"] is not None
+                   and r["ell"] <= FIT_ELL_MAX + 1e-12), key=lambda r: -r["ell"])
+    if len(done) < 2:
+        return {}
+    ells = np.array([r["ell"] for r in done])
+    mus = np.array([r["mu"] for r in done])
+    x = np.log(1.0 / ells)
+    laws = {}
+    slope, offset = (float(c) for c in np.polyfit(x, mus, 1))
+    laws["straight"] = _held("straight", lambda e: offset + slope * math.log(1 / e),
+                             {"A": offset, "B": slope}, "A and B fitted", ells, mus, 2)
+    if sigma <= 0:
+        c, a = (float(v) for v in np.polyfit(ells, mus, 1))
+        laws["surface"] = _held("surface", lambda e: a + c * e, {"A": a, "C": c},
+                                "A and C fitted", ells, mus, 2)
+        return laws
+    b = law_slope(sigma)
+    a = float(np.mean(mus - b * x))
+    laws["asymptote"] = _held("asymptote", lambda e: a + b * math.log(1 / e),
+                              {"A": a, "B": b}, "A fitted", ells, mus)
+    states = [(r["ell"], r["bracket"][1], r["centre_J"]) for r in done
+              if r.get("centre_J") is not None]
+    if states:
+        base = CentreLaw(sigma, kappa)
+        for name, used, taken in (
+                ("centre", states, f"K from the {len(states)} lines and their centres"),
+                ("centre_one_state", states[:1],
+                 f"K from the line at ell = {states[0][0]:g} and its centre")):
+            law = base.constants_from(used)
+            laws[name] = _held(name, law, {"K": law.K, "log_ell_ref": law.log_ell_ref},
+                               taken, ells, mus)
+    return laws
+
+
+def measured_exponents(rows: list[dict]) -> list[tuple[float, float, float]]:
+    """``(ell, d ln J_c / d ln ell, b(J_c))`` between neighbouring lengths with fold states:
+    the measured exponent of the centre against :func:`symbolic.ell_law.length_exponent` at the
+    geometric mean of the two ``J_c``."""
+    have = sorted((r for r in rows if r.get("centre_J")), key=lambda r: -r["ell"])
+    out = []
+    for a, b in zip(have, have[1:]):
+        law = CentreLaw(a["sigma"])
+        slope = math.log(b["centre_J"] / a["centre_J"]) / math.log(b["ell"] / a["ell"])
+        out.append((b["ell"], slope, law.exponent(math.sqrt(a["centre_J"] * b["centre_J"]))))
+    return out
 
 
 def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
-    """The collapse line of ``params`` (all but ``mu*`` and the well-posed length) at each length
-    of ``lengths`` on ``grid_for(ell)`` cells, with both laws (:func:`fit_law`) fitted to the
-    lines with ``ell <= FIT_ELL_MAX``: the JSON of ``sizecontrol convergence --lengths``."""
+    """The law's line of ``params`` (all but ``mu*`` and the well-posed length;
+    :func:`law_side`) at each length of ``lengths`` on ``grid_for(ell)`` cells, with its fold
+    states and every law of :func:`fit_laws`: the JSON of ``sizecontrol convergence
+    --lengths``."""
     from symbolic.errors import ParameterError, check_real
 
     ells = sorted({check_real("lengths", e, lower=0.0, lower_open=True, upper=1.0)
                    for e in lengths}, reverse=True)
     if len(ells) < 2:
         raise ParameterError(f"`lengths` must hold at least two lengths, got {list(lengths)}")
-    rows = []
-    for ell in ells:
-        n = grid_for(ell)
-        problem = BoundaryProblem(params.well_posed(ell), RunOptions(n=n))
-        point = find_boundary(problem, "collapse", tol=tol, cache=cache)
-        rows.append({"ell": ell, "n": n, "status": point.status, "mu": point.mu,
-                     "bracket": list(point.bracket), "runs": point.runs})
-    done = [r for r in rows if r["mu"] is not None]
-    laws = {}
-    if sum(r["ell"] <= FIT_ELL_MAX + 1e-12 for r in done) >= 2:
-        for name, fitted in (("closed_form", False), ("fitted", True)):
-            fit = fit_law(params.sigma, params.chi, [r["ell"] for r in done],
-                          [r["mu"] for r in done], fitted=fitted)
-            laws[name] = {"B": fit.slope, "A": fit.offset, "residuals": list(fit.residuals),
-                          "max_residual": fit.max_residual, "lines_fitted": len(fit.residuals),
-                          "constants_fitted": 2 if fitted else 1}
+    side = law_side(params.sigma)
+    rows = [_row(params, ell, side, tol, cache, params.sigma > 0) for ell in ells]
+    laws = {name: {"constants": fit.constants, "residuals": list(fit.residuals),
+                   "max_residual": fit.max_residual, "lines_held": len(fit.residuals),
+                   "from_lines": fit.from_lines,
+                   "constants_from_lines": fit.constants_from_lines}
+            for name, fit in fit_laws(params.sigma, rows, kappa=params.kappa).items()}
     return {"sigma": params.sigma, "chi": params.chi, "kappa": params.kappa,
-            "load": params.load, "tol": tol, "fit_ell_max": FIT_ELL_MAX, "lines": rows,
-            "law": laws}
+            "load": params.load, "tol": tol, "side": side, "fit_ell_max": FIT_ELL_MAX,
+            "lines": rows, "law": laws}
 
 
 def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02,
@@ -160,40 +230,68 @@ def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02
             "steps": steps}
 
 
+def _bracket(row) -> str:
+    if row is None or row["mu"] is None:
+        return "undecided"
+    lo, hi = row["bracket"]
+    return f"{row['mu']:.5f} ({lo:.5f} .. {hi:.5f})"
+
+
+def _vs(fit: LawFit | None, row) -> str:
+    if fit is None or row is None or row["mu"] is None:
+        return " | "
+    law = fit(row["ell"])
+    mark = "" if row["ell"] <= FIT_ELL_MAX + 1e-12 else " (not held)"
+    return f"{law:.4f} | {row['mu'] - law:+.4f}{mark}"
+
+
 def table(rows: list[dict]) -> str:
-    """Markdown: per point and length the computed line and both laws with their residuals,
-    then per point the laws' constants and largest residuals on ``ell <= FIT_ELL_MAX``."""
-    out = ["| sigma*, chi | ell | N | collapse line (bracket) | law, closed-form B | residual "
-           "| law, fitted B | residual |", "|---|---|---|---|---|---|---|---|"]
-    summary = ["| sigma*, chi | closed-form B = 3 sigma*/(1 - sigma*) (0 for sigma* < 0) "
-               "| its A | largest residual | fitted B | its A | largest residual |",
-               "|---|---|---|---|---|---|---|"]
+    """Markdown: the lines and the laws per point and length (one table for ``sigma* > 0``,
+    one for ``sigma* <= 0``), the centre's exponent against ``b(J_c)``, and per point and law
+    its constants and largest residual on ``ell <= FIT_ELL_MAX``."""
+    front = ["| sigma*, chi | ell | N | collapse line (bracket) | centre J_c, \\|G\\|_c "
+             "| -(mu_c + phi(J_c)) | law (centre) | residual | asymptote B | residual "
+             "| straight line | residual |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    edge = ["| sigma*, chi | ell | N | survival line (bracket) | complete-collapse line "
+            "| law A + C ell | residual | straight line | residual |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    exponents = ["| sigma*, chi | ell | d ln J_c / d ln ell (from the longer length) "
+                 "| b(J_c) | S(J_c) | d mu_c / d ln(1/ell) |", "|---|---|---|---|---|---|"]
+    summary = ["| sigma*, chi | law | constants | taken from the lines "
+               "| largest residual (ell <= 0.1) |", "|---|---|---|---|---|"]
     for sigma, chi in POINTS:
         mine = [r for r in rows if (r["sigma"], r["chi"]) == (sigma, chi)]
-        done = [r for r in mine if r["mu"] is not None]
-        if not done:
-            continue
-        ells, mus = [r["ell"] for r in done], [r["mu"] for r in done]
-        closed = fit_law(sigma, chi, ells, mus)
-        free = fit_law(sigma, chi, ells, mus, fitted=True)
-        for row in mine:
-            if row["mu"] is None:
-                out.append(f"| {sigma:g}, {chi:g} | {row['ell']:g} | {row['n']} | undecided "
-                           "| | | | |")
-                continue
-            lo, hi = row["bracket"]
-            inside = row["ell"] <= FIT_ELL_MAX + 1e-12
-            cells = []
-            for fit in (closed, free):
-                law = float(fit(row["ell"]))
-                mark = "" if inside else " (not fitted)"
-                cells.append(f"{law:.4f} | {row['mu'] - law:+.4f}{mark}")
-            out.append(f"| {sigma:g}, {chi:g} | {row['ell']:g} | {row['n']} | {row['mu']:.5f} "
-                       f"({lo:.5f} .. {hi:.5f}) | " + " | ".join(cells) + " |")
-        summary.append(f"| {sigma:g}, {chi:g} | {closed.slope:.4f} | {closed.offset:.4f} | "
-                       f"{closed.max_residual:.4f} | {free.slope:.4f} | {free.offset:.4f} | "
-                       f"{free.max_residual:.4f} |")
-    return "\n".join(out + [""] + summary)
+        side = law_side(sigma)
+        lines = [r for r in mine if r.get("side", "collapse") == side]
+        laws = fit_laws(sigma, mine)
+        for row in lines:
+            head = f"| {sigma:g}, {chi:g} | {row['ell']:g} | {row['n']} | {_bracket(row)} | "
+            if sigma > 0:
+                centre = " | "
+                if row.get("centre_J") is not None:
+                    k = -(row["bracket"][1] + CentreLaw(sigma).potential(row["centre_J"]))
+                    centre = f"{row['centre_J']:.4f}, {row['centre_G']:.4f} | {k:.4f}"
+                front.append(head + centre + " | " + " | ".join(
+                    _vs(laws.get(n), row) for n in ("centre", "asymptote", "straight")) + " |")
+            else:
+                other = next((r for r in mine if r.get("side") == "collapse"
+                              and r["ell"] == row["ell"]), None)
+                edge.append(head + _bracket(other) + " | " + " | ".join(
+                    _vs(laws.get(n), row) for n in ("surface", "straight")) + " |")
+        if sigma > 0:
+            by_ell = {r["ell"]: r for r in lines}
+            for ell, measured, b in measured_exponents(lines):
+                row = by_ell[ell]
+                longer = min(e for e in by_ell if e > ell)
+                rise = (row["mu"] - by_ell[longer]["mu"]) / math.log(longer / ell)
+                slope = CentreLaw(sigma).slope(row["centre_J"])
+                exponents.append(f"| {sigma:g}, {chi:g} | {ell:g} | {measured:.4f} | {b:.4f} "
+                                 f"| {slope:.4f} | {rise:.4f} |")
+        for name, fit in laws.items():
+            constants = ", ".join(f"{k} = {v:.4g}" for k, v in fit.constants.items())
+            summary.append(f"| {sigma:g}, {chi:g} | {name} | {constants} | "
+                           f"{fit.from_lines} | {fit.max_residual:.4f} |")
+    return "\n".join(front + [""] + edge + [""] + exponents + [""] + summary)
 
 
 def main(argv=None) -> int:
@@ -222,7 +320,7 @@ def main(argv=None) -> int:
     else:
         rows = []
         for sigma, chi in POINTS:
-            rows += collapse_lines(sigma, chi, tol=args.tol)
+            rows += ell_lines(sigma, chi, tol=args.tol)
             print(f"sigma* = {sigma:g}, chi = {chi:g} done", file=sys.stderr)
         if args.save:
             with open(args.save, "w") as handle:
