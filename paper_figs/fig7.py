@@ -104,20 +104,41 @@ class WellPosedLines:
 class EllFamily:
     """The well-posed collapse line at shorter lengths (:data:`ELL_FAMILY`), by fold
     continuation with a witness run: ``mu_collapse[i, k]`` at ``ells[i]``, ``chi[k]`` (NaN where
-    the fold was not confirmed), on ``n[i]`` cells; ``slope`` the closed-form ``B`` of the
-    ell-law."""
+    the fold was not confirmed), on ``n[i]`` cells; ``law[i, k]`` the ell-law's prediction there
+    from the bold line's fold state at ``chi[k]`` (:class:`symbolic.ell_law.CentreLaw`, NaN
+    without that state)."""
 
     ells: tuple
     n: tuple
     chi: np.ndarray
     mu_collapse: np.ndarray
-    slope: float
+    law: np.ndarray
 
 
-def _family(sigma: float, settings: dict, cache: ResultCache) -> EllFamily | None:
-    """:class:`EllFamily` for ``sigma* > 0`` (None otherwise: no ln law there)."""
+def _law_from_bold_line(sigma: float, lines: WellPosedLines, chi: float, ells) -> np.ndarray:
+    """The ell-law at ``ells`` through the bold line's fold at ``chi``: its centre ``J_c`` from
+    one run one bracket width above the line on the finer grid."""
+    from analysis.studies.ell_law import centre_state
+    from symbolic.ell_law import CentreLaw
+
+    k = int(np.flatnonzero(lines.chi == chi)[0])
+    if not lines.converged[k]:
+        return np.full(len(ells), np.nan)
+    mu = float(lines.mu_collapse[1, k]) + lines.tol
+    state = centre_state(replace(_point(chi, sigma), mu=mu).well_posed(lines.length),
+                         lines.n[1])
+    if state["J"] is None:
+        return np.full(len(ells), np.nan)
+    law = CentreLaw(sigma).constants_from([(lines.length, mu, state["J"])])
+    return np.array([law(ell) for ell in ells])
+
+
+def _family(sigma: float, lines: WellPosedLines, settings: dict,
+            cache: ResultCache) -> EllFamily | None:
+    """:class:`EllFamily` for ``sigma* > 0`` (None otherwise: the centre law needs a centre
+    that collapses)."""
     from analysis.phase.continuation import continuation_rows
-    from analysis.studies.ell_law import grid_for, law_slope
+    from analysis.studies.ell_law import grid_for
 
     ells = tuple(settings.get("ell_family", ()))
     if sigma <= 0 or not ells:
@@ -130,7 +151,8 @@ def _family(sigma: float, settings: dict, cache: ResultCache) -> EllFamily | Non
         for k, row in enumerate(continuation_rows(problem, chi, cache=cache)):
             if row["status"] in ("fold", "fold_collapse"):
                 values[i, k] = row["mu_collapse"]
-    return EllFamily(ells, tuple(grid_for(e) for e in ells), chi, values, law_slope(sigma))
+    law = np.column_stack([_law_from_bold_line(sigma, lines, float(c), ells) for c in chi])
+    return EllFamily(ells, tuple(grid_for(e) for e in ells), chi, values, law)
 
 
 @dataclass(frozen=True, eq=False)
@@ -287,7 +309,7 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
                 for f in (f for group in futures.values() for f in group):
                     f.cancel()
                 raise
-    panels = tuple(replace(panel, family=_family(panel.sigma, settings, cache))
+    panels = tuple(replace(panel, family=_family(panel.sigma, panel.wellposed, settings, cache))
                    for panel in panels)
     return Fig7Data(analytic.chi, analytic.mu_collapse, analytic.mu_unbounded, panels,
                     time.perf_counter() - start)
@@ -365,23 +387,21 @@ def _draw_wellposed(ax, lines: WellPosedLines, note_ax) -> None:
 
 
 def _draw_family(ax, panel: SigmaPanel) -> None:
-    """The family of shorter lengths (thin dashed) and the ell-law from the bold line (dotted)."""
-    family, lines = panel.family, panel.wellposed
+    """The family of shorter lengths (thin dashed) and the ell-law through the bold line's
+    folds (dotted)."""
+    family = panel.family
     if family is None:
         return
-    ok = lines.converged
-    base = dict(zip(lines.chi[ok], lines.mu_collapse[1, ok]))
     dashes = ((0, (6, 2)), (0, (2, 1.5)))
     for i, ell in enumerate(family.ells):
         have = np.isfinite(family.mu_collapse[i])
         ax.plot(family.mu_collapse[i, have], family.chi[have], linestyle=dashes[i % 2],
                 color=WELL_POSED_COLOR, lw=1.3,
                 label=rf"well-posed collapse, $\ell_g$ = {ell:g} (N = {family.n[i]})")
-        chi = [c for c in family.chi if c in base]
-        law = [base[c] + family.slope * np.log(lines.length / ell) for c in chi]
-        ax.plot(law, chi, ":", color="0.25", lw=1.0,
-                label=(rf"ell-law from $\ell_g$ = {lines.length:g} to 0.05, 0.025: "
-                       rf"B = 3$\hat\sigma^*$/(1-$\hat\sigma^*$)") if i == 0 else None)
+        predicted = np.isfinite(family.law[i])
+        ax.plot(family.law[i, predicted], family.chi[predicted], ":", color="0.25", lw=1.0,
+                label=(rf"ell-law from the fold at $\ell_g$ = {panel.wellposed.length:g}"
+                       ) if i == 0 else None)
 
 
 def plot(data: Fig7Data, path):

@@ -165,3 +165,19 @@ def test_chi_ranges_in_the_flags_made_from_fields():
     assert args.chi == [1.0, 1.5, 2.0, 6.5]
     with pytest.raises(Exception, match="argument --chi: must be >= 0"):
         parser.parse_args(["boundary", "--sigma", "0", "--chi", "-1:1:1"])
+
+
+def test_the_well_posed_length_is_accepted_as_a_length_over_the_radius(capsys):
+    """``--growth-gradient`` takes a cell scale over the initial radius, with or without
+    units; a bad ratio is one clear error naming the flag, before any work."""
+    from analysis.cli.fields import length_ratio
+
+    assert length_ratio("20um/0.2mm") == 0.1
+    assert length_ratio("15 \u00b5m / 300 \u00b5m") == 0.05 and length_ratio("1/8") == 0.125
+    args = build_parser().parse_args(["simulate", "--growth-gradient", "10um/200um"])
+    assert args.growth_gradient == 0.05
+    for text, message in (("20um/200", "with units, or neither"), ("3mm/2mm", "must be <= 1"),
+                          ("1ft/2ft", "is not a length"), ("1/0", "must be > 0"),
+                          ("x", "or a ratio LENGTH/RADIUS")):
+        code, out, err = run(capsys, "simulate", "--growth-gradient", text)
+        assert code == 2 and "--growth-gradient" in err and message in err, (text, err)

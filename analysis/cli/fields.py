@@ -8,11 +8,12 @@ the dataclass (its :class:`~symbolic.errors.ParameterError` names the field, whi
 from __future__ import annotations
 
 import argparse
+import re
 from dataclasses import MISSING, fields
 
 from symbolic.errors import ParameterError, check_int, check_real
 
-__all__ = ["add_fields", "field_values", "flag"]
+__all__ = ["add_fields", "field_values", "flag", "length_ratio", "LENGTH_UNITS"]
 
 
 def flag(name: str) -> str:
@@ -20,16 +21,49 @@ def flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+#: length units a ratio ``LENGTH/RADIUS`` may carry (:func:`length_ratio`), in metres
+LENGTH_UNITS = {"nm": 1e-9, "um": 1e-6, "\u00b5m": 1e-6, "mm": 1e-3, "cm": 1e-2, "m": 1.0}
+_QUANTITY = re.compile(r"^\s*([-+0-9.eE]+)\s*([a-z\u00b5]*)\s*$")
+
+
+def length_ratio(text: str) -> float:
+    """``"LENGTH/RADIUS"`` as a number: a length over the initial radius, both with the same
+    unit or both with units of :data:`LENGTH_UNITS` (``"20um/0.2mm"`` is 0.1)."""
+    parts = text.split("/")
+    if len(parts) != 2:
+        raise ValueError(f"a ratio LENGTH/RADIUS has one '/', got {text!r}")
+    values = []
+    for part in parts:
+        match = _QUANTITY.match(part)
+        if match is None or (match.group(2) and match.group(2) not in LENGTH_UNITS):
+            raise ValueError(f"{part.strip()!r} is not a length (a number with one of "
+                             f"{', '.join(LENGTH_UNITS)}, or a bare number on both sides)")
+        values.append((float(match.group(1)), match.group(2)))
+    (length, unit), (radius, radius_unit) = values
+    if bool(unit) != bool(radius_unit):
+        raise ValueError(f"give both lengths of {text!r} with units, or neither")
+    if radius <= 0:
+        raise ValueError(f"the initial radius of {text!r} must be > 0")
+    value = length * LENGTH_UNITS.get(unit, 1.0) / (radius * LENGTH_UNITS.get(radius_unit, 1.0))
+    return float(f"{value:.12g}")  # 20um/0.2mm is 0.1, not the product's 0.09999999999999999
+
+
 def _number(name: str, meta):
     """An argparse ``type``: a number of the field's kind in the field's range, checked as the
-    dataclass checks it, at parse time (before any work)."""
+    dataclass checks it, at parse time (before any work). A length in units of the initial
+    radius may also be given as ``LENGTH/RADIUS`` (:func:`length_ratio`)."""
     kind = meta["kind"]
+    ratio = meta.get("unit") == "initial radius"
 
     def parse(text: str):
         try:
-            value = kind(text)
-        except ValueError:
+            value = length_ratio(text) if ratio and "/" in text else kind(text)
+        except ValueError as exc:
             what = "an integer" if kind is int else "a number"
+            if ratio and "/" in text:
+                raise argparse.ArgumentTypeError(str(exc)) from None
+            if ratio:
+                what += " or a ratio LENGTH/RADIUS (for example 20um/200um)"
             raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
         try:
             if kind is int:
@@ -91,6 +125,8 @@ def add_fields(parser, cls, names, *, defaults: dict | None = None, help: dict |
         else:
             kwargs["type"] = _number(name, meta)
             kwargs["metavar"] = name.upper()
+            if meta.get("unit") == "initial radius":
+                kwargs["help"] += "; or a ratio LENGTH/RADIUS such as 20um/200um"
         if name in many and not meta["choices"] and meta["kind"] is float:
             from ._common import Concatenate
 

@@ -82,7 +82,8 @@ class SpheroidParameters:
                                   lower=0.0, lower_open=True, upper=MAGNITUDE_MAX)
     growth_gradient: float = parameter(0.0, "the well-posed model: gradient regularisation "
                                        "of the growth law over this length (initial radius "
-                                       "units; 0: the paper's model)", lower=0.0, upper=1.0)
+                                       "units; 0: the paper's model)", lower=0.0, upper=1.0,
+                                       unit="initial radius")
 
     def __post_init__(self):
         validate(self)  # the ranges of the fields' metadata (symbolic.errors.VALID_RANGES)
