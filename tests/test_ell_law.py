@@ -109,3 +109,28 @@ def test_grid_rule_table_and_exponents():
     for ell, measured, b in measured_exponents(rows):
         assert measured == pytest.approx(b, rel=2e-3), ell  # the law's own J_c(ell)
     assert np.isfinite([b for *_, b in measured_exponents(rows)]).all()
+
+
+def test_band_closure_refuses_what_it_cannot_bisect():
+    from analysis.studies.ell_law import band_closure
+    from spheroid.model.parameters import SpheroidParameters
+
+    with pytest.raises(ParameterError, match="`parameter`"):
+        band_closure(SpheroidParameters().well_posed(0.1), "chi", 1.0, 2.0)
+    with pytest.raises(ParameterError, match="`params`"):
+        band_closure(SpheroidParameters(), "sigma", 0.6, 0.45)
+
+
+@pytest.mark.slow
+def test_band_closure_in_sigma_brackets_the_closing_anisotropy():
+    """At ell = 0.1, chi = 3 the band is open at sigma* = 0.45 and closed at 0.6; the bisection
+    ends with a closed and an open sigma* within its resolution, each decided by both lines."""
+    from analysis.studies.ell_law import band_closure
+    from spheroid.model.parameters import SpheroidParameters
+
+    out = band_closure(SpheroidParameters(chi=3.0).well_posed(0.1), "sigma", 0.6, 0.45,
+                       resolution=0.05)
+    assert 0.45 <= out["open"] < out["closed"] <= 0.6
+    assert out["closed"] - out["open"] <= 0.05
+    bands = {step["sigma"]: step["band"] for step in out["steps"]}
+    assert bands[out["closed"]] == "closed" and bands[out["open"]] == "open"

@@ -3,6 +3,7 @@
     python -m analysis.studies.ell_law [--out docs/numerics.md] [--tol 5e-4] [--save FILE]
     python -m analysis.studies.ell_law --rows FILE [--out docs/numerics.md]
     python -m analysis.studies.ell_law --closure SIGMA CHI CLOSED_ELL OPEN_ELL
+    python -m analysis.studies.ell_law --closure-sigma ELL CHI CLOSED_SIGMA OPEN_SIGMA
 
 computes the collapse line at the points :data:`POINTS` for the lengths :data:`ELLS` on the
 grid ``N = max(50, 10/ell)`` (at least ten cells per length), holds it against the law of
@@ -27,7 +28,7 @@ from spheroid.model.parameters import SpheroidParameters
 from symbolic.ell_law import CentreLaw, law_slope
 
 __all__ = ["POINTS", "ELLS", "grid_for", "law_side", "centre_state", "ell_lines", "LawFit",
-           "fit_laws", "measured_exponents", "ell_trend", "closure_length", "table", "main"]
+           "fit_laws", "measured_exponents", "ell_trend", "band_closure", "table", "main"]
 
 #: ``(sigma*, chi)`` at kappa = 1, p_ext = -1: two with the front from the centre, one from the edge
 POINTS = ((0.15, 6.5), (0.1, 6.5), (-0.4, 4.0))
@@ -195,39 +196,53 @@ def ell_trend(params, lengths, *, tol: float = 1e-3, cache=None) -> dict:
             "lines": rows, "law": laws}
 
 
-def closure_length(params, closed: float, open_: float, *, rel_tol: float = 0.02,
-                   tol: float = 1e-3) -> dict:
-    """The length ``ell`` at which the size-control band of ``params`` (all but ``mu*`` and the
-    well-posed length) closes, by bisection in ``log ell`` between a length where it is
-    ``closed`` and one where it is open (``open_``), on ``grid_for(ell)`` cells, each step both
-    lines and :func:`analysis.phase.sweep.band_closed`; stops when the two lengths differ by a
-    factor ``1 + rel_tol``. Returns the bracket and every step."""
+def band_closure(params, parameter: str, closed: float, open_: float, *,
+                 resolution: float | None = None, tol: float = 1e-3) -> dict:
+    """Where the size-control band of ``params`` (all but ``mu*``; the well-posed length too
+    when ``parameter`` is ``"sigma"``) closes, by bisection in ``parameter`` between a value
+    where it is ``closed`` and one where it is open (``open_``): ``"ell"`` in ``log ell`` at the
+    point's ``sigma*`` until the two lengths differ by a factor ``1 + resolution`` (default
+    0.02), ``"sigma"`` at the point's length until they differ by ``resolution`` (default
+    0.01). Each step runs both lines on ``grid_for(ell)`` cells (bracket width ``tol``) and
+    :func:`analysis.phase.sweep.band_closed`. Returns the bracket and every step."""
     from analysis.phase.sweep import boundary_sweep
+    from symbolic.errors import ParameterError
 
+    if parameter not in ("ell", "sigma"):
+        raise ParameterError(f"`parameter` must be 'ell' or 'sigma', got {parameter!r}")
+    if parameter == "sigma" and not params.is_well_posed:
+        raise ParameterError("`params`: the band's closing sigma* is sought at a fixed "
+                             "well-posed length (growth_gradient > 0)")
+    geometric = parameter == "ell"
+    resolution = (0.02 if geometric else 0.01) if resolution is None else resolution
     steps = []
 
-    def is_closed(ell):
-        problem = BoundaryProblem(params.well_posed(ell), RunOptions(n=grid_for(ell)))
-        sweep = boundary_sweep(problem, [params.chi], tol=tol, strategy="secant")
-        row = sweep.rows()[0]
-        steps.append({"ell": ell, "n": problem.n, "band": row["band"],
+    def is_closed(value):
+        point = (params.well_posed(value) if geometric
+                 else replace(params, sigma=value))
+        problem = BoundaryProblem(point, RunOptions(n=grid_for(point.growth_gradient)))
+        row = boundary_sweep(problem, [params.chi], tol=tol, strategy="secant").rows()[0]
+        steps.append({parameter: value, "n": problem.n, "band": row["band"],
                       "mu_collapse": row["mu_collapse"], "mu_unbounded": row["mu_unbounded"]})
         return row["band"] == "closed"
 
     lo, hi = sorted((closed, open_))
     if is_closed(lo) == is_closed(hi):
-        return {"closed_below": None, "open_above": None, "steps": steps,
+        return {"parameter": parameter, "closed": None, "open": None, "steps": steps,
                 "reason": "the band is the same at both ends"}
     shut_low = steps[0]["band"] == "closed"
-    while hi / lo > 1.0 + rel_tol:
-        mid = math.sqrt(lo * hi)
+
+    def apart():
+        return hi / lo > 1.0 + resolution if geometric else hi - lo > resolution
+
+    while apart():
+        mid = math.sqrt(lo * hi) if geometric else 0.5 * (lo + hi)
         if is_closed(mid) == shut_low:
             lo = mid
         else:
             hi = mid
-    return {"closed_below" if shut_low else "closed_above": lo if shut_low else hi,
-            "open_above" if shut_low else "open_below": hi if shut_low else lo,
-            "steps": steps}
+    return {"parameter": parameter, "closed": lo if shut_low else hi,
+            "open": hi if shut_low else lo, "steps": steps}
 
 
 def _bracket(row) -> str:
@@ -306,13 +321,20 @@ def main(argv=None) -> int:
                         metavar=("SIGMA", "CHI", "CLOSED", "OPEN"),
                         help="instead: the length at which the band closes at (SIGMA, CHI), by "
                         "bisection between a closed and an open length (JSON)")
+    parser.add_argument("--closure-sigma", nargs=4, type=float, default=None,
+                        metavar=("ELL", "CHI", "CLOSED", "OPEN"),
+                        help="instead: the sigma* at which the band closes at length ELL and "
+                        "CHI, by bisection between a closed and an open sigma* (JSON)")
     args = parser.parse_args(argv)
     if args.closure:
-        from spheroid.model.parameters import SpheroidParameters
-
         sigma, chi, closed, open_ = args.closure
-        print(json.dumps(closure_length(SpheroidParameters(sigma=sigma, chi=chi), closed,
-                                        open_)))
+        print(json.dumps(band_closure(SpheroidParameters(sigma=sigma, chi=chi), "ell", closed,
+                                      open_)))
+        return 0
+    if args.closure_sigma:
+        ell, chi, closed, open_ = args.closure_sigma
+        print(json.dumps(band_closure(SpheroidParameters(chi=chi).well_posed(ell), "sigma",
+                                      closed, open_)))
         return 0
     if args.rows:
         with open(args.rows) as handle:
