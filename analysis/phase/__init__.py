@@ -8,6 +8,8 @@
 * :mod:`analysis.phase.fold` -- the collapse fold of the steady branch in ``mu*``, found by
   continuation and confirmed or bypassed by time integration;
 * :mod:`analysis.phase.continuation` -- boundaries from that fold, as rows like a bisection's;
+* :mod:`analysis.phase.fold_curve` -- the well-posed model's fold from a Newton start, its
+  witness run, and the fold followed in ``chi`` or ``growth_gradient``;
 * :mod:`analysis.phase.stability_cells` -- the cells of the stability map (parameters, grid,
   end time) and the quick and full maps;
 * :mod:`analysis.phase.stability_map` -- runs those cells, each of which must end decided (or
