@@ -190,7 +190,9 @@ def test_bench_fold_rows():
         assert abs(row["point_difference"]) <= payload["tol"]
         assert abs(row["curve_difference"]) <= payload["tol"]
         assert row["point_cpu_seconds"] > 0 and row["secant_runs"] >= 2
-    assert payload["markdown"].count("\n| ") == 3  # header and two rows
+        assert abs(row["point_fine_difference"]) <= payload["tol"]
+        assert row["secant_fine_runs"] >= row["secant_runs"]
+    assert payload["markdown"].count("\n| ") == 6  # two tables: a header and two rows each
 
 
 @pytest.mark.slow

@@ -8,7 +8,9 @@ change of the machine's load falls on all of them):
   (Newton start from ``g0``, the fold solved directly, one witness run);
 * ``curve`` -- :func:`analysis.phase.fold_curve.fold_curve` over all the ``chi`` at once, per
   point (the folds followed along the curve, one witness run each);
-* ``secant`` -- :func:`analysis.phase.boundary.find_boundary` at ``tol`` (a verified bracket).
+* ``secant`` -- :func:`analysis.phase.boundary.find_boundary` at ``tol`` (a verified bracket),
+  and at the witness offset, the width of the witnessed fold's bracket
+  ``[mu_fold - offset, mu_fold]`` (the other, equal, accuracy).
 
 CPU seconds are medians over the repetitions (wall seconds are reported too); the goals are the
 issue's: at least 10x faster per point and within ``tol`` of the secant's line.
@@ -37,7 +39,7 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
     ``markdown``, the table of docs/boundary_search.md."""
     from analysis.phase.boundary import BoundaryProblem, find_boundary
     from analysis.phase.continuation import continuation_point
-    from analysis.phase.fold_curve import fold_curve
+    from analysis.phase.fold_curve import WITNESS_OFFSET, fold_curve
     from spheroid.integrate.options import RunOptions
     from spheroid.model.parameters import SpheroidParameters
 
@@ -45,9 +47,11 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
     base = BoundaryProblem(SpheroidParameters(chi=chi[0], sigma=sigma).well_posed(length),
                            RunOptions(n=n))
     problems = [base.varied(chi=c) for c in chi]
-    times = {way: [[] for _ in chi] for way in ("point", "curve", "secant")}
+    fine = WITNESS_OFFSET  # the width of the witnessed fold's bracket [mu_fold - offset, mu_fold]
+    times = {way: [[] for _ in chi] for way in ("point", "curve", "secant", "secant_fine")}
     parts = [[] for _ in chi]  # wall seconds of the point's (fold, witness)
-    results = {"point": [None] * len(chi), "secant": [None] * len(chi), "curve": None}
+    results = {"point": [None] * len(chi), "secant": [None] * len(chi),
+               "secant_fine": [None] * len(chi), "curve": None}
     continuation_point(problems[0])  # compiled kernels loaded before any clock runs
     for _ in range(repeat):
         for k, problem in enumerate(problems):
@@ -59,6 +63,9 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
             start = _clock()
             results["secant"][k] = find_boundary(problem, "collapse", tol=tol)
             times["secant"][k].append(_since(start))
+            start = _clock()
+            results["secant_fine"][k] = find_boundary(problem, "collapse", tol=fine)
+            times["secant_fine"][k].append(_since(start))
         start = _clock()
         results["curve"] = fold_curve(base, "chi", chi)
         wall, cpu = _since(start)
@@ -87,9 +94,14 @@ def bench_fold(repeat: int = 1, *, chi=(2.0, 4.0, 6.5), sigma: float = 0.15, n: 
             "secant_cpu_seconds": med["secant"][1], "point_seconds": med["point"][0],
             "curve_seconds": med["curve"][0], "secant_seconds": med["secant"][0],
             "speedup_point": med["secant"][1] / max(med["point"][1], 1e-9),
-            "speedup_curve": med["secant"][1] / max(med["curve"][1], 1e-9)})
+            "speedup_curve": med["secant"][1] / max(med["curve"][1], 1e-9),
+            "secant_fine_mu": results["secant_fine"][k].mu,
+            "secant_fine_runs": results["secant_fine"][k].runs,
+            "secant_fine_cpu_seconds": med["secant_fine"][1],
+            "point_fine_difference": diff(point["mu_collapse"], results["secant_fine"][k].mu),
+            "speedup_point_fine": med["secant_fine"][1] / max(med["point"][1], 1e-9)})
     payload = {"benchmark": "fold", "repeat": repeat, "sigma": sigma, "n": n, "length": length,
-               "tol": tol, "rows": rows, "goals": {"speedup": 10.0, "difference": tol}}
+               "tol": tol, "fine_tol": fine, "rows": rows, "goals": {"speedup": 10.0, "difference": tol}}
     payload["markdown"] = markdown(payload)
     return payload
 
@@ -117,4 +129,13 @@ def markdown(payload: dict) -> str:
             f"{r['secant_cpu_seconds']:.3f} | {r['speedup_point']:.1f}x / "
             f"{r['speedup_curve']:.1f}x | {1e3 * r['point_fold_seconds']:.0f} + "
             f"{1e3 * r['point_witness_seconds']:.0f} |")
+    lines += ["", f"The secant search at tol = {payload['fine_tol']:g}, the width of the witnessed "
+              "fold's bracket:", "",
+              "| chi | secant line (runs) | fold - secant | CPU s point / secant | speed-up |",
+              "|---|---|---|---|---|"]
+    for r in payload["rows"]:
+        lines.append(f"| {r['chi']:g} | {_cell(r['secant_fine_mu'])} ({r['secant_fine_runs']}) | "
+                     f"{_cell(r['point_fine_difference'], '.1e')} | "
+                     f"{r['point_cpu_seconds']:.3f} / {r['secant_fine_cpu_seconds']:.3f} | "
+                     f"{r['speedup_point_fine']:.1f}x |")
     return "\n".join(lines)
