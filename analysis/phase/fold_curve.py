@@ -30,6 +30,7 @@ from analysis.runtime.parallel import parallel_map
 from spheroid.model.discretization import Discretization, Grid
 from spheroid.model.elastic import EquilibriumSolver
 from spheroid.model.initial import initial_growth
+from spheroid.model.layout import split
 from spheroid.solver import simulate
 from spheroid.steady.fold import FoldPoint, find_fold, solve_fold
 from symbolic.errors import (
@@ -120,7 +121,7 @@ def witness(problem: BoundaryProblem, fold: FoldPoint, offset: float) -> dict:
     run = simulate(problem.params_at(mu), problem.options, g0=problem.g0,
                    outcome=problem.outcome, t_end=problem.max_t_end,
                    max_records=_WITNESS_RECORDS)
-    fold_y = np.concatenate((fold.x[0::4], fold.x[1::4]))
+    fold_y = split(fold.x)[0]  # the growth state, ordered as run.y
     start = float(np.max(np.abs(run.y[0] - fold_y)))
     closest = min(float(np.max(np.abs(y - fold_y))) for y in run.y)
     approach = closest / max(start, np.finfo(float).tiny)
