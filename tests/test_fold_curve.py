@@ -124,6 +124,9 @@ def test_fold_curve_in_ell_is_witnessed_at_every_point():
     for value, row in zip((0.4, 0.3, 0.25), curve):
         alone = steady_fold(problem.varied(growth_gradient=value))
         assert row["mu_fold"] == pytest.approx(alone.mu, abs=1e-8)
+    records = curve.to_records()
+    assert [r["growth_gradient"] for r in records] == [0.4, 0.3, 0.25]
+    assert all(r["chi"] == 6.5 and r["parameter"] == "growth_gradient" for r in records)
 
 
 def test_continuation_rows_over_monotone_chi_use_the_curve():

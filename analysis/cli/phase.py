@@ -226,7 +226,8 @@ def _fold_curve(args) -> None:
         lines += [f"{k}: {p[k]}" for k in ("csv", "plot") if k in p]
         return "\n".join(lines)
 
-    emit(payload, args.json, table, params=problem)
+    # on a curve in growth_gradient the model changes along it: no single model label
+    emit(payload, args.json, table, params=problem if parameter == "chi" else None)
 
 
 def _line_flags(problem, sides) -> dict:

@@ -187,14 +187,21 @@ class FoldCurve(list):
         self.folds, self.witnesses = list(folds), list(seen)
 
     def to_records(self) -> list[dict]:
-        """One flat dict per point with :data:`COLUMNS` (scalars or None) and the problem's
-        ``sigma``, ``kappa``, ``load``, ``n`` and the other parameter."""
+        """One flat dict per point with :data:`COLUMNS` (scalars or None), the problem's
+        ``sigma``, ``kappa``, ``load``, ``n``, ``chi`` and the provenance of the point's own
+        problem (its ``growth_gradient`` and model label follow the point on a curve in
+        ``growth_gradient``)."""
         from spheroid.results.provenance import provenance
 
         p = self.problem
         fixed = {"parameter": self.parameter, "sigma": p.sigma, "kappa": p.kappa,
-                 "load": p.load, "n": p.n, **provenance(p)}
-        return [{**{name: row.get(name) for name in self.COLUMNS}, **fixed} for row in self]
+                 "load": p.load, "n": p.n}
+        records = []
+        for row in self:
+            point = p.varied(**{self.parameter: row["value"]})
+            records.append({**{name: row.get(name) for name in self.COLUMNS}, **fixed,
+                            "chi": point.chi, **provenance(point)})
+        return records
 
     def table(self) -> dict[str, list]:
         """:meth:`to_records` as a dict of columns."""
