@@ -216,3 +216,21 @@ def test_fold_curves_at_n100_agree_with_independent_secant_lines(parameter, base
         point = find_boundary(problem.varied(**{parameter: value}), "collapse", tol=1e-3)
         line = by_value[round(value, 10)]["mu_collapse"]
         assert abs(line - point.mu) <= 1e-3, (value, line, point.bracket)
+
+
+def test_find_fold_reports_a_branch_without_a_fold():
+    """Upward in mu* the well-posed branch grows towards unbounded growth and has no fold: the
+    search says so instead of returning a number."""
+    from spheroid.model.elastic import EquilibriumSolver
+    from spheroid.model.initial import initial_growth
+    from spheroid.steady.fold import find_fold
+
+    problem = _problem(n=16)
+    lower, upper = problem.analytic()
+    mu0 = lower + 0.5 * (upper - lower)
+    disc = Discretization(Grid(16), problem.params_at(mu0))
+    y = initial_growth(disc.grid, 1.0)
+    x0 = disc.combine(y, EquilibriumSolver(disc).solve(y).z)
+    result = find_fold(disc, x0, mu0, mu0 + 0.5 * (upper - mu0))
+    assert not result.converged and result.message.startswith("no fold in")
+    assert np.isnan(result.test)

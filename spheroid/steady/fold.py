@@ -196,7 +196,6 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
         if b is None:
             b = _unit(lin.solve(c, trans=1))
         v, g = lin.bordered(b, c, 0.0, np.zeros(x.size), 1.0)
-        w, _ = lin.bordered(c, b, 0.0, np.zeros(x.size), 1.0, trans=1)
         scale = float(np.max(np.abs(v)))
         test = g * scale
         if ev.residual <= tol and abs(step_mu) <= tol_mu:
@@ -208,6 +207,7 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
             message = (f"no convergence in {maxiter} Newton iterations (residual "
                        f"{ev.residual:.3g}, last mu step {abs(step_mu):.3g})")
             break
+        w, _ = lin.bordered(c, b, 0.0, np.zeros(x.size), 1.0, trans=1)
         eps = 1e-7 * (1.0 + float(np.max(np.abs(x)))) / max(scale, np.finfo(float).tiny)
         shifted = system.evaluate(x + eps * v, mu)
         if shifted is None:
