@@ -48,20 +48,16 @@ def test_provenance_names_the_fields_that_differ_and_the_version():
     json.dumps(info)  # plain data
 
 
-def test_the_version_falls_back_when_the_package_is_not_installed(monkeypatch):
+def test_the_version_is_one_definition_that_the_build_reads():
+    """The installed metadata (written by the build from ``symbolic.version``) and every
+    output's provenance say the same version, with no metadata lookup at run time."""
     from importlib import metadata
 
     import spheroid.results.provenance as provenance_module
+    from symbolic.version import __version__
 
-    def missing(name):
-        raise metadata.PackageNotFoundError(name)
-
-    provenance_module.package_version.cache_clear()
-    monkeypatch.setattr(metadata, "version", missing)
-    try:
-        assert provenance_module.package_version() == provenance_module.FALLBACK_VERSION
-    finally:
-        provenance_module.package_version.cache_clear()
+    assert provenance_module.package_version() == __version__
+    assert metadata.version("sizecontrol") == __version__
 
 
 def test_version_flag(capsys):

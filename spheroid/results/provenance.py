@@ -11,16 +11,14 @@ apart, and two plots of two models carry two titles.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import fields
+
+from symbolic.version import __version__
 
 from ..model.parameters import MODEL_FIELDS, SpheroidParameters
 
-__all__ = ["FALLBACK_VERSION", "MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS",
+__all__ = ["MODEL_FIELDS", "PAPER_MODEL", "PROVENANCE_COLUMNS",
            "package_version", "model_differences", "model_label", "provenance", "figure_metadata"]
-
-#: the version reported when the package is not installed (running from a source tree)
-FALLBACK_VERSION = "0+unknown"
 
 #: the paper model's value of each model field: its default
 PAPER_MODEL = {f.name: f.default for f in fields(SpheroidParameters) if f.name in MODEL_FIELDS}
@@ -29,16 +27,10 @@ PAPER_MODEL = {name: PAPER_MODEL[name] for name in MODEL_FIELDS}
 PROVENANCE_COLUMNS = ("version", "model") + MODEL_FIELDS
 
 
-@functools.lru_cache(maxsize=1)
 def package_version() -> str:
-    """The installed version of ``sizecontrol`` (:func:`importlib.metadata.version`), or
-    :data:`FALLBACK_VERSION` when it is not installed."""
-    from importlib import metadata
-
-    try:
-        return metadata.version("sizecontrol")
-    except metadata.PackageNotFoundError:
-        return FALLBACK_VERSION
+    """The version of ``sizecontrol`` (:data:`symbolic.version.__version__`, which the build
+    reads too: the same in a source tree and in an installed copy)."""
+    return __version__
 
 
 def model_differences(params) -> dict:
