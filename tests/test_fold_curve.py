@@ -234,3 +234,51 @@ def test_find_fold_reports_a_branch_without_a_fold():
     result = find_fold(disc, x0, mu0, mu0 + 0.5 * (upper - mu0))
     assert not result.converged and result.message.startswith("no fold in")
     assert np.isnan(result.test)
+
+
+def _transversality(problem, x, mu):
+    """|u . dPhi/dmu| / |dPhi/dmu| with u the left singular vector of J's smallest singular
+    value, from the dense J (an independent check of FoldPoint.transversality)."""
+    disc = Discretization(Grid(problem.n), problem.params_at(mu))
+    system = SteadySystem(disc)
+    ev = system.evaluate(x, mu)
+    ab = system.jacobian(ev)
+    dense = np.column_stack([system.matvec(ab, e) for e in np.eye(x.size)])
+    u = np.linalg.svd(dense)[0][:, -1]
+    p = system.dphi_dmu(ev)
+    return abs(u @ p) / np.linalg.norm(p)
+
+
+def test_a_branch_point_is_not_taken_for_the_fold():
+    """Regression: at sigma* = 0, chi = 9 (N = 50) the homogeneous branch of the well-posed
+    model meets a branch point (J singular along a non-uniform mode) at mu* = -0.07501, above
+    its fold, the analytic -0.07764, and the fold Newton once converged there. There dPhi/dmu
+    lies in the range of J (transversality 4e-9 by the dense SVD), at the fold it does not
+    (2e-2); steady_fold returns the fold."""
+    from spheroid.steady.newton import solve_steady
+
+    problem = BoundaryProblem.of(chi=9.0, sigma=0.0, n=50, growth_gradient=0.1)
+    fold = steady_fold(problem)
+    assert fold.converged and fold.participation > 0.99
+    assert fold.mu == pytest.approx(problem.analytic()[0], abs=1e-8)
+    assert fold.transversality == pytest.approx(_transversality(problem, fold.x, fold.mu),
+                                                rel=1e-3)
+    assert fold.transversality > 1e-3
+    # Newton on (S6) started near the branch point goes there, and is not reported as a fold
+    disc = Discretization(Grid(50), problem.params_at(-0.075))
+    start = solve_steady(disc, fold.x, -0.075, stability=False)
+    mode = np.repeat(np.cos(np.pi * disc.grid.centroids), 4) * np.tile([1.0, 1.0, 0.0, 0.0], 50)
+    near = solve_fold(disc, start.x, -0.075, null=mode)
+    assert near.mu == pytest.approx(-0.07501, abs=1e-4) and near.participation < 0.9
+    assert not near.converged
+    assert _transversality(problem, near.x, near.mu) < 1e-6
+
+
+def test_sigma_zero_well_posed_rows_are_the_analytic_line():
+    chis = [0.5 * k for k in range(1, 21)]
+    rows = continuation_rows(BoundaryProblem.of(chi=0.5, sigma=0.0, n=16, growth_gradient=0.1),
+                             chis)
+    for chi, row in zip(chis, rows):
+        analytic = BoundaryProblem.of(chi=chi, sigma=0.0, n=16).analytic()[0]
+        assert row["status"] == "fold_collapse" and row["kind"] == "global", row["message"]
+        assert row["mu_collapse"] == pytest.approx(analytic, abs=1e-8)

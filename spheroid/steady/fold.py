@@ -54,6 +54,8 @@ class FoldPoint:
     mode_radius, participation : where the null vector's growth part lives (as
         :class:`spheroid.steady.continuation.Branch` reports them).
     volume : ``V / V_ref`` at the fold.
+    transversality : ``|w . dPhi/dmu| / (|w| |dPhi/dmu|)`` with ``w`` the left null vector:
+        nonzero at a fold, zero at a branch point (where ``J`` is singular too).
     iterations, seconds : work.
     message : what happened.
     """
@@ -70,6 +72,7 @@ class FoldPoint:
     iterations: int
     seconds: float
     message: str
+    transversality: float = math.nan
 
     @property
     def success(self) -> bool:
@@ -146,6 +149,7 @@ def _mode(disc: Discretization, v: np.ndarray) -> tuple[float, float]:
 
 def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 1e-10,
                tol_mu: float = 1e-10, maxiter: int = 25, max_step: float = 0.5,
+               min_transversality: float = 1e-6,
                system: SteadySystem | None = None) -> FoldPoint:
     """The fold (S6) of the steady states (S1) near ``(x0, mu0)`` by Newton's method.
 
@@ -162,6 +166,9 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
     maxiter : Newton iterations.
     max_step : largest change of any (logarithmic) unknown per iteration; a longer Newton step
         is shortened to it.
+    min_transversality : a converged singular point is a fold only above this
+        transversality (``FoldPoint.transversality``); below it, a branch point, reported as not
+        converged (the values measured at both: docs/boundary_search.md).
     system : the :class:`SteadySystem` of ``disc`` to evaluate with (its work counters go on).
 
     Returns
@@ -180,6 +187,7 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
     b = None
     ev = system.evaluate(x, mu)
     message, converged, test, v = "", False, math.nan, np.zeros(x.size)
+    transversality = math.nan
     step_mu = previous = math.inf
     iteration = growing = 0
     for iteration in range(maxiter + 1):
@@ -199,9 +207,18 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
         scale = float(np.max(np.abs(v)))
         test = g * scale
         if ev.residual <= tol and abs(step_mu) <= tol_mu:
-            converged = True
+            # a fold, not a branch point: dPhi/dmu is off the range of J (w . p != 0)
+            w, _ = lin.bordered(c, b, 0.0, np.zeros(x.size), 1.0, trans=1)
+            transversality = abs(float(w @ p)) / max(float(np.linalg.norm(w) *
+                                                          np.linalg.norm(p)),
+                                                    np.finfo(float).tiny)
+            converged = transversality >= min_transversality
             message = (f"fold in {iteration} Newton iterations: residual {ev.residual:.2g}, "
-                       f"last mu step {abs(step_mu):.2g}")
+                       f"last mu step {abs(step_mu):.2g}, transversality "
+                       f"{transversality:.2g}" if converged else
+                       f"a singular point that is not a fold: dPhi/dmu lies in the range of J "
+                       f"(transversality {transversality:.2g} < {min_transversality:g}), a "
+                       f"branch point at mu = {mu:.10g}")
             break
         if iteration == maxiter:
             message = (f"no convergence in {maxiter} Newton iterations (residual "
@@ -222,8 +239,8 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
             break
         biggest = max(float(np.max(np.abs(dx))), abs(dmu))
         # Newton's method near a regular zero of (S6) shrinks its steps: two growing steps in a
-        # row mean the start is outside the basin
-        growing = growing + 1 if iteration >= 2 and biggest > previous else 0
+        # row (above round-off) mean the start is outside the basin
+        growing = growing + 1 if iteration >= 2 and previous < biggest > 1e-6 else 0
         previous = biggest
         if growing == 2:
             message = (f"the Newton steps grow (to {biggest:.3g}): the start is too far from "
@@ -240,13 +257,15 @@ def solve_fold(disc: Discretization, x0, mu0: float, *, null=None, tol: float = 
     return FoldPoint(x=x, mu=float(mu), converged=converged, residual=residual, test=test,
                      null=_unit(v) if np.any(v) else v, mode_radius=radius,
                      participation=participation, volume=volume, iterations=iteration,
-                     seconds=time.perf_counter() - clock, message=message)
+                     transversality=transversality, seconds=time.perf_counter() - clock,
+                     message=message)
 
 
 def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float = 0.5,
               ds_max: float = 4.0, max_points: int = 60, tol: float = 1e-10,
               tol_mu: float = 1e-10, switch_mu: float = 1e-3,
-              approach_tol: float = 1e-6, early: float = 0.6) -> FoldPoint:
+              approach_tol: float = 1e-6, early: float = 0.6,
+              min_transversality: float = 1e-6) -> FoldPoint:
     """The first fold below (or above) ``mu0`` on the branch through a steady state near
     ``(x0, mu0)``: pseudo-arclength steps (S3)-(S4) until the tangent's ``mu`` component
     changes sign (S5), a few regula falsi steps on it to within about ``switch_mu`` of the fold,
@@ -256,7 +275,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
     not located by the steps, only bracketed, and their corrector stops at ``approach_tol``
     (the fold solve goes to ``tol``). ``mu_stop`` gives the direction and the end of the
     search. Once the tangent's ``|t_mu|`` falls below ``early`` the fold solve is tried from
-    the branch point before the next step, and kept if the fold lies ahead within that step.
+    the last point of the branch before the next step, and kept if the fold lies ahead within that step
+    and is a fold, not a branch point (``min_transversality`` of :func:`solve_fold`).
     Returns a :class:`FoldPoint` (``converged = False`` with the reason when no fold was
     bracketed).
     """
@@ -302,7 +322,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
             near, t_near, _, _, _ = cont.locate_fold((ev, t, 0.0), (new, t_new, ds),
                                                      switch_mu, maxiter=4)
             fold = solve_fold(disc, near.x, near.mu, null=t_near[0], tol=tol,
-                              tol_mu=tol_mu, system=system)
+                              tol_mu=tol_mu, min_transversality=min_transversality,
+                              system=system)
             if not lo <= fold.mu <= hi or not min(ev.mu, new.mu) - ds <= fold.mu:
                 return failed(f"the fold Newton left the bracket (mu = {fold.mu:.8g}): "
                               f"{fold.message}", near.x, near.mu)
@@ -316,7 +337,8 @@ def find_fold(disc: Discretization, x0, mu0: float, mu_stop: float, *, ds: float
             # the branch bends towards the fold: try (S6) from here before stepping on; the
             # fold must lie ahead, within the next step (else it is another fold)
             fold = solve_fold(disc, ev.x, ev.mu, null=t[0], tol=tol, tol_mu=tol_mu,
-                              maxiter=10, system=system)
+                              maxiter=10, min_transversality=min_transversality,
+                              system=system)
             if fold.converged and 0.0 <= direction * (fold.mu - ev.mu) <= 2.0 * ds:
                 return replace(fold, seconds=time.perf_counter() - clock,
                                message=f"{fold.message} after {steps} branch steps")
