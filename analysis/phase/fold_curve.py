@@ -54,7 +54,7 @@ WITNESS_APPROACH = 0.1
 #: the shares of the sigma* = 0 size-control interval where the steady start is tried, in order
 START_SHARES = (0.5, 0.75, 0.9, 0.97)
 #: stored states of a witness run (the closest approach is read from them)
-_WITNESS_RECORDS = 400
+_WITNESS_RECORDS = 2000
 
 
 def _disc(problem: BoundaryProblem, mu: float) -> Discretization:
