@@ -398,7 +398,10 @@ def _draw_family(ax, panel: SigmaPanel) -> None:
         ax.plot(family.mu_collapse[i, have], family.chi[have], linestyle=dashes[i % 2],
                 color=WELL_POSED_COLOR, lw=1.3,
                 label=rf"well-posed collapse, $\ell_g$ = {ell:g} (N = {family.n[i]})")
-        predicted = np.isfinite(family.law[i])
+        # the law only where it leaves a band below the bold unbounded line (the unbounded
+        # line hardly moves with ell: docs/numerics.md)
+        unbounded = np.interp(family.chi, panel.wellposed.chi, panel.wellposed.mu_unbounded[1])
+        predicted = np.isfinite(family.law[i]) & (family.law[i] < unbounded)
         ax.plot(family.law[i, predicted], family.chi[predicted], ":", color="0.25", lw=1.0,
                 label=(rf"ell-law from the fold at $\ell_g$ = {panel.wellposed.length:g}"
                        ) if i == 0 else None)
