@@ -122,8 +122,8 @@ def witness(problem: BoundaryProblem, fold: FoldPoint, offset: float) -> dict:
                    outcome=problem.outcome, t_end=problem.max_t_end,
                    max_records=_WITNESS_RECORDS)
     fold_y = split(fold.x)[0]  # the growth state, ordered as run.y
-    start = float(np.max(np.abs(run.y[0] - fold_y)))
-    closest = min(float(np.max(np.abs(y - fold_y))) for y in run.y)
+    distance = np.max(np.abs(np.asarray(run.y) - fold_y), axis=1)
+    start, closest = float(distance[0]), float(np.min(distance))
     approach = closest / max(start, np.finfo(float).tiny)
     passes = approach <= WITNESS_APPROACH
     return {"mu": float(mu), "outcome": run.outcome, "reason": run.reason,
