@@ -80,6 +80,22 @@ def test_witnessed_point_needs_no_start_run_and_matches_the_secant(fold25):
     assert abs(row["mu_collapse"] - point.mu) <= 1e-3
 
 
+def test_the_witness_tolerances_decide_the_outcome_the_problem_tolerances_decide(fold25):
+    """The witness runs at the looser :data:`WITNESS_RTOL` / :data:`WITNESS_ATOL`: on both sides
+    of the fold, at a quarter of the witness offset, its runs end as the problem's do."""
+    from analysis.phase.fold_curve import WITNESS_ATOL, WITNESS_RTOL
+    from spheroid.solver import simulate
+
+    problem, fold = fold25
+    assert problem.options.resolved().rtol < WITNESS_RTOL
+    for offset, expected in ((WITNESS_OFFSET / 4, "collapse"), (-WITNESS_OFFSET / 4,
+                                                                "size_control")):
+        params = problem.params_at(fold.mu - offset)
+        outcomes = {simulate(params, problem.options, t_end=problem.max_t_end, **tols).outcome
+                    for tols in ({}, {"rtol": WITNESS_RTOL, "atol": WITNESS_ATOL})}
+        assert outcomes == {expected}, (offset, outcomes)
+
+
 def test_a_witness_that_never_meets_the_fold_is_not_a_collapse_line(fold25):
     """A run that collapses without passing near the fold's state does not make the fold the
     line: a fold state moved far off (every log-growth variable by 1) gives

@@ -41,11 +41,15 @@ from symbolic.errors import (
     check_real,
 )
 
-__all__ = ["CURVE_PARAMETERS", "FoldCurve", "WITNESS_APPROACH", "WITNESS_OFFSET", "fold_curve",
-           "steady_fold", "witness", "witness_verdict"]
+__all__ = ["CURVE_PARAMETERS", "FoldCurve", "WITNESS_APPROACH", "WITNESS_ATOL", "WITNESS_OFFSET",
+           "WITNESS_RTOL", "fold_curve", "steady_fold", "witness", "witness_verdict"]
 
 #: how far below a fold the witness run is made
 WITNESS_OFFSET = 2e-4
+#: the witness's integration tolerances (the ``fast`` preset's), or the problem's if tighter:
+#: it decides an outcome, not a trajectory, and decides the same one as at the problem's
+#: tolerances down to 5e-5 from the fold (docs/boundary_search.md, "Where the time goes")
+WITNESS_RTOL, WITNESS_ATOL = 1e-4, 1e-7
 #: the parameters a fold curve follows
 CURVE_PARAMETERS = ("chi", "growth_gradient")
 #: a witness passes the fold when its closest stored state (max-norm of the log-growth
@@ -109,7 +113,8 @@ def _empty(problem: BoundaryProblem) -> dict:
 
 
 def witness(problem: BoundaryProblem, fold: FoldPoint, offset: float) -> dict:
-    """One run from ``g0`` at ``fold.mu - offset`` (up to ``problem.max_t_end``).
+    """One run from ``g0`` at ``fold.mu - offset`` (up to ``problem.max_t_end``), at the
+    looser of the problem's tolerances and :data:`WITNESS_RTOL`, :data:`WITNESS_ATOL`.
 
     Returns plain data: ``mu``, ``outcome``, ``reason``, ``approach`` (the smallest max-norm
     distance of a stored state's log-growth variables to the fold's, over the distance from the
@@ -118,8 +123,10 @@ def witness(problem: BoundaryProblem, fold: FoldPoint, offset: float) -> dict:
     """
     clock = time.perf_counter()
     mu = fold.mu - check_real("offset", offset, lower=0.0, lower_open=True)
+    options = problem.options.resolved()
     run = simulate(problem.params_at(mu), problem.options, g0=problem.g0,
                    outcome=problem.outcome, t_end=problem.max_t_end,
+                   rtol=max(options.rtol, WITNESS_RTOL), atol=max(options.atol, WITNESS_ATOL),
                    max_records=_WITNESS_RECORDS)
     fold_y = split(fold.x)[0]  # the growth state, ordered as run.y
     distance = np.max(np.abs(np.asarray(run.y) - fold_y), axis=1)
