@@ -11,8 +11,8 @@ and C.
 (:mod:`analysis.phase.boundary`) at one grid, its collapse and survival lines labelled
 "grid-dependent"; and, bold purple, the well-posed model (gradient length ``ell_g =``
 :data:`GROWTH_GRADIENT`) on two grids resolving ``ell_g``
-(:data:`spheroid.results.grid_dependence.RESOLVED_CELLS`), with, in (B) of the paper build, the
-family :data:`ELL_FAMILY` and the law ``mu*_c(ell)`` of :mod:`symbolic.ell_law`.
+(:data:`spheroid.results.grid_dependence.RESOLVED_CELLS`), with, in the paper build, the
+family :data:`ELL_FAMILY` and its law (:mod:`symbolic.ell_law` in (B), ``A + C ell`` in (C)).
 
 What each line and region is, the grids, tolerances and ``chi`` lists of the draft and paper
 builds, and every choice where the caption is silent: docs/figures.md, "Fig. 7: what is drawn,
@@ -50,7 +50,7 @@ SIGMAS = FIG7_SIGMAS
 #: the black dot of the caption: (mu*, chi)
 MARK = FIG7_MARK
 KAPPA, LOAD = FIG6.params.kappa, FIG6.params.load
-#: shorter gradient lengths whose collapse lines are drawn thin in (B) of the paper build,
+#: shorter gradient lengths whose collapse lines are drawn thin in (B) and (C) of the paper build,
 #: with the ell-law
 ELL_FAMILY = (0.05, 0.025)
 #: the sweeps: the paper quality bisects on the grid and bracket width of the ``default`` preset
@@ -105,8 +105,9 @@ class EllFamily:
     """The well-posed collapse line at shorter lengths (:data:`ELL_FAMILY`), by fold
     continuation with a witness run: ``mu_collapse[i, k]`` at ``ells[i]``, ``chi[k]`` (NaN where
     the fold was not confirmed), on ``n[i]`` cells; ``law[i, k]`` the ell-law's prediction there
-    from the bold line's fold state at ``chi[k]`` (:class:`symbolic.ell_law.CentreLaw`, NaN
-    without that state)."""
+    (NaN where it has none): for ``sigma* > 0`` from the bold line's fold state at ``chi[k]``
+    (:class:`symbolic.ell_law.CentreLaw`), for ``sigma* < 0`` the line ``A + C ell`` through
+    the bold line and the first length, so only the shorter lengths are predicted."""
 
     ells: tuple
     n: tuple
@@ -133,15 +134,25 @@ def _law_from_bold_line(sigma: float, lines: WellPosedLines, chi: float, ells) -
     return np.array([law(ell) for ell in ells])
 
 
+def _surface_law(lines: WellPosedLines, ells, values: np.ndarray) -> np.ndarray:
+    """``sigma* < 0``: ``A + C ell`` through the bold line (at ``lines.length``) and the first
+    length of the family, at every length (the first row is the fit itself: NaN)."""
+    bold = np.where(lines.converged, lines.mu_collapse[1], np.nan)
+    slope = (values[0] - bold) / (ells[0] - lines.length)
+    law = np.array([bold + slope * (ell - lines.length) for ell in ells])
+    law[0] = np.nan
+    return law
+
+
 def _family(sigma: float, lines: WellPosedLines, settings: dict,
             cache: ResultCache) -> EllFamily | None:
-    """:class:`EllFamily` for ``sigma* > 0`` (None otherwise: the centre law needs a centre
-    that collapses)."""
+    """:class:`EllFamily` of a numeric panel (None without :data:`ELL_FAMILY` in
+    ``settings``)."""
     from analysis.phase.continuation import continuation_rows
     from analysis.studies.ell_law import grid_for
 
     ells = tuple(settings.get("ell_family", ()))
-    if sigma <= 0 or not ells:
+    if sigma == 0 or not ells:
         return None
     chi = np.array(settings["wellposed_chi"], float)
     values = np.full((len(ells), len(chi)), np.nan)
@@ -151,7 +162,11 @@ def _family(sigma: float, lines: WellPosedLines, settings: dict,
         for k, row in enumerate(continuation_rows(problem, chi, cache=cache)):
             if row["status"] in ("fold", "fold_collapse"):
                 values[i, k] = row["mu_collapse"]
-    law = np.column_stack([_law_from_bold_line(sigma, lines, float(c), ells) for c in chi])
+    if sigma > 0:
+        law = np.column_stack([_law_from_bold_line(sigma, lines, float(c), ells)
+                               for c in chi])
+    else:  # the bold line is on the same chi (``wellposed_chi``)
+        law = _surface_law(lines, ells, values)
     return EllFamily(ells, tuple(grid_for(e) for e in ells), chi, values, law)
 
 
@@ -404,7 +419,9 @@ def _draw_family(ax, panel: SigmaPanel) -> None:
         predicted = np.isfinite(family.law[i]) & (family.law[i] < unbounded)
         ax.plot(family.law[i, predicted], family.chi[predicted], ":", color="0.25", lw=1.0,
                 label=(rf"ell-law from the fold at $\ell_g$ = {panel.wellposed.length:g}"
-                       ) if i == 0 else None)
+                       if panel.sigma > 0 else
+                       rf"$A + C\ell_g$ through $\ell_g$ = {panel.wellposed.length:g}, "
+                       f"{family.ells[0]:g}") if i == int(panel.sigma < 0) else None)
 
 
 def plot(data: Fig7Data, path):
