@@ -134,3 +134,25 @@ def test_band_closure_in_sigma_brackets_the_closing_anisotropy():
     assert out["closed"] - out["open"] <= 0.05
     bands = {step["sigma"]: step["band"] for step in out["steps"]}
     assert bands[out["closed"]] == "closed" and bands[out["open"]] == "open"
+
+
+def test_fold_lengths_meet_the_saved_secant_lines_and_draw(tmp_path):
+    """The fold followed in ell at the two longest lengths (N = 50) lies in the saved secant
+    brackets widened by their width; the figure is written."""
+    import json
+    from pathlib import Path
+
+    from analysis.studies.ell_law_figure import draw, fold_lengths
+
+    folds = fold_lengths(0.15, 6.5, ells=(0.4, 0.2), per_halving=1)
+    assert [f["ell"] for f in folds] == [0.4, 0.2] and all(f["n"] == 50 for f in folds)
+    saved = Path(__file__).resolve().parents[1] / "docs" / "data" / "ell_law_lines.jsonl"
+    rows = [json.loads(line) for line in saved.read_text().splitlines() if line.strip()]
+    for fold in folds:
+        row = next(r for r in rows if (r["sigma"], r["ell"]) == (0.15, fold["ell"]))
+        lo, hi = row["bracket"]
+        assert lo - (hi - lo) <= fold["mu_fold"] <= hi + (hi - lo), (fold, row["bracket"])
+        assert fold["status"] == "fold_collapse"
+    out = tmp_path / "ell_law.png"
+    draw(rows, {(0.15, 6.5): folds}, str(out))
+    assert out.stat().st_size > 10_000
