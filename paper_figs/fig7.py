@@ -65,7 +65,8 @@ SETTINGS = {
               "tol": preset("default").boundary_tol, "jobs": 2, "inset_n": 100,
               "wellposed_n": WELL_POSED_GRIDS["paper"],
               "wellposed_chi": (0.5,) + tuple(float(c) for c in range(1, 11)),
-              "wellposed_tol": 1e-4, "ell_family": ELL_FAMILY},
+              "wellposed_tol": 1e-4, "ell_family": ELL_FAMILY,
+              "fold_chi": tuple(0.5 + 0.25 * k for k in range(39))},
 }
 #: gradient length ``ell_g`` of the well-posed growth law drawn in bold in (B) and (C)
 #: (:meth:`~spheroid.model.parameters.SpheroidParameters.well_posed`)
@@ -92,6 +93,10 @@ class WellPosedLines:
     #: side -> why the line on the coarser grid is not grid-converged (None for both sides:
     #: ``ell_g`` resolved), from :func:`spheroid.results.grid_dependence.line_grid_dependence`
     grid_dependent: dict
+    #: the collapse line as a continuous curve on the finer grid (paper build): the witnessed
+    #: fold followed in chi (:func:`analysis.phase.fold_curve.fold_curve`); None in the draft
+    fold_chi: np.ndarray | None = None
+    fold_mu: np.ndarray | None = None
 
     def difference(self, side: str) -> float:
         """Largest ``|mu(n[1]) - mu(n[0])|`` of a side over the converged rows."""
@@ -132,6 +137,23 @@ def _law_from_bold_line(sigma: float, lines: WellPosedLines, chi: float, ells) -
         return np.full(len(ells), np.nan)
     law = CentreLaw(sigma).constants_from([(lines.length, mu, state["J"])])
     return np.array([law(ell) for ell in ells])
+
+
+def _with_fold_line(sigma: float, lines: WellPosedLines, settings: dict) -> WellPosedLines:
+    """``lines`` with the collapse line as the witnessed fold followed over
+    ``settings["fold_chi"]`` on the finer grid (unchanged without that setting); only points
+    whose witness collapses completely are kept."""
+    from analysis.phase.fold_curve import fold_curve
+
+    values = settings.get("fold_chi")
+    if not values:
+        return lines
+    problem = BoundaryProblem(_point(float(values[0]), sigma).well_posed(lines.length),
+                              RunOptions(n=lines.n[1]))
+    rows = [r for r in fold_curve(problem, "chi", list(values)).to_records()
+            if r["status"] == "fold_collapse"]
+    return replace(lines, fold_chi=np.array([r["value"] for r in rows]),
+                   fold_mu=np.array([r["mu_collapse"] for r in rows]))
 
 
 def _surface_law(lines: WellPosedLines, ells, values: np.ndarray) -> np.ndarray:
@@ -324,6 +346,9 @@ def compute(quality: str = "draft", *, cache: ResultCache | None = None,
                 for f in (f for group in futures.values() for f in group):
                     f.cancel()
                 raise
+    panels = tuple(replace(panel, wellposed=_with_fold_line(panel.sigma, panel.wellposed,
+                                                            settings))
+                   for panel in panels)
     panels = tuple(replace(panel, family=_family(panel.sigma, panel.wellposed, settings, cache))
                    for panel in panels)
     return Fig7Data(analytic.chi, analytic.mu_collapse, analytic.mu_unbounded, panels,
@@ -390,9 +415,18 @@ def _draw_wellposed(ax, lines: WellPosedLines, note_ax) -> None:
         ax.fill_betweenx(c, np.minimum(a, b), np.maximum(a, b), color=WELL_POSED_COLOR,
                          alpha=0.5, lw=1.2, edgecolor=WELL_POSED_COLOR,
                          label=None if k else f"well-posed: band N = {coarse} vs {fine}")
+        if side == "collapse" and lines.fold_chi is not None:
+            ax.plot(lines.fold_mu, lines.fold_chi, "-", color=WELL_POSED_COLOR, lw=2.4,
+                    solid_capstyle="round")
+            ax.plot(b, c, "o", color=WELL_POSED_COLOR, ms=3.5, label=(
+                rf"well-posed, N = {fine}: collapse by secant (dots), continued fold (line)"))
+            continue
+        folded = lines.fold_chi is not None
+        labelled = k == 1 if folded else k == 0
+        sides = "unbounded" if folded else "collapse, unbounded"
         ax.plot(b, c, "-", color=WELL_POSED_COLOR, lw=2.4, solid_capstyle="round",
                 label=(rf"well-posed model ($\ell_g$ = {lines.length:g}), N = {fine}: "
-                       "collapse, unbounded") if not k else None)
+                       f"{sides}") if labelled else None)
     text = (rf"well-posed, N = {coarse} vs {fine}:" "\n"
             rf"collapse $|\Delta\hat\mu^*| \leq$ {lines.difference('collapse'):.1e}" "\n"
             rf"unbounded $|\Delta\hat\mu^*| \leq$ {lines.difference('unbounded'):.1e}" "\n"
