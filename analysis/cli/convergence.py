@@ -123,11 +123,13 @@ def _ell_trend(args, params) -> None:
         lines = [f"{p['side']} line over the well-posed length ell: chi={p['chi']:g} "
                  f"sigma={p['sigma']:g} kappa={p['kappa']:g} p_ext={p['load']:g}, "
                  f"N = max(50, 10/ell), tol {p['tol']:g}",
-                 f"{'ell':>9} {'N':>6} {'mu_' + p['side']:>14} {'centre J_c':>11}"]
+                 f"{'ell':>9} {'N':>6} {'mu_' + p['side']:>14}"
+                 + (f" {'centre J_c':>11}" if p["sigma"] > 0 else "")]
         for r in p["lines"]:
             mu = "undecided" if r["mu"] is None else f"{r['mu']:.8g}"
             centre = "" if r.get("centre_J") is None else f"{r['centre_J']:.5g}"
-            lines.append(f"{r['ell']:>9g} {r['n']:>6} {mu:>14} {centre:>11}")
+            lines.append(f"{r['ell']:>9g} {r['n']:>6} {mu:>14}"
+                         + (f" {centre:>11}" if p["sigma"] > 0 else ""))
         for name, law in p["law"].items():
             constants = ", ".join(f"{k} = {v:.5g}" for k, v in law["constants"].items())
             lines.append(f"law {name} ({constants}; {law['from_lines']}): largest residual "
