@@ -156,3 +156,19 @@ def test_fold_lengths_meet_the_saved_secant_lines_and_draw(tmp_path):
     out = tmp_path / "ell_law.png"
     draw(rows, {(0.15, 6.5): folds}, str(out))
     assert out.stat().st_size > 10_000
+
+
+def test_centre_state_reports_the_fold_centre_and_outer_exponents():
+    """One fold state of the saved table (sigma* = 0.15, ell = 0.1, N = 100): its central |A|
+    is the saved one, and the outer exponents are finite and positive."""
+    import json
+    from pathlib import Path
+
+    from analysis.studies.ell_law import add_centre
+
+    saved = Path(__file__).resolve().parents[1] / "docs" / "data" / "ell_law_lines.jsonl"
+    rows = [json.loads(line) for line in saved.read_text().splitlines() if line.strip()]
+    row = next(r for r in rows if (r["sigma"], r["ell"]) == (0.15, 0.1))
+    again = add_centre({k: v for k, v in row.items() if not k.startswith(("centre", "outer"))})
+    assert again["centre_J"] == pytest.approx(row["centre_J"], rel=1e-9)
+    assert 0 < again["outer_J_slope"] < 1 and 0 < again["outer_G_slope"] < 1

@@ -27,7 +27,8 @@ from spheroid.integrate.options import RunOptions
 from spheroid.model.parameters import SpheroidParameters
 from symbolic.ell_law import CentreLaw, law_slope
 
-__all__ = ["POINTS", "ELLS", "grid_for", "law_side", "centre_state", "ell_lines", "LawFit",
+__all__ = ["POINTS", "ELLS", "OUTER_RADII", "grid_for", "law_side", "centre_state", "add_centre",
+           "ell_lines", "LawFit",
            "fit_laws", "measured_exponents", "ell_trend", "band_closure", "table", "main"]
 
 #: ``(sigma*, chi)`` at kappa = 1, p_ext = -1: two with the front from the centre, one from the edge
@@ -52,16 +53,41 @@ def law_side(sigma: float) -> str:
     return "collapse" if sigma > 0 else "survival"
 
 
+#: the initial radii between which the outer solution's exponents are measured
+OUTER_RADII = (0.15, 0.25)
+
+
 def centre_state(params: SpheroidParameters, n: int) -> dict:
     """``|A|`` and ``|G|`` of the central cell at the end of one run of ``params`` on ``n``
-    cells (the fold state when ``mu*`` is the upper end of the law's bracket)."""
+    cells (the fold state when ``mu*`` is the upper end of the law's bracket), and the outer
+    solution's exponents ``d ln|A| / d ln R`` and ``d ln|G| / d ln R`` between the radii
+    :data:`OUTER_RADII`."""
     from spheroid.solver import simulate_to_outcome
 
     run = simulate_to_outcome(params, RunOptions(n=n))
     if run.outcome != "size_control":
-        return {"outcome": run.outcome, "J": None, "G": None}
+        return {"outcome": run.outcome, "J": None, "G": None, "outer_J_slope": None,
+                "outer_G_slope": None}
     profile = run.profiles()
-    return {"outcome": run.outcome, "J": float(profile.det_a[0]), "G": float(profile.det_g[0])}
+    inner, outer = OUTER_RADII
+    span = math.log(outer / inner)
+
+    def slope(values):
+        a, b = (float(np.interp(radius, profile.R, values)) for radius in OUTER_RADII)
+        return math.log(b / a) / span
+
+    return {"outcome": run.outcome, "J": float(profile.det_a[0]), "G": float(profile.det_g[0]),
+            "outer_J_slope": slope(profile.det_a), "outer_G_slope": slope(profile.det_g)}
+
+
+def add_centre(row: dict) -> dict:
+    """``row`` (a line of the law's side, ``sigma* > 0``) with its fold state
+    (:func:`centre_state` at the bracket's upper end) in ``centre_J``, ``centre_G``,
+    ``outer_J_slope`` and ``outer_G_slope``."""
+    params = SpheroidParameters(sigma=row["sigma"], chi=row["chi"], mu=row["bracket"][1])
+    state = centre_state(params.well_posed(row["ell"]), row["n"])
+    return {**row, "centre_J": state["J"], "centre_G": state["G"],
+            "outer_J_slope": state["outer_J_slope"], "outer_G_slope": state["outer_G_slope"]}
 
 
 def _row(params, ell, side, tol, cache, with_centre) -> dict:
@@ -72,8 +98,7 @@ def _row(params, ell, side, tol, cache, with_centre) -> dict:
            "status": point.status, "mu": point.mu, "bracket": list(point.bracket),
            "runs": point.runs, "seconds": point.seconds}
     if with_centre and point.mu is not None:
-        state = centre_state(replace(params, mu=point.bracket[1]).well_posed(ell), n)
-        row.update(centre_J=state["J"], centre_G=state["G"])
+        row = add_centre(row)
     return row
 
 
@@ -271,7 +296,8 @@ def table(rows: list[dict]) -> str:
             "| law A + C ell | residual | straight line | residual |",
             "|---|---|---|---|---|---|---|---|---|"]
     exponents = ["| sigma*, chi | ell | d ln J_c / d ln ell (from the longer length) "
-                 "| b(J_c) | S(J_c) | d mu_c / d ln(1/ell) |", "|---|---|---|---|---|---|"]
+                 "| b(J_c) | S(J_c) | d mu_c / d ln(1/ell) | outer d ln J / d ln R "
+                 "| outer d ln\\|G\\| / d ln R |", "|---|---|---|---|---|---|---|---|"]
     summary = ["| sigma*, chi | law | constants | taken from the lines "
                "| largest residual (ell <= 0.1) |", "|---|---|---|---|---|"]
     for sigma, chi in POINTS:
@@ -300,8 +326,10 @@ def table(rows: list[dict]) -> str:
                 longer = min(e for e in by_ell if e > ell)
                 rise = (row["mu"] - by_ell[longer]["mu"]) / math.log(longer / ell)
                 slope = CentreLaw(sigma).slope(row["centre_J"])
+                outer = " | ".join("" if row.get(k) is None else f"{row[k]:.4f}"
+                                   for k in ("outer_J_slope", "outer_G_slope"))
                 exponents.append(f"| {sigma:g}, {chi:g} | {ell:g} | {measured:.4f} | {b:.4f} "
-                                 f"| {slope:.4f} | {rise:.4f} |")
+                                 f"| {slope:.4f} | {rise:.4f} | {outer} |")
         for name, fit in laws.items():
             constants = ", ".join(f"{k} = {v:.4g}" for k, v in fit.constants.items())
             summary.append(f"| {sigma:g}, {chi:g} | {name} | {constants} | "
@@ -317,6 +345,8 @@ def main(argv=None) -> int:
     parser.add_argument("--save", help="also write the computed lines here (JSON lines)")
     parser.add_argument("--rows", help="make the table from lines saved by --save instead of "
                         "computing them")
+    parser.add_argument("--centres", action="store_true", help="with --rows: run the fold "
+                        "states of the saved lines again (a minute; --save writes them)")
     parser.add_argument("--closure", nargs=4, type=float, default=None,
                         metavar=("SIGMA", "CHI", "CLOSED", "OPEN"),
                         help="instead: the length at which the band closes at (SIGMA, CHI), by "
@@ -339,6 +369,12 @@ def main(argv=None) -> int:
     if args.rows:
         with open(args.rows) as handle:
             rows = [json.loads(line) for line in handle if line.strip()]
+        if args.centres:
+            rows = [add_centre(r) if r["sigma"] > 0 and r["mu"] is not None
+                    and r.get("side", "collapse") == law_side(r["sigma"]) else r for r in rows]
+            if args.save:
+                with open(args.save, "w") as handle:
+                    handle.writelines(json.dumps(row) + "\n" for row in rows)
     else:
         rows = []
         for sigma, chi in POINTS:
