@@ -35,6 +35,18 @@ def _cached_module() -> str | None:
     return found[0] if found else None
 
 
+def _real_module() -> str:
+    """The module built on this machine, built now (half a minute) if no earlier test or run
+    did; skipped only where this machine cannot build one (no compiler or numba.pycc)."""
+    found = _cached_module()
+    if found is not None:
+        return found
+    try:
+        return str(aot.build())
+    except RuntimeError as exc:
+        pytest.skip(f"the ahead-of-time module cannot be built on this machine: {exc}")
+
+
 @pytest.fixture
 def kernels_dir(monkeypatch, tmp_path):
     """The ahead-of-time module turned on, with a cache folder of its own; no real build."""
@@ -183,9 +195,7 @@ def test_a_module_that_fails_falls_back_to_jit_with_one_warning(kernels_dir, mon
 def test_a_truncated_real_module_does_not_crash_the_process(tmp_path):
     """The defect: a crash (SIGBUS, exit 135, or SIGSEGV, 139, as the cut falls) in every
     later run until the file was deleted by hand."""
-    source = _cached_module()
-    if source is None:
-        pytest.skip("no ahead-of-time module built on this machine yet")
+    source = _real_module()
     base = tmp_path / "kernels"
     code = ("import sys; from spheroid.kernels import aot; "
             "from spheroid.kernels import files as kernel_files; "
