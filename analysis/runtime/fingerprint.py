@@ -67,18 +67,11 @@ def project_imports(module: str) -> set[str]:
 
 def import_closure(*modules: str) -> list[str]:
     """``modules`` and every project module they import, transitively, sorted (with the
-    packages whose ``__init__`` runs on the way)."""
-    seen: set[str] = set()
-    todo = list(modules)
-    while todo:
-        name = todo.pop()
-        if name in seen:
-            continue
-        seen.add(name)
-        parts = name.split(".")
-        todo += [".".join(parts[:i]) for i in range(1, len(parts))]
-        todo += sorted(project_imports(name))
-    return sorted(seen)
+    packages whose ``__init__`` runs on the way; the walk of
+    :func:`spheroid.kernels.closure.import_closure` over :func:`project_imports`)."""
+    from spheroid.kernels.closure import import_closure as walk
+
+    return walk(modules, project_imports)
 
 
 @lru_cache(maxsize=None)

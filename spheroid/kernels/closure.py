@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import re
 
-__all__ = ["ROOT", "KERNEL_MODULES", "sources", "source_key", "kernel", "keyed_cache"]
+__all__ = ["ROOT", "KERNEL_MODULES", "import_closure", "sources", "source_key", "kernel", "keyed_cache"]
 
 #: the folder that holds the packages (``spheroid/``, ``symbolic/``)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
@@ -65,10 +65,11 @@ def _imports(module: str, root: str) -> set[str]:
     return found
 
 
-def sources(modules=KERNEL_MODULES, root: str | None = None) -> list[str]:
-    """The files (relative to ``root``, sorted) of ``modules``, of every project module they
-    import, transitively, and of the packages whose ``__init__`` runs on the way."""
-    root = ROOT if root is None else root
+def import_closure(modules, imports) -> list[str]:
+    """``modules`` and every module they import, transitively, sorted, with the packages whose
+    ``__init__`` runs on the way; ``imports(name)`` gives the modules that ``name`` imports
+    (here :func:`_imports`, read by pattern; :mod:`analysis.runtime.fingerprint` reads the
+    syntax tree)."""
     seen: set[str] = set()
     todo = list(modules)
     while todo:
@@ -78,7 +79,15 @@ def sources(modules=KERNEL_MODULES, root: str | None = None) -> list[str]:
         seen.add(name)
         parts = name.split(".")
         todo += [".".join(parts[:i]) for i in range(1, len(parts))]
-        todo += sorted(_imports(name, root) - seen)
+        todo += sorted(set(imports(name)) - seen)
+    return sorted(seen)
+
+
+def sources(modules=KERNEL_MODULES, root: str | None = None) -> list[str]:
+    """The files (relative to ``root``, sorted) of ``modules``, of every project module they
+    import, transitively, and of the packages whose ``__init__`` runs on the way."""
+    root = ROOT if root is None else root
+    seen = import_closure(modules, lambda name: _imports(name, root))
     found = {os.path.relpath(_path(m, root), root).replace(os.sep, "/") for m in seen}
     return sorted(found | set(BUILD_FILES))
 
