@@ -41,6 +41,7 @@ from analysis.reduced.regions import as_chi_array
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.fingerprint import code_fingerprint
 from analysis.runtime.parallel import parallel_map
+from spheroid.results.display import RecordsDisplay
 from spheroid.results.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import check_instance
 
@@ -162,7 +163,7 @@ def _curve_rows(problem: BoundaryProblem, chis: list, cache: ResultCache, jobs, 
     return rows
 
 
-class ContinuationRows(list):
+class ContinuationRows(RecordsDisplay, list):
     """The rows of :func:`continuation_rows` (a list of the :func:`continuation_point` dicts,
     in the order of ``chi``), with the flat table of :class:`analysis.phase.sweep.BoundarySweep`.
 
@@ -205,16 +206,6 @@ class ContinuationRows(list):
         return (f"ContinuationRows(sigma={p.sigma:g}, kappa={p.kappa:g}, load={p.load:g}; "
                 f"{model_label(p)}, N = {p.n}; {len(self)} rows)")
 
-    def __repr__(self) -> str:
-        """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.results.display import records_text
-
-        return records_text(self._title(), self.to_records(), self.SHOWN)
-
-    def _repr_html_(self) -> str:
-        from spheroid.results.display import records_html
-
-        return records_html(self._title(), self.to_records(), self.SHOWN)
 
 
 def continuation_rows(problem: BoundaryProblem, chi, *, cache: ResultCache | None = None,

@@ -31,6 +31,7 @@ from spheroid.model.discretization import Discretization, Grid
 from spheroid.model.elastic import EquilibriumSolver
 from spheroid.model.initial import initial_growth
 from spheroid.model.layout import split
+from spheroid.results.display import RecordsDisplay
 from spheroid.solver import simulate
 from spheroid.steady.fold import FoldPoint, find_fold, solve_fold
 from symbolic.errors import (
@@ -171,7 +172,7 @@ def _witness_task(task: _Task) -> dict:
     return witness(task.problem, task.fold, task.offset)
 
 
-class FoldCurve(list):
+class FoldCurve(RecordsDisplay, list):
     """The points of :func:`fold_curve` (plain dicts, in the order of the values), with the
     flat table, a plot and a short repr like the project's other results.
 
@@ -237,15 +238,6 @@ class FoldCurve(list):
         return (f"FoldCurve({self.parameter}; sigma={p.sigma:g}, kappa={p.kappa:g}, "
                 f"load={p.load:g}, N = {p.n}; {len(self)} points)")
 
-    def __repr__(self) -> str:
-        from spheroid.results.display import records_text
-
-        return records_text(self._title(), self.to_records(), self.SHOWN)
-
-    def _repr_html_(self) -> str:
-        from spheroid.results.display import records_html
-
-        return records_html(self._title(), self.to_records(), self.SHOWN)
 
 
 def _values(parameter: str, values) -> list[float]:

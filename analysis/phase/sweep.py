@@ -19,6 +19,7 @@ from analysis.reduced.model import ReducedModel
 from analysis.reduced.regions import REGIME_COLORS, as_chi_array, regions
 from analysis.runtime.cache import ResultCache
 from analysis.runtime.parallel import parallel_map, resolve_workers
+from spheroid.results.display import RecordsDisplay
 from spheroid.results.provenance import PROVENANCE_COLUMNS, provenance
 from symbolic.errors import (
     TOL_RELATIVE_FLOOR,
@@ -83,8 +84,8 @@ def _boundary_task(args) -> list[dict]:
     return out
 
 
-@dataclass(frozen=True)
-class BoundarySweep:
+@dataclass(frozen=True, repr=False)
+class BoundarySweep(RecordsDisplay):
     """Boundary points over ``chi``; ``rows()`` gives the command line's JSON rows,
     ``to_records()`` / ``table()`` a flat table (one row per point)."""
 
@@ -142,17 +143,6 @@ class BoundarySweep:
         p = self.problem
         return (f"BoundarySweep(sigma={p.sigma:g}, kappa={p.kappa:g}, load={p.load:g}; "
                 f"{self.label()}; {len(self.points)} points, {self.seconds:.3g} s)")
-
-    def __repr__(self) -> str:
-        """The problem, the model and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.results.display import records_text
-
-        return records_text(self._title(), self.to_records(), self.SHOWN)
-
-    def _repr_html_(self) -> str:
-        from spheroid.results.display import records_html
-
-        return records_html(self._title(), self.to_records(), self.SHOWN)
 
     def band_closed(self, chi: float) -> bool:
         """Whether the size-control band at ``chi`` is closed (:func:`band_closed`)."""

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from spheroid.results.display import RecordsDisplay
 
 from .tradeoff.numerics import observed_order, richardson
 
@@ -130,8 +131,8 @@ class QuantityConvergence:
                 "converged": self.converged, "verdict": self.verdict}
 
 
-@dataclass(frozen=True)
-class ConvergenceResult:
+@dataclass(frozen=True, repr=False)
+class ConvergenceResult(RecordsDisplay):
     """The study: grids, the runs' outcomes and one :class:`QuantityConvergence` per quantity.
 
     ``observe_at`` is the observation time of a finite-horizon study (None: long-time), and
@@ -158,17 +159,6 @@ class ConvergenceResult:
         model = "" if self.params is None else f"{model_label(self.params)}, "
         return (f"ConvergenceResult({model}N = {', '.join(map(str, self.n))}; outcomes "
                 f"{', '.join(self.outcomes)})")
-
-    def __repr__(self) -> str:
-        """The grids, outcomes and the first rows of :meth:`to_records` (a few lines)."""
-        from spheroid.results.display import records_text
-
-        return records_text(self._title(), self.to_records(), self.SHOWN)
-
-    def _repr_html_(self) -> str:
-        from spheroid.results.display import records_html
-
-        return records_html(self._title(), self.to_records(), self.SHOWN)
 
     def to_records(self) -> list[dict]:
         """One flat dict per quantity and grid (``quantity``, ``n``, ``outcome``, ``value``,

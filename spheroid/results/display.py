@@ -12,7 +12,7 @@ import html
 
 from .provenance import model_label, package_version
 
-__all__ = ["run_summary", "run_text", "run_html", "records_text", "records_html"]
+__all__ = ["run_summary", "run_text", "run_html", "records_text", "records_html", "RecordsDisplay"]
 
 #: rows of a table shown in a repr (the rest is counted)
 MAX_ROWS = 8
@@ -77,3 +77,17 @@ def records_html(title: str, records: list[dict], columns) -> str:
             if len(records) > MAX_ROWS else "")
     return (f"<table><caption>{html.escape(title)}</caption><tr>{head}</tr>{body}</table>"
             + more)
+
+
+class RecordsDisplay:
+    """A short ``repr`` (:func:`records_text`) and a notebook table (:func:`records_html`) of
+    a result that has ``_title()``, ``to_records()`` and the columns ``SHOWN``. A dataclass
+    that uses it says ``repr=False``, or its generated ``__repr__`` wins."""
+
+    SHOWN: tuple = ()
+
+    def __repr__(self) -> str:
+        return records_text(self._title(), self.to_records(), self.SHOWN)
+
+    def _repr_html_(self) -> str:
+        return records_html(self._title(), self.to_records(), self.SHOWN)
